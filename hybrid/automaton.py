@@ -1,0 +1,572 @@
+"""The hybrid automaton H = (Q, X, P, Init, F, Inv, E, G, R) as immutable data.
+
+Variables, parameters, auxiliary expressions, modes and edges are small frozen records;
+:class:`HybridAutomaton` holds them, validates them on construction (collecting every
+structural problem at once) and exposes the mode graph as a networkx ``MultiDiGraph``.
+Most users declare models with :class:`hybrid.builder.ModelBuilder` instead of calling
+these constructors directly.
+
+Example
+-------
+>>> import sympy as sp
+>>> from hybrid.automaton import Variable, Parameter, Mode, Edge, HybridAutomaton
+>>> h, v, g = sp.symbols("h v g", real=True)
+>>> H = HybridAutomaton(
+...     name="ball",
+...     variables=(Variable("h", h, "m"), Variable("v", v, "m/s")),
+...     parameters=(Parameter("g", g, 9.81, "m/s^2", "gravity"),),
+...     modes=(Mode("fall", {h: v, v: -g}, h >= 0),),
+...     edges=(Edge("bounce", "fall", "fall", (h <= 0) & (v < 0), {v: -v / 2}),),
+...     initial_mode="fall", initial={h: sp.Integer(1), v: sp.Integer(0)})
+>>> sorted(H.graph.nodes), [k for _, _, k in H.graph.edges(keys=True)]
+(['fall'], ['bounce'])
+"""
+from __future__ import annotations
+
+from collections.abc import Callable, Iterable, Mapping
+from dataclasses import dataclass, field, replace
+from functools import cached_property
+from numbers import Real
+from types import MappingProxyType
+from typing import Any
+
+import networkx as nx
+import sympy as sp
+
+from .errors import ModelError, Problem, StructureError
+from .expressions import is_condition
+
+__all__ = [
+    "Variable",
+    "Parameter",
+    "Auxiliary",
+    "Mode",
+    "Edge",
+    "Analysis",
+    "HybridAutomaton",
+]
+
+Number = int | float
+
+
+def _frozen_map(mapping: Mapping | None) -> Mapping:
+    return MappingProxyType(dict(mapping or {}))
+
+
+@dataclass(frozen=True)
+class Variable:
+    """A continuous state variable: name, sympy symbol, unit, optional bounds."""
+
+    name: str
+    symbol: sp.Symbol
+    unit: str = ""
+    bounds: tuple[Number | None, Number | None] = (None, None)
+    description: str = ""
+
+
+@dataclass(frozen=True)
+class Parameter:
+    """A named constant of the model with a default value, a unit and a description.
+
+    Inputs held constant over a run (a shifting force) and disturbances are parameters too.
+    """
+
+    name: str
+    symbol: sp.Symbol
+    value: Number
+    unit: str = ""
+    description: str = ""
+
+
+@dataclass(frozen=True)
+class Auxiliary:
+    """A named expression of state and parameters (an impulse, a contact force).
+
+    Guards, resets and flows may use ``symbol``; :meth:`HybridAutomaton.expand` replaces it
+    by ``expr`` before any analysis.
+    """
+
+    name: str
+    symbol: sp.Symbol
+    expr: sp.Expr
+    unit: str = ""
+    description: str = ""
+
+
+@dataclass(frozen=True, eq=True)
+class Mode:
+    """A discrete mode: a flow ``dx/dt = flow[x]`` for each variable and an invariant."""
+
+    id: str
+    flow: Mapping[sp.Symbol, sp.Expr]
+    invariant: sp.Basic = sp.true
+    label: str = ""
+    terminal: bool = False
+    description: str = ""
+
+    def __post_init__(self):
+        object.__setattr__(self, "flow", _frozen_map(self.flow))
+        if not self.label:
+            object.__setattr__(self, "label", self.id)
+
+    def __hash__(self):
+        return hash(self.id)
+
+
+@dataclass(frozen=True, eq=True)
+class Edge:
+    """A discrete transition ``source -> target`` taken when ``guard`` holds.
+
+    ``reset`` maps variables to their new values (expressions of the pre-state); variables
+    not named keep their value. A lower ``priority`` number wins when two edges are enabled
+    at once. ``impulse``, when given, is recorded in the trace for each firing.
+    """
+
+    id: str
+    source: str
+    target: str
+    guard: sp.Basic = sp.true
+    reset: Mapping[sp.Symbol, sp.Expr] = field(default_factory=dict)
+    priority: int | None = None
+    description: str = ""
+    impulse: sp.Expr | None = None
+
+    def __post_init__(self):
+        object.__setattr__(self, "reset", _frozen_map(self.reset))
+
+    def __hash__(self):
+        return hash(self.id)
+
+    @property
+    def is_self_loop(self) -> bool:
+        return self.source == self.target
+
+
+@dataclass(frozen=True)
+class Analysis:
+    """A named parameter study a model declares (the paper's Sect. 4.2 sweep, say).
+
+    ``grid`` maps parameter names to ``"START:STOP:COUNT"`` text whose bounds may be
+    expressions of the parameters (``"-pi/N:pi/N:100"``); ``metrics`` names the trace
+    metrics the study plots; ``x`` is the axis to plot against, ``group`` an optional
+    parameter whose values are summarised (max/min/mean) at each ``x``.
+    """
+
+    name: str
+    title: str
+    grid: Mapping[str, str]
+    metrics: tuple[str, ...]
+    x: str
+    group: str | None = None
+    description: str = ""
+
+    def __post_init__(self):
+        object.__setattr__(self, "grid", _frozen_map(self.grid))
+        object.__setattr__(self, "metrics", tuple(self.metrics))
+
+
+def _is_number(value: Any) -> bool:
+    return isinstance(value, Real) and not isinstance(value, bool)
+
+
+class HybridAutomaton:
+    """A validated hybrid automaton.
+
+    Parameters
+    ----------
+    name : str
+        Model name (``"amt_synchronizer"``).
+    variables, parameters, auxiliaries, modes, edges : iterables of records
+        The parts of the automaton; see :class:`Variable`, :class:`Parameter`,
+        :class:`Auxiliary`, :class:`Mode`, :class:`Edge`.
+    initial_mode : str
+        The mode a run starts in.
+    initial : mapping of Symbol to expression
+        The initial value of every state variable, as expressions of the parameters.
+    metrics : mapping of str to callable, optional
+        Functions of a simulation trace that the model reports (``t_sum``, ``I_max``).
+    analyses : iterable of Analysis, optional
+        Named parameter studies the model declares.
+    description, variant, source : str, optional
+        Free text, the variant name, and where the model came from (a file path).
+
+    Raises
+    ------
+    StructureError
+        Listing every structural problem: undefined symbols, missing flows, resets of
+        unknown variables, edges to unknown modes, non-Boolean guards, duplicate ids.
+    """
+
+    def __init__(self, *, name: str, variables: Iterable[Variable],
+                 parameters: Iterable[Parameter] = (), auxiliaries: Iterable[Auxiliary] = (),
+                 modes: Iterable[Mode], edges: Iterable[Edge] = (), initial_mode: str | None,
+                 initial: Mapping[sp.Symbol, sp.Expr] | None = None,
+                 metrics: Mapping[str, Callable[[Any], Any]] | None = None,
+                 analyses: Iterable[Analysis] = (), description: str = "",
+                 variant: str | None = None, source: str | None = None):
+        self.name = name
+        self.description = description
+        self.variant = variant
+        self.source = source
+        self.variables: tuple[Variable, ...] = tuple(variables)
+        self.parameters: tuple[Parameter, ...] = tuple(parameters)
+        self.auxiliaries: tuple[Auxiliary, ...] = tuple(auxiliaries)
+        self.modes: tuple[Mode, ...] = tuple(modes)
+        self.edges: tuple[Edge, ...] = tuple(edges)
+        self.initial_mode = initial_mode
+        self.initial: Mapping[sp.Symbol, sp.Expr] = _frozen_map(initial)
+        self.metrics: Mapping[str, Callable[[Any], Any]] = _frozen_map(metrics)
+        self.analyses: tuple[Analysis, ...] = tuple(analyses)
+        problems = _validate(self)
+        if problems:
+            raise StructureError(name, problems)
+        self._modes = {m.id: m for m in self.modes}
+        self._edges = {e.id: e for e in self.edges}
+
+    # -- lookup ------------------------------------------------------------------------
+    def __repr__(self) -> str:
+        variant = f":{self.variant}" if self.variant else ""
+        return (f"<HybridAutomaton {self.name}{variant}: {len(self.modes)} modes, "
+                f"{len(self.edges)} edges, {len(self.variables)} variables>")
+
+    def mode(self, mode_id: str) -> Mode:
+        """The mode with id ``mode_id``; raises ``ModelError`` naming the known ids."""
+        try:
+            return self._modes[mode_id]
+        except KeyError:
+            raise ModelError(f"no mode {mode_id!r} in model '{self.name}' "
+                             f"(modes: {', '.join(self._modes)})") from None
+
+    def edge(self, edge_id: str) -> Edge:
+        """The edge with id ``edge_id``; raises ``ModelError`` naming the known ids."""
+        try:
+            return self._edges[edge_id]
+        except KeyError:
+            raise ModelError(f"no edge {edge_id!r} in model '{self.name}'") from None
+
+    def out_edges(self, mode_id: str) -> tuple[Edge, ...]:
+        """Edges leaving ``mode_id``, self-loops included, in declaration order."""
+        self.mode(mode_id)
+        return tuple(e for e in self.edges if e.source == mode_id)
+
+    @property
+    def state_symbols(self) -> tuple[sp.Symbol, ...]:
+        return tuple(v.symbol for v in self.variables)
+
+    @property
+    def parameter_values(self) -> dict[str, Number]:
+        return {p.name: p.value for p in self.parameters}
+
+    def parameter(self, name: str) -> Parameter:
+        for p in self.parameters:
+            if p.name == name:
+                return p
+        raise ModelError(f"unknown parameter {name!r} of model '{self.name}' "
+                         f"(known: {', '.join(p.name for p in self.parameters)})")
+
+    def variable(self, name: str) -> Variable:
+        for v in self.variables:
+            if v.name == name:
+                return v
+        raise ModelError(f"unknown variable {name!r} of model '{self.name}' "
+                         f"(known: {', '.join(v.name for v in self.variables)})")
+
+    @cached_property
+    def names(self) -> dict[str, sp.Symbol]:
+        """Every name an expression of this model may use, mapped to its symbol."""
+        out = {v.name: v.symbol for v in self.variables}
+        out.update({p.name: p.symbol for p in self.parameters})
+        out.update({a.name: a.symbol for a in self.auxiliaries})
+        return out
+
+    @cached_property
+    def graph(self) -> nx.MultiDiGraph:
+        """Modes as nodes (attribute ``mode``), edges keyed by id (attribute ``edge``)."""
+        g = nx.MultiDiGraph(name=self.name)
+        for m in self.modes:
+            g.add_node(m.id, mode=m, label=m.label, terminal=m.terminal)
+        for e in self.edges:
+            g.add_edge(e.source, e.target, key=e.id, edge=e)
+        return g
+
+    # -- expressions -------------------------------------------------------------------
+    @cached_property
+    def _aux_expansion(self) -> dict[sp.Symbol, sp.Expr]:
+        done: dict[sp.Symbol, sp.Expr] = {}
+        pending = {a.symbol: a.expr for a in self.auxiliaries}
+        while pending:
+            progressed = False
+            for sym, expr in list(pending.items()):
+                if not (expr.free_symbols & set(pending)):
+                    done[sym] = expr.xreplace(done)
+                    del pending[sym]
+                    progressed = True
+            if not progressed:  # cycles are rejected by validation
+                raise ModelError("auxiliary expressions form a cycle")
+        return done
+
+    def expand(self, expr: sp.Basic) -> sp.Basic:
+        """Replace auxiliary symbols by their definitions (recursively).
+
+        Example
+        -------
+        >>> from hybrid.builder import ModelBuilder
+        >>> b = ModelBuilder("demo")
+        >>> x = b.variable("x")
+        >>> k = b.parameter("k", 2.0)
+        >>> double = b.auxiliary("double", k * x)
+        >>> b.mode("m", flow={x: 1}, invariant=double <= 10)
+        >>> b.initial("m", {x: 0})
+        >>> H = b.build()
+        >>> H.expand(H.mode("m").invariant)
+        k*x <= 10
+        """
+        if not self.auxiliaries or not hasattr(expr, "xreplace"):
+            return expr
+        return expr.xreplace(self._aux_expansion)
+
+    def parameter_substitution(self, overrides: Mapping[str, Number] | None = None,
+                               *, exact: bool = False) -> dict[sp.Symbol, sp.Expr]:
+        """Parameter symbol -> value, with ``overrides`` applied (names checked).
+
+        With ``exact=True`` the values are sympy Rationals of their decimal text, so that
+        z3 sees exactly the number the user typed.
+        """
+        values = self.parameter_values
+        for name, value in (overrides or {}).items():
+            if name not in values:
+                self.parameter(name)  # raises with the known names
+            if not _is_number(value):
+                raise ModelError(f"parameter {name!r}: value must be a number, got {value!r}")
+            values[name] = value
+        out = {}
+        for p in self.parameters:
+            value = values[p.name]
+            if exact:
+                out[p.symbol] = sp.Rational(repr(value)) if isinstance(value, float) \
+                    else sp.Integer(value)
+            else:
+                out[p.symbol] = sp.Float(value) if isinstance(value, float) \
+                    else sp.Integer(value)
+        return out
+
+    def with_parameters(self, overrides: Mapping[str, Number] | None = None,
+                        **more: Number) -> "HybridAutomaton":
+        """A copy with some parameter defaults changed: ``H.with_parameters(Fs=150)``.
+
+        Raises ``ModelError`` for an unknown name or a non-numeric value.
+        """
+        changes = dict(overrides or {}, **more)
+        self.parameter_substitution(changes)  # validates names and values
+        params = tuple(replace(p, value=changes[p.name]) if p.name in changes else p
+                       for p in self.parameters)
+        return self._copy(parameters=params)
+
+    def concrete(self, overrides: Mapping[str, Number] | None = None, *,
+                 exact: bool = False) -> "HybridAutomaton":
+        """A copy in which every parameter and auxiliary is replaced by its value.
+
+        The result has no parameters and no auxiliaries: flows, invariants, guards, resets
+        and the initial condition are expressions of the state alone.
+
+        Example
+        -------
+        >>> from hybrid.registry import load_model
+        >>> C = load_model("bouncing_ball").concrete({"e": 0.5})
+        >>> C.edge("bounce").reset
+        mappingproxy({v: -0.5*v})
+        """
+        subs = self.parameter_substitution(overrides, exact=exact)
+
+        def sub(expr):
+            if expr is None:
+                return None
+            return self.expand(expr).xreplace(subs)
+
+        modes = tuple(replace(m, flow={x: sub(f) for x, f in m.flow.items()},
+                              invariant=sub(m.invariant)) for m in self.modes)
+        edges = tuple(replace(e, guard=sub(e.guard),
+                              reset={x: sub(r) for x, r in e.reset.items()},
+                              impulse=sub(e.impulse)) for e in self.edges)
+        return self._copy(parameters=(), auxiliaries=(), modes=modes, edges=edges,
+                          initial={x: sub(v) for x, v in self.initial.items()})
+
+    def _copy(self, **changes) -> "HybridAutomaton":
+        fields = dict(name=self.name, variables=self.variables, parameters=self.parameters,
+                      auxiliaries=self.auxiliaries, modes=self.modes, edges=self.edges,
+                      initial_mode=self.initial_mode, initial=self.initial,
+                      metrics=self.metrics, analyses=self.analyses,
+                      description=self.description, variant=self.variant, source=self.source)
+        fields.update(changes)
+        return HybridAutomaton(**fields)
+
+    # -- comparison --------------------------------------------------------------------
+    def structure_key(self) -> tuple:
+        """Everything that defines the automaton mathematically, for equality tests.
+
+        Two automata with equal keys have the same variables (name, unit, bounds),
+        parameters (name, value, unit), auxiliaries, modes, edges and initial condition.
+        Metrics (Python callables) are not part of it.
+        """
+        def emap(m):
+            return tuple(sorted(((str(k), v) for k, v in m.items()), key=lambda kv: kv[0]))
+        return (
+            self.name,
+            tuple((v.name, v.unit, tuple(v.bounds), v.description) for v in self.variables),
+            tuple((p.name, float(p.value), p.unit, p.description) for p in self.parameters),
+            tuple((a.name, a.expr, a.unit, a.description) for a in self.auxiliaries),
+            tuple((m.id, emap(m.flow), m.invariant, m.label, m.terminal, m.description)
+                  for m in self.modes),
+            tuple((e.id, e.source, e.target, e.guard, emap(e.reset), e.priority,
+                   e.description, e.impulse) for e in self.edges),
+            self.initial_mode, emap(self.initial),
+            tuple((a.name, a.title, tuple(sorted(a.grid.items())), a.metrics, a.x, a.group,
+                   a.description) for a in self.analyses),
+        )
+
+    def __eq__(self, other: object) -> bool:
+        if not isinstance(other, HybridAutomaton):
+            return NotImplemented
+        return self.structure_key() == other.structure_key()
+
+    __hash__ = None  # type: ignore[assignment]
+
+
+# -- validation --------------------------------------------------------------------------
+def _validate(H: HybridAutomaton) -> list[Problem]:  # noqa: C901 - a flat list of rules
+    problems: list[Problem] = []
+    add = problems.append
+
+    def check_name(kind: str, name: Any) -> bool:
+        if not isinstance(name, str) or not name.isidentifier():
+            add(Problem(f"{kind} {name!r}", "name must be an identifier (letters, digits, _)"))
+            return False
+        return True
+
+    def duplicates(kind: str, ids: list[str]) -> None:
+        seen = set()
+        for i in ids:
+            if i in seen:
+                add(Problem(f"{kind} '{i}'", f"duplicate {kind} id", i))
+            seen.add(i)
+
+    # names and symbols
+    names: dict[str, str] = {}
+    for kind, items in (("variable", H.variables), ("parameter", H.parameters),
+                        ("auxiliary", H.auxiliaries)):
+        for item in items:
+            if not check_name(kind, item.name):
+                continue
+            if item.name in names:
+                add(Problem(f"{kind} '{item.name}'",
+                            f"name already used by a {names[item.name]}", item.name))
+            names[item.name] = kind
+            if not isinstance(item.symbol, sp.Symbol) or item.symbol.name != item.name:
+                add(Problem(f"{kind} '{item.name}'", "symbol does not match the name",
+                            item.name))
+    for v in H.variables:
+        lo, hi = v.bounds
+        if lo is not None and hi is not None and lo > hi:
+            add(Problem(f"variable '{v.name}'", f"lower bound {lo} above upper bound {hi}"))
+    for p in H.parameters:
+        if not _is_number(p.value):
+            add(Problem(f"parameter '{p.name}'", f"value must be a number, got {p.value!r}",
+                        p.name))
+    state = {v.symbol for v in H.variables}
+    known = state | {p.symbol for p in H.parameters} | {a.symbol for a in H.auxiliaries}
+    known_by_name = {s.name: s for s in known}
+
+    def check_expr(where: str, what: str, expr: Any, *, boolean: bool,
+                   allowed: set | None = None) -> None:
+        if not isinstance(expr, sp.Basic):
+            add(Problem(where, f"{what} must be a sympy expression, got {type(expr).__name__}"))
+            return
+        if boolean and not is_condition(expr):
+            add(Problem(where, f"{what} is not a Boolean condition: {expr}"))
+        if not boolean and is_condition(expr):
+            add(Problem(where, f"{what} must be a number, not the condition {expr}"))
+        for sym in sorted(expr.free_symbols, key=lambda s: s.name):
+            if sym not in (known if allowed is None else allowed):
+                hint = (" (a symbol of that name is declared with other assumptions)"
+                        if sym.name in known_by_name else "")
+                add(Problem(where, f"undefined symbol '{sym.name}' in {what}{hint}", sym.name))
+
+    # auxiliaries: defined symbols, no cycles
+    aux_syms = {a.symbol: a for a in H.auxiliaries}
+    for a in H.auxiliaries:
+        check_expr(f"auxiliary '{a.name}'", "its expression", a.expr, boolean=False)
+    graph = nx.DiGraph()
+    for a in H.auxiliaries:
+        graph.add_node(a.symbol)
+        if isinstance(a.expr, sp.Basic):
+            for s in a.expr.free_symbols & set(aux_syms):
+                graph.add_edge(a.symbol, s)
+    for cycle in nx.simple_cycles(graph):
+        add(Problem(f"auxiliary '{cycle[0].name}'", "auxiliary expressions refer to each "
+                    f"other in a cycle: {' -> '.join(s.name for s in cycle)}", cycle[0].name))
+
+    # modes
+    duplicates("mode", [m.id for m in H.modes])
+    mode_ids = set()
+    for m in H.modes:
+        if not check_name("mode", m.id):
+            continue
+        mode_ids.add(m.id)
+        where = f"mode '{m.id}'"
+        for x in m.flow:
+            if x not in state:
+                add(Problem(where, f"flow given for '{x}', which is not a state variable",
+                            str(x)))
+        for v in H.variables:
+            if v.symbol not in m.flow:
+                add(Problem(where, f"no flow for variable '{v.name}'", v.name))
+            else:
+                check_expr(where, f"flow of '{v.name}'", m.flow[v.symbol], boolean=False)
+        check_expr(where, "invariant", m.invariant, boolean=True)
+
+    # edges
+    duplicates("edge", [e.id for e in H.edges])
+    for e in H.edges:
+        if not check_name("edge", e.id):
+            continue
+        where = f"edge '{e.id}'"
+        for end, mode_id in (("source", e.source), ("target", e.target)):
+            if mode_id not in mode_ids:
+                add(Problem(where, f"{end} mode '{mode_id}' is not declared", str(mode_id)))
+        check_expr(where, "guard", e.guard, boolean=True)
+        for x, r in e.reset.items():
+            if x not in state:
+                add(Problem(where, f"reset of '{x}', which is not a state variable", str(x)))
+            check_expr(where, f"reset of '{x}'", r, boolean=False)
+        if e.impulse is not None:
+            check_expr(where, "impulse", e.impulse, boolean=False)
+        if e.priority is not None and (not isinstance(e.priority, int)
+                                       or isinstance(e.priority, bool)):
+            add(Problem(where, f"priority must be an integer, got {e.priority!r}"))
+
+    # initial condition
+    if H.initial_mode is None:
+        add(Problem("initial condition", "no initial mode"))
+    elif H.initial_mode not in mode_ids:
+        add(Problem("initial condition", f"initial mode '{H.initial_mode}' is not declared",
+                    str(H.initial_mode)))
+    params = {p.symbol for p in H.parameters}
+    for x, value in H.initial.items():
+        if x not in state:
+            add(Problem("initial condition", f"value given for '{x}', which is not a state "
+                        "variable", str(x)))
+        check_expr("initial condition", f"value of '{x}'", value, boolean=False,
+                   allowed=params | set(aux_syms))
+    for v in H.variables:
+        if v.symbol not in H.initial:
+            add(Problem("initial condition", f"no initial value for variable '{v.name}'",
+                        v.name))
+
+    # analyses
+    param_names = {p.name for p in H.parameters}
+    for a in H.analyses:
+        for name in a.grid:
+            if name not in param_names:
+                add(Problem(f"analysis '{a.name}'", f"grid over unknown parameter '{name}'",
+                            name))
+    return problems

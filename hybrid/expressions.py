@@ -1,0 +1,462 @@
+"""A restricted parser and a matching printer for model expressions.
+
+Model files carry expressions as text. :func:`parse_expr` turns such text into a sympy
+expression without ever handing it to ``eval``, ``exec`` or ``sympify``: it is a small
+recursive-descent parser over a fixed grammar, and every name must be one the model
+declares or one of the whitelisted functions and constants.
+
+Grammar (lowest precedence first)::
+
+    expr       := or_expr
+    or_expr    := and_expr (('or' | '|') and_expr)*
+    and_expr   := not_expr (('and' | '&') not_expr)*
+    not_expr   := ('not' | '~') not_expr | comparison
+    comparison := sum (('==' | '!=' | '<' | '<=' | '>' | '>=') sum)*    # chains: a <= x < b
+    sum        := product (('+' | '-') product)*
+    product    := unary (('*' | '/') unary)*
+    unary      := ('-' | '+') unary | power
+    power      := atom (('**' | '^') unary)?
+    atom       := NUMBER | NAME | FUNC '(' expr (',' expr)* ')' | '(' expr ')' | 'true' | 'false'
+
+Functions: ``sin cos tan exp sqrt Abs Min Max Implies``; constant ``pi``. Decimal literals
+become sympy Floats, integer literals Integers, so ``1/3`` is the exact Rational.
+
+:func:`to_text` prints any expression the parser can produce back in this grammar, so
+``parse_expr(to_text(e), names) == e``.
+
+Example
+-------
+>>> import sympy as sp
+>>> x, v = sp.symbols("x v", real=True)
+>>> e = parse_expr("x <= 0 and v < -1/2", {"x": x, "v": v})
+>>> e
+(x <= 0) & (v < -1/2)
+>>> to_text(e)
+'x <= 0 and v < -1/2'
+"""
+from __future__ import annotations
+
+import re
+from collections.abc import Mapping
+
+import sympy as sp
+from sympy.core.relational import Relational
+from sympy.logic.boolalg import BooleanAtom, BooleanFalse, BooleanFunction, BooleanTrue
+
+from .errors import ParseError
+
+__all__ = ["parse_expr", "to_text", "is_condition", "FUNCTIONS", "CONSTANTS", "MAX_TEXT", "MAX_DEPTH"]
+
+MAX_TEXT = 20_000
+"""Longest expression text accepted, in characters."""
+MAX_DEPTH = 60
+"""Deepest nesting of parentheses and operators accepted."""
+MAX_EXPONENT = 64
+"""Largest numeric exponent accepted (keeps ``2**10**9`` from exhausting memory)."""
+
+FUNCTIONS: Mapping[str, tuple[object, int | None]] = {
+    "sin": (sp.sin, 1),
+    "cos": (sp.cos, 1),
+    "tan": (sp.tan, 1),
+    "exp": (sp.exp, 1),
+    "sqrt": (sp.sqrt, 1),
+    "Abs": (sp.Abs, 1),
+    "Min": (sp.Min, None),
+    "Max": (sp.Max, None),
+    "Implies": (sp.Implies, 2),
+}
+CONSTANTS: Mapping[str, sp.Basic] = {"pi": sp.pi}
+KEYWORDS = {"and", "or", "not", "true", "false"}
+
+_TOKEN = re.compile(r"""
+    (?P<ws>\s+)
+  | (?P<number>(?:\d+\.\d*|\.\d+|\d+)(?:[eE][+-]?\d+)?)
+  | (?P<name>[A-Za-z][A-Za-z0-9_]*)
+  | (?P<op>\*\*|==|!=|<=|>=|[-+*/^()<>,&|~])
+""", re.VERBOSE)
+
+
+def is_condition(expr) -> bool:
+    """True when ``expr`` is a condition (relation, Boolean connective or true/false).
+
+    sympy Symbols count as Booleans to sympy's logic module; here they are numbers.
+
+    Example
+    -------
+    >>> import sympy as sp
+    >>> x = sp.Symbol("x")
+    >>> is_condition(x > 1), is_condition(x)
+    (True, False)
+    """
+    return isinstance(expr, (Relational, BooleanFunction, BooleanAtom))
+
+
+class _Parser:
+    def __init__(self, text: str, names: Mapping[str, sp.Basic]):
+        self.text = text
+        self.names = names
+        self.tokens = self._tokenize(text)
+        self.i = 0
+        self.depth = 0
+
+    # -- tokens -----------------------------------------------------------------------
+    def _tokenize(self, text: str) -> list[tuple[str, str, int]]:
+        tokens, pos = [], 0
+        while pos < len(text):
+            m = _TOKEN.match(text, pos)
+            if m is None:
+                raise ParseError("unexpected character", text, pos)
+            kind = m.lastgroup
+            if kind != "ws":
+                tokens.append((kind, m.group(), pos))
+            pos = m.end()
+        tokens.append(("end", "", len(text)))
+        return tokens
+
+    def peek(self) -> tuple[str, str, int]:
+        return self.tokens[self.i]
+
+    def take(self) -> tuple[str, str, int]:
+        tok = self.tokens[self.i]
+        self.i += 1
+        return tok
+
+    def accept(self, *values: str) -> str | None:
+        kind, value, _ = self.peek()
+        if kind in ("op", "name") and value in values:
+            self.i += 1
+            return value
+        return None
+
+    def expect(self, value: str) -> None:
+        if self.accept(value) is None:
+            kind, got, pos = self.peek()
+            raise ParseError(f"expected {value!r}" if kind != "end"
+                             else f"expected {value!r} before the end", self.text, pos)
+
+    def fail(self, message: str, pos: int | None = None) -> None:
+        raise ParseError(message, self.text, self.peek()[2] if pos is None else pos)
+
+    def nested(self):
+        parser = self
+
+        class _Depth:
+            def __enter__(self):
+                parser.depth += 1
+                if parser.depth > MAX_DEPTH:
+                    parser.fail(f"expression nested deeper than {MAX_DEPTH} levels")
+
+            def __exit__(self, *exc):
+                parser.depth -= 1
+        return _Depth()
+
+    # -- grammar ----------------------------------------------------------------------
+    def parse(self) -> sp.Basic:
+        expr = self.or_expr()
+        kind, value, pos = self.peek()
+        if kind != "end":
+            raise ParseError("unexpected text", self.text, pos)
+        return expr
+
+    def or_expr(self):
+        with self.nested():
+            start = self.peek()[2]
+            args = [self.and_expr()]
+            while self.accept("or", "|"):
+                args.append(self.and_expr())
+            return sp.Or(*[self._boolean(a, start) for a in args]) if len(args) > 1 else args[0]
+
+    def and_expr(self):
+        start = self.peek()[2]
+        args = [self.not_expr()]
+        while self.accept("and", "&"):
+            args.append(self.not_expr())
+        return sp.And(*[self._boolean(a, start) for a in args]) if len(args) > 1 else args[0]
+
+    def not_expr(self):
+        pos = self.peek()[2]
+        if self.accept("not", "~"):
+            with self.nested():
+                return sp.Not(self._boolean(self.not_expr(), pos))
+        return self.comparison()
+
+    _RELATIONS = {"==": sp.Eq, "!=": sp.Ne, "<": sp.Lt, "<=": sp.Le, ">": sp.Gt, ">=": sp.Ge}
+
+    def comparison(self):
+        pos = self.peek()[2]
+        left = self.sum()
+        parts = []
+        while (op := self.accept(*self._RELATIONS)) is not None:
+            right = self.sum()
+            for side in (left, right):
+                self._arith(side, pos)
+            parts.append(self._RELATIONS[op](left, right))
+            left = right
+        if not parts:
+            return left
+        return sp.And(*parts) if len(parts) > 1 else parts[0]
+
+    def sum(self):
+        pos = self.peek()[2]
+        expr = self.product()
+        while (op := self.accept("+", "-")) is not None:
+            rhs = self.product()
+            self._arith(expr, pos), self._arith(rhs, pos)
+            expr = expr + rhs if op == "+" else expr - rhs
+        return expr
+
+    def product(self):
+        pos = self.peek()[2]
+        expr = self.unary()
+        while (op := self.accept("*", "/")) is not None:
+            rhs = self.unary()
+            self._arith(expr, pos), self._arith(rhs, pos)
+            expr = expr * rhs if op == "*" else expr / rhs
+        return expr
+
+    def unary(self):
+        pos = self.peek()[2]
+        if (op := self.accept("-", "+")) is not None:
+            with self.nested():
+                operand = self._arith(self.unary(), pos)
+            return -operand if op == "-" else operand
+        return self.power()
+
+    def power(self):
+        pos = self.peek()[2]
+        base = self.atom()
+        if self.accept("**", "^"):
+            with self.nested():
+                exponent = self.unary()
+            base, exponent = self._arith(base, pos), self._arith(exponent, pos)
+            if exponent.is_number and not (abs(exponent) <= MAX_EXPONENT):
+                raise ParseError(f"exponent larger than {MAX_EXPONENT}", self.text, pos)
+            return sp.Pow(base, exponent)
+        return base
+
+    def atom(self):
+        kind, value, pos = self.take()
+        if kind == "number":
+            if len(value) > 40:
+                raise ParseError("number literal too long", self.text, pos)
+            if re.fullmatch(r"\d+", value):
+                return sp.Integer(int(value))
+            number = float(value)
+            if number != 0 and not 1e-300 < abs(number) < 1e300:
+                raise ParseError("number outside the range of a double", self.text, pos)
+            return sp.Float(value)
+        if kind == "op" and value == "(":
+            with self.nested():
+                expr = self.or_expr()
+            self.expect(")")
+            return expr
+        if kind == "name":
+            if value == "true":
+                return sp.true
+            if value == "false":
+                return sp.false
+            if value in KEYWORDS:
+                raise ParseError(f"misplaced keyword {value!r}", self.text, pos)
+            if value in FUNCTIONS:
+                return self.call(value, pos)
+            if value in self.names:
+                if self.peek()[1] == "(" and self.peek()[0] == "op":
+                    raise ParseError(f"{value!r} is not a function", self.text, pos)
+                return self.names[value]
+            if value in CONSTANTS:
+                return CONSTANTS[value]
+            if self.peek()[1] == "(" and self.peek()[0] == "op":
+                raise ParseError(f"unknown function {value!r} (allowed: "
+                                 f"{', '.join(FUNCTIONS)})", self.text, pos)
+            raise ParseError(f"undefined symbol {value!r}", self.text, pos)
+        if kind == "end":
+            raise ParseError("unexpected end of expression", self.text, pos)
+        raise ParseError("unexpected text", self.text, pos)
+
+    def call(self, name: str, pos: int):
+        func, arity = FUNCTIONS[name]
+        self.expect("(")
+        args = []
+        with self.nested():
+            args.append(self.or_expr())
+            while self.accept(","):
+                args.append(self.or_expr())
+        self.expect(")")
+        if arity is not None and len(args) != arity:
+            raise ParseError(f"{name} takes {arity} argument{'s' if arity > 1 else ''}, "
+                             f"got {len(args)}", self.text, pos)
+        if name == "Implies":
+            return func(*[self._boolean(a, pos) for a in args])
+        return func(*[self._arith(a, pos) for a in args])
+
+    # -- type discipline --------------------------------------------------------------
+    def _boolean(self, expr, pos):
+        if not is_condition(expr):
+            raise ParseError("expected a condition (comparison or true/false)", self.text, pos)
+        return expr
+
+    def _arith(self, expr, pos):
+        if is_condition(expr):
+            raise ParseError("a condition cannot be used as a number", self.text, pos)
+        return expr
+
+
+def parse_expr(text: str, names: Mapping[str, sp.Basic], *,
+               boolean: bool | None = None) -> sp.Basic:
+    """Parse expression text with the restricted grammar.
+
+    Parameters
+    ----------
+    text : str
+        The expression, e.g. ``"x_slv >= x1 and Abs(omega_slv - omega_gr) <= eps_omega"``.
+    names : mapping of str to sympy objects
+        The names the expression may use (state variables, parameters, auxiliaries).
+    boolean : bool, optional
+        ``True`` to require a condition, ``False`` to require an arithmetic expression.
+
+    Returns
+    -------
+    sympy.Basic
+
+    Raises
+    ------
+    ParseError
+        On any text outside the grammar, an undefined name, or a wrong kind of
+        expression; the message gives the column of the offending text.
+
+    Example
+    -------
+    >>> import sympy as sp
+    >>> h = sp.Symbol("h", real=True)
+    >>> parse_expr("-h**2/2 + 1", {"h": h})
+    1 - h**2/2
+    """
+    if not isinstance(text, str):
+        raise ParseError(f"expected expression text, got {type(text).__name__}")
+    if len(text) > MAX_TEXT:
+        raise ParseError(f"expression longer than {MAX_TEXT} characters")
+    if not text.strip():
+        raise ParseError("empty expression")
+    expr = _Parser(text, names).parse()
+    if boolean is True and not is_condition(expr):
+        raise ParseError("expected a condition (comparison or true/false), got a number",
+                         text, 0)
+    if boolean is False and is_condition(expr):
+        raise ParseError("expected a number, got a condition", text, 0)
+    return expr
+
+
+# -- printing ----------------------------------------------------------------------------
+_PREC_OR, _PREC_AND, _PREC_NOT, _PREC_REL, _PREC_ADD, _PREC_MUL, _PREC_NEG, _PREC_POW, \
+    _PREC_ATOM = range(9)
+_REL_OPS = {"==": "==", "!=": "!=", "<": "<", "<=": "<=", ">": ">", ">=": ">="}
+_FUNC_NAMES = {sp.sin: "sin", sp.cos: "cos", sp.tan: "tan", sp.exp: "exp", sp.Abs: "Abs",
+               sp.Min: "Min", sp.Max: "Max"}
+
+
+def to_text(expr: sp.Basic) -> str:
+    """Print an expression in the grammar :func:`parse_expr` reads.
+
+    Example
+    -------
+    >>> import sympy as sp
+    >>> x = sp.Symbol("x", real=True)
+    >>> to_text(sp.Eq(x, 2*sp.pi) | (x > sp.Rational(1, 3)))
+    'x == 2*pi or x > 1/3'
+    """
+    if isinstance(expr, bool):
+        expr = sp.true if expr else sp.false
+    elif isinstance(expr, int):
+        expr = sp.Integer(expr)
+    elif isinstance(expr, float):
+        expr = sp.Float(expr)
+    return _print(expr)[0]
+
+
+def _wrap(text_prec: tuple[str, int], min_prec: int) -> str:
+    text, prec = text_prec
+    return f"({text})" if prec < min_prec else text
+
+
+def _sorted_args(expr):
+    return sorted(expr.args, key=sp.default_sort_key)
+
+
+def _print(e) -> tuple[str, int]:  # noqa: C901 - one case per node type
+    if isinstance(e, BooleanTrue):
+        return "true", _PREC_ATOM
+    if isinstance(e, BooleanFalse):
+        return "false", _PREC_ATOM
+    if isinstance(e, sp.Symbol):
+        return e.name, _PREC_ATOM
+    if e is sp.pi:
+        return "pi", _PREC_ATOM
+    if isinstance(e, sp.Integer):
+        return (str(e.p), _PREC_ATOM) if e.p >= 0 else (str(e.p), _PREC_NEG)
+    if isinstance(e, sp.Rational):
+        text = f"{abs(e.p)}/{e.q}"
+        return (f"-{text}", _PREC_NEG) if e.p < 0 else (text, _PREC_MUL)
+    if isinstance(e, sp.Float):
+        text = repr(float(e))
+        if "inf" in text or "nan" in text:
+            raise ValueError(f"cannot print non-finite number {e}")
+        return (text, _PREC_NEG) if text.startswith("-") else (text, _PREC_ATOM)
+    if isinstance(e, sp.Or):
+        return " or ".join(_wrap(_print(a), _PREC_AND) for a in _sorted_args(e)), _PREC_OR
+    if isinstance(e, sp.And):
+        return " and ".join(_wrap(_print(a), _PREC_NOT) for a in _sorted_args(e)), _PREC_AND
+    if isinstance(e, sp.Not):
+        return f"not {_wrap(_print(e.args[0]), _PREC_NOT)}", _PREC_NOT
+    if isinstance(e, sp.Implies):
+        a, b = e.args
+        return f"Implies({_print(a)[0]}, {_print(b)[0]})", _PREC_ATOM
+    if isinstance(e, sp.core.relational.Relational):
+        op = _REL_OPS[e.rel_op]
+        return (f"{_wrap(_print(e.lhs), _PREC_ADD)} {op} {_wrap(_print(e.rhs), _PREC_ADD)}",
+                _PREC_REL)
+    if isinstance(e, sp.Add):
+        terms = list(e.as_ordered_terms())
+        out = _wrap(_print(terms[0]), _PREC_ADD)
+        for term in terms[1:]:
+            coeff, rest = term.as_coeff_Mul()
+            if coeff.is_number and coeff.is_negative:
+                out += f" - {_wrap(_print(-term), _PREC_MUL)}"
+            else:
+                out += f" + {_wrap(_print(term), _PREC_MUL)}"
+        return out, _PREC_ADD
+    if isinstance(e, sp.Mul):
+        coeff, rest = e.as_coeff_Mul()
+        if coeff.is_number and coeff.is_negative:
+            if coeff == -1:
+                return f"-{_wrap(_print(rest), _PREC_POW)}", _PREC_NEG
+            return f"-{_wrap(_print(-e), _PREC_MUL)}", _PREC_NEG
+        num, den = [], []
+        for f in e.as_ordered_factors():
+            if isinstance(f, sp.Pow) and f.exp.is_Rational and f.exp.is_negative:
+                den.append(sp.Pow(f.base, -f.exp))
+            elif isinstance(f, sp.Rational) and not isinstance(f, sp.Integer):
+                if f.p != 1:
+                    num.append(sp.Integer(f.p))
+                den.append(sp.Integer(f.q))
+            else:
+                num.append(f)
+        num_text = "*".join(_wrap(_print(f), _PREC_POW) for f in num) if num else "1"
+        if not den:
+            return num_text, _PREC_MUL
+        den_text = "*".join(_wrap(_print(f), _PREC_POW) for f in den)
+        if len(den) > 1:
+            den_text = f"({den_text})"
+        return f"{num_text}/{den_text}", _PREC_MUL
+    if isinstance(e, sp.Pow):
+        if e.exp == sp.Rational(1, 2):
+            return f"sqrt({_print(e.base)[0]})", _PREC_ATOM
+        if e.exp.is_Rational and e.exp.is_negative:
+            return f"1/{_wrap(_print(sp.Pow(e.base, -e.exp)), _PREC_POW)}", _PREC_MUL
+        return (f"{_wrap(_print(e.base), _PREC_ATOM)}**{_wrap(_print(e.exp), _PREC_ATOM)}",
+                _PREC_POW)
+    if type(e) in _FUNC_NAMES:
+        args = e.args if not isinstance(e, (sp.Min, sp.Max)) else _sorted_args(e)
+        return f"{_FUNC_NAMES[type(e)]}({', '.join(_print(a)[0] for a in args)})", _PREC_ATOM
+    if e is sp.E:
+        return "exp(1)", _PREC_ATOM
+    raise ValueError(f"cannot print {type(e).__name__} expression {e} in the model grammar")

@@ -1,0 +1,338 @@
+"""The JSON model format: load and save automata as data, never as code.
+
+The schema is documented in docs/model-format.md. Expressions are strings read by the
+restricted parser of :mod:`hybrid.expressions`; nothing in a file reaches ``eval``,
+``exec`` or ``sympify``. Files larger than :data:`MAX_BYTES`, nested deeper than
+:data:`MAX_NESTING`, or with keys the schema does not know are refused with a message that
+names the file and the place.
+
+Example
+-------
+>>> from hybrid.registry import load_model
+>>> H = load_model("bouncing_ball")
+>>> text = dumps(H)
+>>> loads(text) == H
+True
+"""
+from __future__ import annotations
+
+import json
+import os
+import tempfile
+from collections.abc import Mapping
+from pathlib import Path
+from typing import Any
+
+import sympy as sp
+
+from .automaton import Analysis, Auxiliary, Edge, HybridAutomaton, Mode, Parameter, Variable
+from .errors import ModelError, ParseError, StructureError
+from .expressions import parse_expr, to_text
+
+__all__ = ["load", "loads", "dump", "dumps", "to_dict", "FORMAT", "VERSION", "MAX_BYTES",
+           "MAX_NESTING"]
+
+FORMAT = "hybrid-automaton"
+VERSION = 1
+MAX_BYTES = 4 * 1024 * 1024
+"""Largest model file accepted (4 MiB)."""
+MAX_NESTING = 12
+"""Deepest nesting of JSON objects and arrays accepted."""
+
+_TOP_KEYS = {"format", "version", "name", "description", "variant", "variables",
+             "parameters", "auxiliaries", "modes", "edges", "initial", "analyses"}
+_VARIABLE_KEYS = {"name", "unit", "bounds", "description"}
+_PARAMETER_KEYS = {"name", "value", "unit", "description"}
+_AUX_KEYS = {"name", "expr", "unit", "description"}
+_MODE_KEYS = {"id", "label", "flow", "invariant", "terminal", "description"}
+_EDGE_KEYS = {"id", "source", "target", "guard", "reset", "priority", "impulse",
+              "description"}
+_INITIAL_KEYS = {"mode", "state"}
+_ANALYSIS_KEYS = {"name", "title", "grid", "metrics", "x", "group", "description"}
+
+
+# -- saving ------------------------------------------------------------------------------
+def to_dict(H: HybridAutomaton) -> dict[str, Any]:
+    """The JSON-ready dictionary of an automaton (keys in schema order)."""
+    def emap(m: Mapping) -> dict[str, str]:
+        return {str(k): to_text(v) for k, v in m.items()}
+
+    out: dict[str, Any] = {"format": FORMAT, "version": VERSION, "name": H.name}
+    if H.description:
+        out["description"] = H.description
+    if H.variant:
+        out["variant"] = H.variant
+    out["variables"] = [{"name": v.name, "unit": v.unit, "bounds": list(v.bounds),
+                         "description": v.description} for v in H.variables]
+    out["parameters"] = [{"name": p.name, "value": p.value, "unit": p.unit,
+                          "description": p.description} for p in H.parameters]
+    if H.auxiliaries:
+        out["auxiliaries"] = [{"name": a.name, "expr": to_text(a.expr), "unit": a.unit,
+                               "description": a.description} for a in H.auxiliaries]
+    out["modes"] = [{"id": m.id, "label": m.label, "flow": emap(m.flow),
+                     "invariant": to_text(m.invariant), "terminal": m.terminal,
+                     "description": m.description} for m in H.modes]
+    out["edges"] = [{"id": e.id, "source": e.source, "target": e.target,
+                     "guard": to_text(e.guard), "reset": emap(e.reset),
+                     "priority": e.priority,
+                     "impulse": None if e.impulse is None else to_text(e.impulse),
+                     "description": e.description} for e in H.edges]
+    out["initial"] = {"mode": H.initial_mode, "state": emap(H.initial)}
+    if H.analyses:
+        out["analyses"] = [{"name": a.name, "title": a.title, "grid": dict(a.grid),
+                            "metrics": list(a.metrics), "x": a.x, "group": a.group,
+                            "description": a.description} for a in H.analyses]
+    return out
+
+
+def dumps(H: HybridAutomaton) -> str:
+    """The automaton as JSON text (indented, stable key order)."""
+    return json.dumps(to_dict(H), indent=2, ensure_ascii=False) + "\n"
+
+
+def dump(H: HybridAutomaton, path: str | os.PathLike) -> None:
+    """Write the automaton to ``path`` atomically (no partial file on failure)."""
+    text = dumps(H)
+    path = Path(path)
+    fd, tmp = tempfile.mkstemp(dir=path.parent or ".", prefix=f".{path.name}.", suffix=".tmp")
+    try:
+        with os.fdopen(fd, "w", encoding="utf-8") as fh:
+            fh.write(text)
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+
+
+# -- loading -----------------------------------------------------------------------------
+class _Reader:
+    """Walks the decoded JSON, checking types and keys; errors name file and place."""
+
+    def __init__(self, source: str):
+        self.source = source
+
+    def fail(self, where: str, message: str) -> None:
+        raise ModelError(f"{self.source}: {where}: {message}")
+
+    def obj(self, value: Any, where: str, keys: set[str], required: set[str]) -> dict:
+        if not isinstance(value, dict):
+            self.fail(where, f"expected an object, got {type(value).__name__}")
+        unknown = sorted(set(value) - keys)
+        if unknown:
+            self.fail(where, f"unknown key {unknown[0]!r} (allowed: {', '.join(sorted(keys))})")
+        missing = sorted(required - set(value))
+        if missing:
+            self.fail(where, f"missing key {missing[0]!r}")
+        return value
+
+    def array(self, value: Any, where: str) -> list:
+        if not isinstance(value, list):
+            self.fail(where, f"expected an array, got {type(value).__name__}")
+        return value
+
+    def string(self, value: Any, where: str, *, optional: bool = False) -> str:
+        if value is None and optional:
+            return ""
+        if not isinstance(value, str):
+            self.fail(where, f"expected a string, got {type(value).__name__}")
+        return value
+
+    def number(self, value: Any, where: str, *, optional: bool = False):
+        if value is None and optional:
+            return None
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            self.fail(where, f"expected a number, got {json.dumps(value)[:40]}")
+        return value
+
+    def expr(self, text: Any, where: str, names: Mapping[str, sp.Basic], *, boolean: bool):
+        text = self.string(text, where)
+        try:
+            return parse_expr(text, names, boolean=boolean)
+        except ParseError as exc:
+            self.fail(where, str(exc))
+
+
+def _check_nesting(text: str, source: str) -> None:
+    depth, in_string, escaped = 0, False, False
+    for ch in text:
+        if in_string:
+            if escaped:
+                escaped = False
+            elif ch == "\\":
+                escaped = True
+            elif ch == '"':
+                in_string = False
+        elif ch == '"':
+            in_string = True
+        elif ch in "[{":
+            depth += 1
+            if depth > MAX_NESTING:
+                raise ModelError(f"{source}: nested deeper than {MAX_NESTING} levels")
+        elif ch in "]}":
+            depth -= 1
+
+
+def loads(text: str, *, source: str = "<string>") -> HybridAutomaton:
+    """Build an automaton from JSON text; raises ``ModelError`` naming ``source``."""
+    if len(text.encode("utf-8", errors="replace")) > MAX_BYTES:
+        raise ModelError(f"{source}: file larger than {MAX_BYTES // (1024 * 1024)} MiB")
+    _check_nesting(text, source)
+    try:
+        data = json.loads(text, parse_constant=_refuse_constant)
+    except json.JSONDecodeError as exc:
+        raise ModelError(f"{source}: not valid JSON: {exc.msg} at line {exc.lineno} "
+                         f"column {exc.colno}") from None
+    except ValueError as exc:
+        raise ModelError(f"{source}: {exc}") from None
+    return from_dict(data, source=source)
+
+
+def _refuse_constant(name: str):
+    raise ValueError(f"non-finite number {name} is not allowed")
+
+
+def load(path: str | os.PathLike) -> HybridAutomaton:
+    """Load a JSON model file (see docs/model-format.md)."""
+    path = Path(path)
+    try:
+        size = path.stat().st_size
+        if size > MAX_BYTES:
+            raise ModelError(f"{path}: file larger than {MAX_BYTES // (1024 * 1024)} MiB")
+        text = path.read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise ModelError(f"{path}: no such file") from None
+    except UnicodeDecodeError:
+        raise ModelError(f"{path}: not UTF-8 text") from None
+    except IsADirectoryError:
+        raise ModelError(f"{path}: is a directory") from None
+    return loads(text, source=str(path))
+
+
+def from_dict(data: Any, *, source: str = "<dict>") -> HybridAutomaton:  # noqa: C901
+    """Build an automaton from the decoded JSON structure."""
+    r = _Reader(source)
+    top = r.obj(data, "top level", _TOP_KEYS, {"format", "name", "variables", "modes",
+                                                "initial"})
+    if top["format"] != FORMAT:
+        r.fail("format", f"expected {FORMAT!r}, got {top['format']!r}")
+    version = top.get("version", VERSION)
+    if version != VERSION:
+        r.fail("version", f"this toolkit reads version {VERSION}, got {version!r}")
+    name = r.string(top["name"], "name")
+
+    variables, names = [], {}
+    for i, v in enumerate(r.array(top["variables"], "variables")):
+        where = f"variables[{i}]"
+        v = r.obj(v, where, _VARIABLE_KEYS, {"name"})
+        vname = r.string(v["name"], f"{where}.name")
+        bounds = v.get("bounds", [None, None])
+        if not isinstance(bounds, list) or len(bounds) != 2:
+            r.fail(f"{where}.bounds", "expected [lower, upper] (null for none)")
+        lo, hi = (r.number(b, f"{where}.bounds", optional=True) for b in bounds)
+        sym = sp.Symbol(vname, real=True)
+        names[vname] = sym
+        variables.append(Variable(vname, sym, r.string(v.get("unit"), f"{where}.unit",
+                                                        optional=True), (lo, hi),
+                                  r.string(v.get("description"), f"{where}.description",
+                                           optional=True)))
+    parameters = []
+    for i, p in enumerate(r.array(top.get("parameters", []), "parameters")):
+        where = f"parameters[{i}]"
+        p = r.obj(p, where, _PARAMETER_KEYS, {"name", "value"})
+        pname = r.string(p["name"], f"{where}.name")
+        sym = sp.Symbol(pname, real=True)
+        names.setdefault(pname, sym)
+        parameters.append(Parameter(pname, sym, r.number(p["value"], f"{where}.value"),
+                                    r.string(p.get("unit"), f"{where}.unit", optional=True),
+                                    r.string(p.get("description"), f"{where}.description",
+                                             optional=True)))
+    raw_aux = r.array(top.get("auxiliaries", []), "auxiliaries")
+    aux_names = []
+    for i, a in enumerate(raw_aux):
+        a = r.obj(a, f"auxiliaries[{i}]", _AUX_KEYS, {"name", "expr"})
+        aname = r.string(a["name"], f"auxiliaries[{i}].name")
+        names.setdefault(aname, sp.Symbol(aname, real=True))
+        aux_names.append(aname)
+    auxiliaries = []
+    for i, (a, aname) in enumerate(zip(raw_aux, aux_names)):
+        where = f"auxiliaries[{i}]"
+        auxiliaries.append(Auxiliary(aname, sp.Symbol(aname, real=True),
+                                     r.expr(a["expr"], f"{where}.expr", names, boolean=False),
+                                     r.string(a.get("unit"), f"{where}.unit", optional=True),
+                                     r.string(a.get("description"), f"{where}.description",
+                                              optional=True)))
+
+    def emap(value: Any, where: str) -> dict:
+        if not isinstance(value, dict):
+            r.fail(where, f"expected an object of variable: expression, got "
+                   f"{type(value).__name__}")
+        out = {}
+        for key, text in value.items():
+            if key not in names:
+                r.fail(f"{where}.{key}", f"undefined symbol {key!r}")
+            out[names[key]] = r.expr(text, f"{where}.{key}", names, boolean=False)
+        return out
+
+    modes = []
+    for i, m in enumerate(r.array(top["modes"], "modes")):
+        where = f"modes[{i}]"
+        m = r.obj(m, where, _MODE_KEYS, {"id", "flow"})
+        mid = r.string(m["id"], f"{where}.id")
+        where = f"mode '{mid}'"
+        terminal = m.get("terminal", False)
+        if not isinstance(terminal, bool):
+            r.fail(f"{where}.terminal", "expected true or false")
+        modes.append(Mode(mid, emap(m["flow"], f"{where}.flow"),
+                          r.expr(m.get("invariant", "true"), f"{where}.invariant", names,
+                                 boolean=True),
+                          r.string(m.get("label"), f"{where}.label", optional=True),
+                          terminal,
+                          r.string(m.get("description"), f"{where}.description",
+                                   optional=True)))
+    edges = []
+    for i, e in enumerate(r.array(top.get("edges", []), "edges")):
+        where = f"edges[{i}]"
+        e = r.obj(e, where, _EDGE_KEYS, {"id", "source", "target"})
+        eid = r.string(e["id"], f"{where}.id")
+        where = f"edge '{eid}'"
+        priority = e.get("priority")
+        if priority is not None and (isinstance(priority, bool) or not isinstance(priority, int)):
+            r.fail(f"{where}.priority", "expected an integer or null")
+        impulse = e.get("impulse")
+        edges.append(Edge(eid, r.string(e["source"], f"{where}.source"),
+                          r.string(e["target"], f"{where}.target"),
+                          r.expr(e.get("guard", "true"), f"{where}.guard", names, boolean=True),
+                          emap(e.get("reset", {}), f"{where}.reset"), priority,
+                          r.string(e.get("description"), f"{where}.description", optional=True),
+                          None if impulse is None else
+                          r.expr(impulse, f"{where}.impulse", names, boolean=False)))
+    init = r.obj(top["initial"], "initial", _INITIAL_KEYS, {"mode", "state"})
+    analyses = []
+    for i, a in enumerate(r.array(top.get("analyses", []), "analyses")):
+        where = f"analyses[{i}]"
+        a = r.obj(a, where, _ANALYSIS_KEYS, {"name", "title", "grid", "metrics", "x"})
+        grid = a["grid"]
+        if not isinstance(grid, dict) or not all(isinstance(v, str) for v in grid.values()):
+            r.fail(f"{where}.grid", "expected an object of parameter: \"START:STOP:COUNT\"")
+        metrics = r.array(a["metrics"], f"{where}.metrics")
+        analyses.append(Analysis(r.string(a["name"], f"{where}.name"),
+                                 r.string(a["title"], f"{where}.title"), grid,
+                                 tuple(r.string(x, f"{where}.metrics") for x in metrics),
+                                 r.string(a["x"], f"{where}.x"),
+                                 r.string(a.get("group"), f"{where}.group", optional=True)
+                                 or None,
+                                 r.string(a.get("description"), f"{where}.description",
+                                          optional=True)))
+    try:
+        return HybridAutomaton(
+            name=name, description=r.string(top.get("description"), "description",
+                                             optional=True),
+            variant=r.string(top.get("variant"), "variant", optional=True) or None,
+            source=source, variables=variables, parameters=parameters,
+            auxiliaries=auxiliaries, modes=modes, edges=edges,
+            initial_mode=r.string(init["mode"], "initial.mode"),
+            initial=emap(init["state"], "initial.state"), analyses=analyses)
+    except StructureError as exc:
+        raise ModelError(f"{source}: {exc.problems[0]}"
+                         + (f" (and {len(exc.problems) - 1} more problems)"
+                            if len(exc.problems) > 1 else "")) from None

@@ -1,0 +1,141 @@
+"""Model references: ``NAME[:VARIANT]``, a ``.py`` file with ``build()``, or a model file.
+
+Built-in and third-party models are found the same way, through the ``hybrid.models``
+entry-point group. An entry point names a module that defines ``build(variant=None)``
+and, optionally, ``VARIANTS`` (the variant names, default first). A third-party package
+declares its models in its own ``pyproject.toml``::
+
+    [project.entry-points."hybrid.models"]
+    my_gearbox = "my_package.gearbox"
+
+Model files are read as data by the loader registered for their suffix (``.json``; other
+formats add theirs to :data:`FILE_LOADERS`). A ``.py`` reference is Python code by
+definition and is run like a script: only name ``.py`` files you trust.
+
+Example
+-------
+>>> H = load_model("bouncing_ball")
+>>> H.name
+'bouncing_ball'
+>>> "thermostat" in available_models()
+True
+"""
+from __future__ import annotations
+
+import importlib
+import importlib.util
+import sys
+from collections.abc import Callable
+from dataclasses import dataclass
+from importlib.metadata import entry_points
+from pathlib import Path
+from types import ModuleType
+
+from .automaton import HybridAutomaton
+from .errors import ModelError, ModelNotFound
+
+__all__ = ["load_model", "available_models", "ModelInfo", "FILE_LOADERS", "GROUP"]
+
+GROUP = "hybrid.models"
+
+FILE_LOADERS: dict[str, str] = {
+    ".json": "hybrid.model_json:load",
+}
+"""Suffix -> ``"module:function"`` of the loader for model files of that format."""
+
+
+@dataclass(frozen=True)
+class ModelInfo:
+    """What ``hybrid list`` shows of a registered model."""
+
+    name: str
+    module: str
+    variants: tuple[str, ...]
+    summary: str
+
+
+def _registered() -> dict[str, str]:
+    return {ep.name: ep.value for ep in entry_points(group=GROUP)}
+
+
+def _import(target: str) -> ModuleType:
+    try:
+        return importlib.import_module(target.split(":")[0])
+    except ImportError as exc:
+        raise ModelNotFound(f"model module {target!r} cannot be imported: {exc}") from None
+
+
+def available_models() -> dict[str, ModelInfo]:
+    """Every model registered in the ``hybrid.models`` entry-point group, by name."""
+    out = {}
+    for name, target in sorted(_registered().items()):
+        module = _import(target)
+        doc = (module.__doc__ or "").strip().splitlines()
+        out[name] = ModelInfo(name, target, tuple(getattr(module, "VARIANTS", ("default",))),
+                              doc[0] if doc else "")
+    return out
+
+
+def _build(module: ModuleType, variant: str | None, where: str) -> HybridAutomaton:
+    build: Callable | None = getattr(module, "build", None)
+    if not callable(build):
+        raise ModelNotFound(f"{where}: defines no build() function")
+    variants = tuple(getattr(module, "VARIANTS", ("default",)))
+    if variant is not None and variant not in variants:
+        raise ModelNotFound(f"{where}: no variant {variant!r} (variants: {', '.join(variants)})")
+    H = build(variant) if variant is not None else build()
+    if not isinstance(H, HybridAutomaton):
+        raise ModelError(f"{where}: build() returned {type(H).__name__}, not a HybridAutomaton")
+    return H
+
+
+def _load_file(path: Path, variant: str | None) -> HybridAutomaton:
+    suffix = path.suffix.lower()
+    if not path.exists():
+        raise ModelNotFound(f"{path}: no such file")
+    if suffix == ".py":
+        spec = importlib.util.spec_from_file_location(f"_hybrid_model_{path.stem}", path)
+        if spec is None or spec.loader is None:
+            raise ModelNotFound(f"{path}: cannot be imported")
+        module = importlib.util.module_from_spec(spec)
+        sys.modules[spec.name] = module
+        spec.loader.exec_module(module)
+        return _build(module, variant, str(path))
+    if suffix not in FILE_LOADERS:
+        raise ModelNotFound(f"{path}: unknown model file type {suffix!r} "
+                            f"(known: .py, {', '.join(FILE_LOADERS)})")
+    if variant is not None:
+        raise ModelNotFound(f"{path}: model files have no variants")
+    module_name, func = FILE_LOADERS[suffix].split(":")
+    return getattr(importlib.import_module(module_name), func)(path)
+
+
+def load_model(reference: str) -> HybridAutomaton:
+    """Resolve a model reference into an automaton.
+
+    Parameters
+    ----------
+    reference : str
+        ``NAME`` or ``NAME:VARIANT`` of a registered model, or a path to a ``.py`` file
+        defining ``build()`` (optionally ``file.py:VARIANT``) or to a model file
+        (``.json``, and the formats registered in :data:`FILE_LOADERS`).
+
+    Raises
+    ------
+    ModelNotFound
+        The reference names no registered model, variant or existing file.
+    ModelError
+        The model file is unusable (the message names the file and the place).
+    """
+    if not isinstance(reference, str) or not reference:
+        raise ModelNotFound("empty model reference")
+    base, _, variant = reference.partition(":")
+    variant = variant or None
+    path = Path(base)
+    if path.suffix.lower() in {".py", *FILE_LOADERS} or "/" in base or path.exists():
+        return _load_file(path, variant)
+    registered = _registered()
+    if base not in registered:
+        raise ModelNotFound(f"unknown model {base!r} (registered: "
+                            f"{', '.join(sorted(registered)) or 'none'}; or give a file path)")
+    return _build(_import(registered[base]), variant, f"model {base!r}")

@@ -1,0 +1,39 @@
+"""``hybrid show MODEL``: the automaton as text, JSON (DESIGN.md keys) or Graphviz DOT."""
+from __future__ import annotations
+
+import sys
+
+from hybrid.automaton import HybridAutomaton
+from hybrid.dot import to_dot
+from hybrid.model_json import to_dict
+from hybrid.printing import format_automaton
+
+from .common import load, print_json
+
+HELP = "show a model's variables, parameters, modes and edges"
+
+
+def add_arguments(parser) -> None:
+    parser.add_argument("model", help="NAME[:VARIANT], a .py file with build(), or a model file")
+    parser.add_argument("--format", choices=("text", "json", "dot"), default="text")
+
+
+def describe(H: HybridAutomaton) -> dict:
+    """The ``show --format json`` document: parameters keyed by name (DESIGN.md)."""
+    data = to_dict(H)
+    data["parameters"] = {p.name: {"value": p.value, "unit": p.unit,
+                                   "description": p.description} for p in H.parameters}
+    data["graph"] = {"modes": len(H.modes), "edges": len(H.edges),
+                     "self_loops": sum(1 for e in H.edges if e.is_self_loop)}
+    return data
+
+
+def run(args) -> int:
+    H = load(args.model)
+    if args.format == "json":
+        print_json(describe(H))
+    elif args.format == "dot":
+        sys.stdout.write(to_dot(H))
+    else:
+        print(format_automaton(H))
+    return 0

@@ -1,0 +1,1 @@
+"""verify: formal checks of hybrid automata (sympy -> z3), reachability, cross-validation."""

@@ -28,8 +28,8 @@ VARIANTS = ("default",)
 
 def build(variant=None):
     b = ModelBuilder("water_tank", description=__doc__.splitlines()[0])
-    x1 = b.variable("x1", "m^3", description="volume in tank 1")
-    x2 = b.variable("x2", "m^3", description="volume in tank 2")
+    x1 = b.variable("x1", "m^3", bounds=(0, None), description="volume in tank 1")
+    x2 = b.variable("x2", "m^3", bounds=(0, None), description="volume in tank 2")
     w = b.parameter("w", 0.75, "m^3/s", "inflow rate")
     v1 = b.parameter("v1", 0.5, "m^3/s", "leak rate of tank 1")
     v2 = b.parameter("v2", 0.5, "m^3/s", "leak rate of tank 2")

@@ -1,0 +1,197 @@
+"""What every check shares: the prepared automaton, the solver, and turning answers into findings.
+
+:func:`prepare` makes the automaton the checks reason about: ``H.concrete(exact=True)``
+(parameters as exact Rationals) with every remaining non-rational constant rationalised
+(:func:`verify.smt.rationalize`). A :class:`CheckContext` holds it with one
+:class:`verify.smt.Encoder`; :meth:`CheckContext.judge` searches for a state satisfying a
+defect condition (a sympy condition on one state) and returns the finding: none when the
+condition is unsatisfiable, an ``unknown`` warning on a time-out or an unsupported
+expression, else the finding with its witness, confirmed by substituting it back into the
+sympy condition.
+
+Example
+-------
+>>> from hybrid.registry import load_model
+>>> ctx = CheckContext(load_model("bouncing_ball"), timeout=2.0)
+>>> h, v = ctx.symbol("h"), ctx.symbol("v")
+>>> [f.witness.state["h"] for f in ctx.judge(ctx.domain("fall") & (v > 1), check="demo",
+...     kind="demo", severity="info", mode="fall", edges=(), message="moving up",
+...     question="whether the ball can move up")]
+[0]
+"""
+from __future__ import annotations
+
+import logging
+from collections.abc import Mapping, Sequence
+from dataclasses import replace
+from functools import cached_property
+
+import sympy as sp
+
+from hybrid.automaton import HybridAutomaton, Mode
+from hybrid.errors import ModelError
+
+from ..findings import Finding, Verdict, Witness
+from ..smt import DIGITS, Encoder, UnsupportedExpression, rationalize, solve
+from ._semantics import just_after
+
+__all__ = ["prepare", "CheckContext"]
+
+log = logging.getLogger("verify.checks")
+
+
+def prepare(H: HybridAutomaton, *, digits: int = DIGITS) -> HybridAutomaton:
+    """The concrete automaton the checks use: exact parameters, rationalised constants."""
+    C = H.concrete(exact=True)
+
+    def rat(e):
+        return None if e is None else rationalize(e, digits=digits)
+
+    modes = tuple(replace(m, flow={x: rat(f) for x, f in m.flow.items()},
+                          invariant=rat(m.invariant)) for m in C.modes)
+    edges = tuple(replace(e, guard=rat(e.guard), reset={x: rat(r) for x, r in e.reset.items()},
+                          impulse=rat(e.impulse)) for e in C.edges)
+    return HybridAutomaton(
+        name=C.name, variables=C.variables, modes=modes, edges=edges,
+        initial_mode=C.initial_mode, initial={x: rat(v) for x, v in C.initial.items()},
+        metrics=C.metrics, analyses=(), description=C.description, variant=C.variant,
+        source=C.source)
+
+
+def _bound(value) -> sp.Rational:
+    return sp.Rational(repr(value)) if isinstance(value, float) else sp.Rational(value)
+
+
+class CheckContext:
+    """The prepared automaton, its encoder and the per-query time-out of one check run.
+
+    Parameters
+    ----------
+    H : HybridAutomaton
+        The model as declared (with parameters); it is prepared with :func:`prepare`.
+    timeout : float
+        Seconds per solver query.
+    digits : int
+        Digits of rationalised constants.
+    """
+
+    def __init__(self, H: HybridAutomaton, *, timeout: float, digits: int = DIGITS):
+        if not (isinstance(timeout, (int, float)) and timeout > 0):
+            raise ModelError(f"timeout must be a positive number of seconds, got {timeout!r}")
+        self.original = H
+        self.model = prepare(H, digits=digits)
+        self.timeout = float(timeout)
+        self.digits = digits
+        self.encoder = Encoder(self.model.state_symbols, digits=digits)
+        self.queries = 0
+        self._fires: dict[str, sp.Basic] = {}
+        self._stays: dict[str, sp.Basic] = {}
+
+    # -- expressions -------------------------------------------------------------------
+    def symbol(self, name: str) -> sp.Symbol:
+        """The state symbol called ``name``."""
+        return self.model.variable(name).symbol
+
+    @cached_property
+    def bounds(self) -> sp.Basic:
+        """The variables' declared bounds, as one condition."""
+        parts = []
+        for v in self.model.variables:
+            lo, hi = v.bounds
+            if lo is not None:
+                parts.append(v.symbol >= _bound(lo))
+            if hi is not None:
+                parts.append(v.symbol <= _bound(hi))
+        return sp.And(*parts)
+
+    def mode(self, mode_id: str) -> Mode:
+        return self.model.mode(mode_id)
+
+    def domain(self, mode_id: str) -> sp.Basic:
+        """The state space of a mode: bounds and invariant (equalities included)."""
+        return sp.And(self.bounds, self.model.mode(mode_id).invariant)
+
+    def fires(self, edge_id: str) -> sp.Basic:
+        """Where the edge fires: its guard in the simulator's just-after sense."""
+        if edge_id not in self._fires:
+            e = self.model.edge(edge_id)
+            flow = self.model.mode(e.source).flow
+            self._fires[edge_id] = just_after(e.guard, flow, self.model.state_symbols)
+        return self._fires[edge_id]
+
+    def stays(self, mode_id: str) -> sp.Basic:
+        """Where the mode's invariant still holds just after (the flow does not leave it)."""
+        if mode_id not in self._stays:
+            m = self.model.mode(mode_id)
+            self._stays[mode_id] = just_after(m.invariant, m.flow, self.model.state_symbols)
+        return self._stays[mode_id]
+
+    def post(self, reset: Mapping[sp.Symbol, sp.Expr],
+             state: Mapping[sp.Symbol, sp.Rational]) -> dict[str, sp.Rational]:
+        """The post-state of ``reset`` from ``state``, exact, keyed by variable name."""
+        out = {}
+        for v in self.model.variables:
+            value = reset.get(v.symbol, v.symbol).xreplace(dict(state))
+            out[v.name] = value if isinstance(value, sp.Rational) else \
+                rationalize(value, digits=self.digits)
+        return out
+
+    # -- solving -----------------------------------------------------------------------
+    def search(self, condition: sp.Basic) -> tuple[Verdict, dict | None, bool, str]:
+        """Find a state satisfying ``condition``: ``(verdict, state, exact, reason)``.
+
+        ``FAILS`` means a state was found (the defect exists), ``HOLDS`` that none exists.
+        """
+        try:
+            constraints = self.encoder.constraint(condition)
+        except UnsupportedExpression as exc:
+            return Verdict.UNKNOWN, None, False, f"unsupported expression {exc.expr}"
+        self.queries += 1
+        result = solve(self.encoder, constraints, timeout=self.timeout)
+        if result.status == "unsat":
+            return Verdict.HOLDS, None, True, ""
+        if result.status == "unknown":
+            reason = result.reason
+            if reason in ("timeout", "canceled"):
+                reason = f"solver time-out after {self.timeout:g} s"
+            return Verdict.UNKNOWN, None, False, f"z3: {reason}"
+        return Verdict.FAILS, dict(result.model), result.exact, ""
+
+    def confirm(self, condition: sp.Basic, state: Mapping[sp.Symbol, sp.Rational]) -> bool:
+        """True when substituting ``state`` makes ``condition`` exactly true."""
+        value = condition.xreplace(dict(state))
+        if value not in (sp.true, sp.false):
+            value = sp.simplify(value)
+        return value is sp.true
+
+    def judge(self, condition: sp.Basic, *, check: str, kind: str, severity: str,
+              mode: str | None, edges: Sequence[str], message: str, question: str,
+              edge: str | None = None, reset: Mapping | None = None) -> list[Finding]:
+        """Search for a state satisfying the defect ``condition`` and report it.
+
+        Returns no finding when the condition is unsatisfiable; an ``unknown`` warning
+        (saying it could not decide ``question``) on a time-out or an unsupported
+        expression; otherwise the finding, whose witness is the state found (and its
+        post-state under ``reset``, when given).
+        """
+        verdict, state, exact, reason = self.search(condition)
+        if verdict is Verdict.HOLDS:
+            return []
+        if verdict is Verdict.UNKNOWN:
+            return [Finding(check, "warning", "unknown", mode, tuple(edges),
+                            f"could not decide {question}: {reason}")]
+        witness = self.witness(condition, state, exact=exact, mode=mode, edge=edge,
+                               reset=reset)
+        return [Finding(check, severity, kind, mode, tuple(edges), message, witness)]
+
+    def witness(self, condition: sp.Basic, state: Mapping[sp.Symbol, sp.Rational], *,
+                exact: bool, mode: str | None, edge: str | None,
+                reset: Mapping | None = None) -> Witness:
+        """The witness of a state found for ``condition``, confirmed in sympy."""
+        if not self.confirm(condition, state):
+            log.warning("witness %s does not satisfy the condition exactly", state)
+            exact = False
+        return Witness.of(mode=mode, edge=edge,
+                          state={s.name: state[s] for s in self.model.state_symbols},
+                          post=None if reset is None else self.post(reset, state),
+                          exact=exact)

@@ -1,0 +1,115 @@
+"""Check ``coverage``: split triggers must be covered, and invariant exits must be guarded.
+
+**Families.** Edges of one mode whose guards are ``T & c1``, ``T & c2``, ... with a common
+set of conjuncts ``T`` (compared in canonical form) and remainders ``c_i`` over the same
+variables split one trigger ``T`` by a condition (the paper's g2/g3/g4 split cone contact
+by the sign of omega_slv - omega_gr). The check searches for a state of the mode where
+``T`` holds and no edge of the mode fires: every guard false, and none holding in the
+simulator's just-after sense either. Such a state is a ``coverage-hole`` (error).
+
+**Exits.** Where the flow leaves an inequality of the invariant (the state satisfies the
+closed invariant, and the invariant is false just after: an atom ``p >= 0`` at ``p = 0``
+with the first non-zero Lie derivative negative), some edge must fire; otherwise a run is
+``blocked`` there (error). Terminal modes are exempt.
+
+Example
+-------
+>>> from hybrid import ModelBuilder
+>>> from verify.checks._base import CheckContext
+>>> b = ModelBuilder("split")
+>>> x, w = b.variable("x"), b.variable("w")
+>>> b.mode("free", flow={x: 1, w: 0})
+>>> b.mode("done", flow={x: 0, w: 0}, terminal=True)
+>>> b.edge("ahead", "free", "done", guard=(x >= 1) & (w > 0))
+>>> b.edge("behind", "free", "done", guard=(x >= 1) & (w < 0))
+>>> b.initial("free", {x: 0, w: 1})
+>>> [(f.kind, f.witness.state["w"]) for f in run(CheckContext(b.build(), timeout=2.0))]
+[('coverage-hole', 0)]
+"""
+from __future__ import annotations
+
+import sympy as sp
+
+from hybrid.automaton import Edge
+from hybrid.expressions import to_text
+
+from ..findings import Finding
+from ._base import CheckContext
+from ._semantics import closure, conjuncts
+
+__all__ = ["NAME", "run", "families"]
+
+NAME = "coverage"
+
+
+def families(edges: tuple[Edge, ...]) -> list[tuple[tuple, tuple[Edge, ...]]]:
+    """``[(T, members)]``: groups of edges whose guards share the conjuncts ``T``.
+
+    Members have a non-empty remainder beyond ``T``, and the remainders of one family
+    use the same variables. Families are listed once, in model order.
+    """
+    parts = {e.id: conjuncts(e.guard) for e in edges}
+    seen, out = set(), []
+    for i, a in enumerate(edges):
+        for b in edges[i + 1:]:
+            common = set(parts[a.id]) & set(parts[b.id])
+            if not common:
+                continue
+            T = tuple(c for c in parts[a.id] if c in common)
+            groups: dict[frozenset, list[Edge]] = {}
+            for e in edges:
+                rest = [c for c in parts[e.id] if c not in common]
+                if common <= set(parts[e.id]) and rest:
+                    symbols = frozenset().union(*(c.free_symbols for c in rest))
+                    groups.setdefault(symbols, []).append(e)
+            for members in groups.values():
+                key = (T, tuple(e.id for e in members))
+                if len(members) >= 2 and key not in seen:
+                    seen.add(key)
+                    out.append((T, tuple(members)))
+    return out
+
+
+def _family_findings(ctx: CheckContext, mode_id: str) -> list[Finding]:
+    out = []
+    edges = ctx.model.out_edges(mode_id)
+    nothing_fires = sp.And(*[sp.Not(e.guard) for e in edges],
+                           *[sp.Not(ctx.fires(e.id)) for e in edges])
+    for T, members in families(edges):
+        ids = tuple(e.id for e in members)
+        trigger = to_text(sp.And(*T))
+        condition = sp.And(ctx.domain(mode_id), *T, nothing_fires)
+        out += ctx.judge(
+            condition, check=NAME, kind="coverage-hole", severity="error", mode=mode_id,
+            edges=ids,
+            message=(f"edges {', '.join(repr(i) for i in ids)} of mode '{mode_id}' split the "
+                     f"trigger '{trigger}' by a condition, but the split does not cover it: "
+                     "where the trigger holds and none of their conditions does, no edge "
+                     "fires"),
+            question=f"whether {', '.join(ids)} cover the trigger '{trigger}'")
+    return out
+
+
+def _exit_findings(ctx: CheckContext, mode_id: str) -> list[Finding]:
+    m = ctx.mode(mode_id)
+    if m.terminal or m.invariant is sp.true:
+        return []
+    edges = ctx.model.out_edges(mode_id)
+    condition = sp.And(ctx.bounds, closure(m.invariant), sp.Not(ctx.stays(mode_id)),
+                       *[sp.Not(ctx.fires(e.id)) for e in edges])
+    return ctx.judge(
+        condition, check=NAME, kind="blocked", severity="error", mode=mode_id,
+        edges=tuple(e.id for e in edges),
+        message=(f"in mode '{mode_id}' the flow can leave the invariant "
+                 f"'{to_text(m.invariant)}' at a state where no guard holds: a run "
+                 "would be blocked there"),
+        question=f"whether every exit from the invariant of '{mode_id}' is guarded")
+
+
+def run(ctx: CheckContext) -> list[Finding]:
+    """Coverage holes of split triggers, then unguarded invariant exits, per mode."""
+    out: list[Finding] = []
+    for m in ctx.model.modes:
+        out += _family_findings(ctx, m.id)
+        out += _exit_findings(ctx, m.id)
+    return out

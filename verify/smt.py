@@ -1,0 +1,340 @@
+"""Translate sympy expressions of a model into z3, and ask z3 with a time-out.
+
+The translator covers what the models use: rational and polynomial arithmetic, division
+(each divisor gets the side condition ``divisor != 0``), integer powers, comparisons,
+``And Or Not Implies Xor``, ``Abs Min Max Piecewise`` (as z3 ``If``). Numbers that are not
+rational (``pi``, ``tan(1/3)``, a 64-bit float) become exact rationals rounded to
+:data:`DIGITS` significant decimal digits. A non-polynomial function of a state variable
+(``sin(theta)``, ``sqrt(x)``) raises :class:`UnsupportedExpression` naming it: nothing is
+dropped. Every solver call has a time-out; a time-out or z3 ``unknown`` is returned as
+the status ``"unknown"``, never as a pass. Each :class:`Encoder` owns its z3 context, and a
+fresh solver with a fixed seed answers each query, so answers are the same run to run.
+
+Example
+-------
+>>> import sympy as sp
+>>> x, v = sp.symbols("x v", real=True)
+>>> enc = Encoder([x, v])
+>>> term, side = enc.encode(1 / x > sp.pi)
+>>> [str(c) for c in side]
+['x != 0']
+>>> r = solve(enc, [term, *side], timeout=2.0)
+>>> r.status, r.model[x] > 0, r.model[x] < sp.Rational(1, 3)
+('sat', True, True)
+>>> rationalize(sp.pi, digits=5)
+3927/1250
+"""
+from __future__ import annotations
+
+import logging
+from collections.abc import Iterable, Mapping, Sequence
+from dataclasses import dataclass
+from fractions import Fraction
+from types import MappingProxyType
+
+import sympy as sp
+import z3
+from sympy.core.relational import Relational
+from sympy.logic.boolalg import BooleanFalse, BooleanTrue
+
+from hybrid.errors import ModelError
+
+__all__ = ["DIGITS", "UnsupportedExpression", "rationalize", "Encoder", "SatResult",
+           "solve"]
+
+log = logging.getLogger(__name__)
+
+DIGITS = 30
+"""Significant decimal digits kept when a non-rational constant becomes a Rational."""
+
+SEED = 0
+"""The z3 random seed of every query."""
+
+
+class UnsupportedExpression(ModelError):
+    """An expression the SMT encoding cannot represent exactly.
+
+    Attributes
+    ----------
+    expr : sympy.Basic
+        The offending sub-expression (``sin(theta)``).
+    """
+
+    def __init__(self, expr: sp.Basic, reason: str):
+        self.expr = expr
+        self.reason = reason
+        super().__init__(f"unsupported expression {expr}: {reason}")
+
+
+# -- numbers -----------------------------------------------------------------------------
+def _rational_number(e: sp.Basic, digits: int) -> sp.Rational:
+    if isinstance(e, sp.Rational):
+        return e
+    if isinstance(e, sp.Float) and e._prec <= 53:
+        return sp.Rational(repr(float(e)))
+    value = sp.N(e, digits)
+    if not (value.is_real and value.is_finite):
+        raise UnsupportedExpression(e, "not a finite real number")
+    return sp.Rational(str(value))
+
+
+def rationalize(expr: sp.Basic, *, digits: int = DIGITS) -> sp.Basic:
+    """Replace every constant sub-expression that is not rational by a Rational.
+
+    ``pi``, ``tan(alpha)`` for a numeric ``alpha``, ``sqrt(2)`` are rounded to ``digits``
+    significant decimal digits; 53-bit floats become the decimal they print as. Rationals
+    and expressions of symbols are kept.
+
+    Example
+    -------
+    >>> import sympy as sp
+    >>> x = sp.Symbol("x", real=True)
+    >>> rationalize(x * sp.tan(sp.Rational(1, 10)) + sp.Float(0.1), digits=4)
+    1003*x/10000 + 1/10
+    """
+    if isinstance(expr, (sp.Rational, sp.Symbol, BooleanTrue, BooleanFalse)):
+        return expr
+    if isinstance(expr, sp.Expr) and expr.is_number:
+        return _rational_number(expr, digits)
+    if not expr.args:
+        return expr
+    args = tuple(rationalize(a, digits=digits) if isinstance(a, sp.Basic) else a
+                 for a in expr.args)
+    if all(a is b for a, b in zip(args, expr.args)):
+        return expr
+    return expr.func(*args)
+
+
+def _real(value: sp.Rational, ctx: z3.Context) -> z3.ArithRef:
+    return z3.RealVal(Fraction(int(value.p), int(value.q)), ctx)
+
+
+# -- translation -------------------------------------------------------------------------
+class Encoder:
+    """Translates sympy expressions over a fixed set of state symbols into z3 terms.
+
+    Parameters
+    ----------
+    symbols : sequence of sympy.Symbol
+        The state variables; each becomes a z3 ``Real`` of the same name.
+    digits : int
+        Digits of rationalised constants (:data:`DIGITS`).
+
+    Notes
+    -----
+    Translations are cached, so encoding the same guard for many queries is cheap. The
+    z3 context is the encoder's own (no global state).
+    """
+
+    def __init__(self, symbols: Sequence[sp.Symbol], *, digits: int = DIGITS):
+        self.ctx = z3.Context()
+        self.digits = digits
+        self.symbols = tuple(symbols)
+        self.vars: Mapping[sp.Symbol, z3.ArithRef] = MappingProxyType(
+            {s: z3.Real(s.name, self.ctx) for s in self.symbols})
+        self._cache: dict[sp.Basic, tuple[z3.ExprRef, tuple[z3.BoolRef, ...]]] = {}
+
+    def encode(self, expr: sp.Basic) -> tuple[z3.ExprRef, tuple[z3.BoolRef, ...]]:
+        """``(term, side_conditions)``: the z3 term and the conditions under which it is defined.
+
+        Raises
+        ------
+        UnsupportedExpression
+            For a non-polynomial function of the state, naming the sub-expression.
+        ModelError
+            For a symbol that is not a state variable.
+        """
+        if isinstance(expr, bool):
+            expr = sp.true if expr else sp.false
+        hit = self._cache.get(expr)
+        if hit is None:
+            side: list[z3.BoolRef] = []
+            term = self._enc(expr, side)
+            hit = (term, tuple(dict.fromkeys(side)))
+            self._cache[expr] = hit
+        return hit
+
+    def constraint(self, expr: sp.Basic) -> list[z3.BoolRef]:
+        """The condition ``expr`` and its side conditions, as a list of z3 constraints."""
+        term, side = self.encode(expr)
+        return [term, *side]
+
+    # one case per kind of node
+    def _enc(self, e: sp.Basic, side: list) -> z3.ExprRef:  # noqa: C901
+        ctx = self.ctx
+        if isinstance(e, BooleanTrue):
+            return z3.BoolVal(True, ctx)
+        if isinstance(e, BooleanFalse):
+            return z3.BoolVal(False, ctx)
+        if isinstance(e, sp.Symbol):
+            if e not in self.vars:
+                raise ModelError(f"symbol '{e}' is not a state variable (known: "
+                                 f"{', '.join(s.name for s in self.symbols)})")
+            return self.vars[e]
+        if isinstance(e, sp.Expr) and e.is_number:
+            if e in (sp.oo, -sp.oo, sp.zoo, sp.nan):
+                raise UnsupportedExpression(e, "not a finite number")
+            return _real(_rational_number(e, self.digits), ctx)
+        if isinstance(e, Relational):
+            return self._relation(e, side)
+        if isinstance(e, (sp.And, sp.Or, sp.Not, sp.Implies, sp.Xor, sp.Equivalent,
+                          sp.ITE)):
+            return self._logic(e, side)
+        if isinstance(e, sp.Add):
+            return z3.Sum([self._enc(a, side) for a in e.args])
+        if isinstance(e, sp.Mul):
+            return z3.Product([self._enc(a, side) for a in e.args])
+        if isinstance(e, sp.Pow):
+            return self._power(e, side)
+        if isinstance(e, sp.Abs):
+            a = self._enc(e.args[0], side)
+            return z3.If(a >= 0, a, -a)
+        if isinstance(e, (sp.Min, sp.Max)):
+            args = [self._enc(a, side) for a in e.args]
+            out = args[0]
+            for a in args[1:]:
+                out = z3.If(a < out, a, out) if isinstance(e, sp.Min) else \
+                    z3.If(a > out, a, out)
+            return out
+        if isinstance(e, sp.Piecewise):
+            return self._piecewise(e, side)
+        raise UnsupportedExpression(e, "a non-polynomial function of the state")
+
+    def _relation(self, e: Relational, side: list) -> z3.BoolRef:
+        a, b = self._enc(e.lhs, side), self._enc(e.rhs, side)
+        op = e.rel_op
+        if op == "==":
+            return a == b
+        if op == "!=":
+            return a != b
+        if op == "<":
+            return a < b
+        if op == "<=":
+            return a <= b
+        if op == ">":
+            return a > b
+        if op == ">=":
+            return a >= b
+        raise UnsupportedExpression(e, f"relation {op}")
+
+    def _logic(self, e: sp.Basic, side: list) -> z3.BoolRef:
+        args = [self._enc(a, side) for a in e.args]
+        if isinstance(e, sp.And):
+            return z3.And(args)
+        if isinstance(e, sp.Or):
+            return z3.Or(args)
+        if isinstance(e, sp.Not):
+            return z3.Not(args[0])
+        if isinstance(e, sp.Implies):
+            return z3.Implies(args[0], args[1])
+        if isinstance(e, sp.Equivalent):
+            return z3.And([a == args[0] for a in args[1:]])
+        if isinstance(e, sp.ITE):
+            return z3.If(*args)
+        out = args[0]  # Xor
+        for a in args[1:]:
+            out = z3.Xor(out, a)
+        return out
+
+    def _power(self, e: sp.Pow, side: list) -> z3.ArithRef:
+        base, exp = e.args
+        if not (isinstance(exp, sp.Integer)):
+            raise UnsupportedExpression(e, "a non-integer power of the state")
+        b = self._enc(base, side)
+        n = int(exp)
+        if n == 0:
+            return z3.RealVal(1, self.ctx)
+        power = b if abs(n) == 1 else z3.Product([b] * abs(n))
+        if n > 0:
+            return power
+        side.append(b != 0)
+        return 1 / power
+
+    def _piecewise(self, e: sp.Piecewise, side: list) -> z3.ArithRef:
+        pieces = [(self._enc(x, side), self._enc(c, side)) for x, c in e.args]
+        if not isinstance(e.args[-1][1], BooleanTrue):
+            side.append(z3.Or([c for _, c in pieces]))
+        out = pieces[-1][0]
+        for x, c in reversed(pieces[:-1]):
+            out = z3.If(c, x, out)
+        return out
+
+
+# -- solving -----------------------------------------------------------------------------
+@dataclass(frozen=True)
+class SatResult:
+    """The answer to one satisfiability query.
+
+    ``status`` is ``"sat"``, ``"unsat"`` or ``"unknown"``; ``model`` maps every state symbol
+    to an exact Rational when sat; ``exact`` is False when some value is only a rational
+    approximation of an irrational algebraic number; ``reason`` explains an unknown.
+    """
+
+    status: str
+    model: Mapping[sp.Symbol, sp.Rational] | None = None
+    exact: bool = True
+    reason: str = ""
+
+
+def _check(enc: Encoder, constraints: Iterable[z3.BoolRef], timeout: float):
+    solver = z3.Solver(ctx=enc.ctx)
+    solver.set("timeout", max(1, int(round(timeout * 1000))))
+    solver.set("random_seed", SEED)
+    solver.add(*constraints)
+    status = solver.check()
+    if status == z3.sat:
+        return "sat", solver.model(), ""
+    if status == z3.unsat:
+        return "unsat", None, ""
+    return "unknown", None, solver.reason_unknown() or "unknown"
+
+
+def _values(enc: Encoder, model) -> tuple[dict, list]:
+    """Model values as Rationals, and the symbols whose value was algebraic."""
+    out, algebraic = {}, []
+    for s, var in enc.vars.items():
+        v = model.eval(var, model_completion=True)
+        if z3.is_algebraic_value(v):
+            algebraic.append(s)
+            v = v.approx(DIGITS)
+        out[s] = sp.Rational(v.numerator_as_long(), v.denominator_as_long())
+    return out, algebraic
+
+
+def _round(value: sp.Rational, digits: int) -> sp.Rational:
+    return sp.Rational(str(sp.Float(value, digits)))
+
+
+def solve(enc: Encoder, constraints: Sequence[z3.BoolRef], *,
+          timeout: float) -> SatResult:
+    """Check the conjunction of ``constraints`` with a time-out of ``timeout`` seconds.
+
+    When the model has irrational algebraic values (nonlinear constraints), the values are
+    pinned one by one to short rationals near them and the query repeated, so that the
+    witness is exact whenever a rational one exists nearby.
+
+    Raises
+    ------
+    ValueError
+        If ``timeout`` is not positive.
+    """
+    if not timeout > 0:
+        raise ModelError(f"timeout must be positive, got {timeout!r}")
+    constraints = list(constraints)
+    status, model, reason = _check(enc, constraints, timeout)
+    if status != "sat":
+        log.debug("query %s (%s)", status, reason)
+        return SatResult(status, reason=reason)
+    values, algebraic = _values(enc, model)
+    pinned, tried = constraints, set()
+    while todo := [s for s in algebraic if s not in tried]:
+        s = todo[0]
+        tried.add(s)
+        for digits in (3, 8, 16, DIGITS):
+            attempt = pinned + [enc.vars[s] == _real(_round(values[s], digits), enc.ctx)]
+            st, m, _ = _check(enc, attempt, timeout)
+            if st == "sat":
+                pinned = attempt
+                values, algebraic = _values(enc, m)
+                break
+    return SatResult("sat", MappingProxyType(values), exact=not algebraic)

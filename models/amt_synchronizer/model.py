@@ -25,7 +25,7 @@ from hybrid.impact import Body, apply_impulse, constrained_accelerations, contac
     poisson_impact
 
 from . import metrics
-from .parameters import PARAMETERS
+from .parameters import GEOMETRY, PARAMETERS, published_positions
 
 __all__ = ["declare", "RING_IMPACTS", "CLUTCH_IMPACTS"]
 
@@ -62,8 +62,23 @@ def declare(variant: str) -> ModelBuilder:
             ("theta_syn", "rad", "angle of the synchro ring"),
             ("theta_gr", "rad", "angle of the clutch gear")):
         setattr(s, name, b.variable(name, unit, description=desc))
+    values = {name: value for name, value, *_ in PARAMETERS}
     for name, value, unit, desc, _source in PARAMETERS:
+        if published and name == "c_gr":
+            continue
         setattr(s, name, b.parameter(name, value, unit, desc))
+    positions = published_positions(values)
+    for name, formula, desc in GEOMETRY:
+        if published:  # Appendix A: independent parameters (D13)
+            setattr(s, name, b.parameter(name, positions[name], "m", desc.split(":")[0]))
+    if not published:
+        g = {"x3": s.x3, "x6": s.x6, "r_gr": s.r_gr, "N": s.N, "alpha_gr": s.alpha_gr,
+             "c_gr": s.c_gr}
+        t = sp.tan(s.alpha_gr)
+        s.x4 = b.auxiliary("x4", g["x3"] + pi * g["r_gr"] / (2 * g["N"] * t), "m", GEOMETRY[0][2])
+        s.x5 = b.auxiliary("x5", g["x3"] + pi * g["r_gr"] / (g["N"] * t), "m", GEOMETRY[1][2])
+        s.x7 = b.auxiliary("x7", g["x6"] + (pi * g["r_gr"] / g["N"] - g["c_gr"]) / t, "m",
+                           GEOMETRY[2][2])
 
     ctx = _Context(b, s, published)
     ctx.declare_modes()
@@ -372,6 +387,8 @@ class _Context:
             reset, total = self.coupled_reset(wall, "S5")
             self.edge(eid, "S5", "S5", self.ring_wall(wall), reset, prio, total,
                       f"chamfer {wall} impact, ring and gear stay synchronous (N*s)")
+            if not self.published:
+                self._ring_plastic_edge(eid, wall)
         self.edge("g25", "S5", "S7", sp.Eq(s.theta_syn, s.theta_slv + w) & (s.omega_syn > s.omega_slv),
                   {s.omega_syn: s.omega_slv}, 1, s.J_syn * sp.Abs(s.omega_syn - s.omega_slv),
                   "lug boss hits the lower slot wall (angular impulse, N*m*s)")
@@ -393,6 +410,23 @@ class _Context:
             reset, total = self.coupled_reset(wall, "S6")
             self.edge(eid, "S6", "S5", sp.Eq(s.theta_syn, s.theta_slv + pos) & (s.x_slv >= s.x4),
                       reset, 0, total, f"chamfer {wall} impact lifts the lug boss off the wall (N*s)")
+
+    def _ring_plastic_edge(self, eid: str, wall: str) -> None:
+        """Slow impact on a chamfer of ring and gear in Σ5: plastic, then Σ11/Σ12 (D11)."""
+        s = self.s
+        bodies = self.coupled_impact(wall)
+        hit = poisson_impact(bodies, s.zeta)
+        slide = "S11" if wall == "L" else "S12"
+        c = hit.compressed
+        self.edge(f"{eid}s", "S5", slide,
+                  self.ring_wall(wall) & (hit.normal_velocity <= s.u_stick),
+                  {s.v_slv: c[s.v_slv], s.omega_slv: c[s.omega_slv],
+                   s.omega_syn: c[s.omega_syn], s.omega_gr: c[s.omega_syn]},
+                  1 if wall == "L" else 2, hit.compression,
+                  f"slow impact on chamfer {wall} of ring and gear: plastic, the sleeve "
+                  f"slides on (N*s)")
+        self.edge(f"lift_{slide}", slide, "S5", s.x_slv <= s.x3, {}, None,
+                  desc="sleeve slides back up past the ring's tooth tip and lifts off")
 
     # Σ7-Σ12 -----------------------------------------------------------------------------------------
     def _wall_edges(self) -> None:

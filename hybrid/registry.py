@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import importlib
 import importlib.util
+import inspect
 import sys
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -40,6 +41,7 @@ GROUP = "hybrid.models"
 
 FILE_LOADERS: dict[str, str] = {
     ".json": "hybrid.model_json:load",
+    ".xml": "hybrid.spaceex:load",
 }
 """Suffix -> ``"module:function"`` of the loader for model files of that format."""
 
@@ -89,7 +91,7 @@ def _build(module: ModuleType, variant: str | None, where: str) -> HybridAutomat
     return H
 
 
-def _load_file(path: Path, variant: str | None) -> HybridAutomaton:
+def _load_file(path: Path, variant: str | None, init: str | None = None) -> HybridAutomaton:
     suffix = path.suffix.lower()
     if not path.exists():
         raise ModelNotFound(f"{path}: no such file")
@@ -107,10 +109,15 @@ def _load_file(path: Path, variant: str | None) -> HybridAutomaton:
     if variant is not None:
         raise ModelNotFound(f"{path}: model files have no variants")
     module_name, func = FILE_LOADERS[suffix].split(":")
-    return getattr(importlib.import_module(module_name), func)(path)
+    loader = getattr(importlib.import_module(module_name), func)
+    if init is None:
+        return loader(path)
+    if "init" not in inspect.signature(loader).parameters:
+        raise ModelError(f"{path}: {suffix} model files take no initial-condition option")
+    return loader(path, init=init)
 
 
-def load_model(reference: str) -> HybridAutomaton:
+def load_model(reference: str, *, init: str | None = None) -> HybridAutomaton:
     """Resolve a model reference into an automaton.
 
     Parameters
@@ -119,6 +126,9 @@ def load_model(reference: str) -> HybridAutomaton:
         ``NAME`` or ``NAME:VARIANT`` of a registered model, or a path to a ``.py`` file
         defining ``build()`` (optionally ``file.py:VARIANT``) or to a model file
         (``.json``, and the formats registered in :data:`FILE_LOADERS`).
+    init : str, optional
+        An initial condition for model files whose loader takes one (SpaceEx ``.xml``:
+        the syntax of the ``.cfg``'s ``initially``); it replaces the file's own.
 
     Raises
     ------
@@ -133,7 +143,12 @@ def load_model(reference: str) -> HybridAutomaton:
     variant = variant or None
     path = Path(base)
     if path.suffix.lower() in {".py", *FILE_LOADERS} or "/" in base or path.exists():
-        return _load_file(path, variant)
+        if init is not None and path.suffix.lower() == ".py":
+            raise ModelError(f"{path}: .py models take no initial-condition option")
+        return _load_file(path, variant, init)
+    if init is not None:
+        raise ModelError(f"model {base!r}: an initial-condition option applies only to model "
+                         "files that take one (SpaceEx .xml)")
     registered = _registered()
     if base not in registered:
         raise ModelNotFound(f"unknown model {base!r} (registered: "

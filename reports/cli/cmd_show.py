@@ -8,7 +8,7 @@ from hybrid.dot import to_dot
 from hybrid.model_json import to_dict
 from hybrid.printing import format_automaton
 
-from .common import load, print_json
+from .common import add_init_argument, load, print_json
 
 HELP = "show a model's variables, parameters, modes and edges"
 
@@ -16,6 +16,7 @@ HELP = "show a model's variables, parameters, modes and edges"
 def add_arguments(parser) -> None:
     parser.add_argument("model", help="NAME[:VARIANT], a .py file with build(), or a model file")
     parser.add_argument("--format", choices=("text", "json", "dot"), default="text")
+    add_init_argument(parser)
 
 
 def describe(H: HybridAutomaton) -> dict:
@@ -29,7 +30,7 @@ def describe(H: HybridAutomaton) -> dict:
 
 
 def run(args) -> int:
-    H = load(args.model)
+    H = load(args.model, init=args.init)
     if args.format == "json":
         print_json(describe(H))
     elif args.format == "dot":

@@ -11,16 +11,27 @@ from typing import Any
 from hybrid.automaton import HybridAutomaton
 from hybrid.registry import load_model
 
-__all__ = ["UsageError", "load", "print_json", "write_atomic"]
+__all__ = ["UsageError", "load", "add_init_argument", "print_json", "write_atomic"]
 
 
 class UsageError(Exception):
     """Bad command-line input that argparse cannot see (exit status 2)."""
 
 
-def load(reference: str) -> HybridAutomaton:
-    """Load a model reference; errors propagate as one-line ``HybridError``."""
-    return load_model(reference)
+def load(reference: str, *, init: str | None = None) -> HybridAutomaton:
+    """Load a model reference; errors propagate as one-line ``HybridError``.
+
+    ``init`` is the ``--init`` option: an initial condition for SpaceEx model files.
+    """
+    return load_model(reference) if init is None else load_model(reference, init=init)
+
+
+def add_init_argument(parser) -> None:
+    """The ``--init`` option of the subcommands that load a model."""
+    parser.add_argument("--init", metavar="CONDITION", default=None,
+                        help="initial condition of a SpaceEx .xml model, in the syntax of "
+                             "the .cfg's initially (e.g. \"loc(sys)==fall & h == 10 & "
+                             "v == 0\"); replaces the .cfg beside it")
 
 
 def print_json(data: Any) -> None:

@@ -1,0 +1,197 @@
+"""Flatten a SpaceEx network into one automaton and the components composed with it.
+
+A network component instantiates components with ``bind``s. Each ``map`` of a bind gives
+a parameter of the instantiated component either a *number* (the parameter becomes a
+constant of the toolkit model with that value, under its own name) or the *name* of a
+parameter of the network (a renaming); an unmapped parameter keeps its name. Networks
+may nest. The toolkit represents one automaton, so at most one instance may be a real
+automaton (more than one location, or any transition): several are refused as parallel
+composition. Single-location components without transitions (a clock, a block of
+constants) are composed exactly: their flows and invariants are added to every mode.
+
+Example
+-------
+>>> from hybrid.spaceex.components import read_components
+>>> from hybrid.spaceex.xmltree import parse_xml
+>>> xml = b'''<sspaceex>
+...  <component id="osc"><param name="x" type="real" dynamics="any"/>
+...   <param name="k" type="real" dynamics="const"/>
+...   <location id="1" name="run"><flow>x' == -k*x</flow></location></component>
+...  <component id="sys"><param name="y" type="real" dynamics="any"/>
+...   <bind component="osc" as="o"><map key="x">y</map><map key="k">0.5</map></bind>
+...  </component></sspaceex>'''
+>>> flat = flatten(read_components(parse_xml(xml, source="s.xml"), source="s.xml"), "sys",
+...                source="s.xml")
+>>> dict(flat.main.names), [(g.name, g.constant, g.value) for g in flat.globals]
+({'x': 'y', 'k': 'k'}, [('y', False, None), ('k', True, 0.5)])
+"""
+from __future__ import annotations
+
+import re
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from types import MappingProxyType
+
+import sympy as sp
+
+from .components import Bind, Component, Text
+from .errors import SpaceExError
+from .syntax import parse_spaceex
+
+__all__ = ["Instance", "Global", "Flat", "flatten", "MAX_BIND_DEPTH"]
+
+MAX_BIND_DEPTH = 32
+"""Deepest nesting of networks accepted."""
+_NAME = re.compile(r"[A-Za-z_][A-Za-z0-9_]*")
+
+
+@dataclass(frozen=True)
+class Instance:
+    """A base component as instantiated: ``names`` maps its real params to global names."""
+
+    path: str
+    component: Component
+    names: Mapping[str, str]
+    line: int
+
+    def __post_init__(self):
+        object.__setattr__(self, "names", MappingProxyType(dict(self.names)))
+
+    @property
+    def is_automaton(self) -> bool:
+        return len(self.component.locations) > 1 or bool(self.component.transitions)
+
+
+@dataclass(frozen=True)
+class Global:
+    """A name of the flattened model: a variable or a constant (with its value, if mapped)."""
+
+    name: str
+    constant: bool
+    value: int | float | None
+    line: int
+
+
+@dataclass(frozen=True)
+class Flat:
+    """The flattened model: the automaton, the composed components, the global names."""
+
+    root: Component
+    main: Instance
+    extras: tuple[Instance, ...]
+    globals: tuple[Global, ...]
+
+
+@dataclass
+class _State:
+    components: Mapping[str, Component]
+    source: str
+    globals: dict[str, Global] = field(default_factory=dict)
+    instances: list[Instance] = field(default_factory=list)
+    order: dict[str, None] = field(default_factory=dict)
+
+    def fail(self, message: str, line: int | None) -> None:
+        raise SpaceExError(message, source=self.source, line=line)
+
+    def use(self, name: str, constant: bool, value, line: int, where: str) -> None:
+        old = self.globals.get(name)
+        if old is None:
+            self.globals[name] = Global(name, constant, value, line)
+            return
+        if old.constant != constant:
+            kinds = ("a constant", "a variable")
+            self.fail(f"{where}: {name!r} is {kinds[not constant]} here but "
+                      f"{kinds[not old.constant]} at line {old.line}", line)
+        if (old.value is None) != (value is None) or (value is not None and old.value != value):
+            self.fail(f"{where}: constant {name!r} gets the value {value} here and "
+                      f"{old.value} at line {old.line}; give the two constants different "
+                      "names", line)
+
+
+def _number(text: Text, key: str, bind: Bind, state: _State) -> int | float:
+    value = parse_spaceex(text.value, {}, boolean=False,
+                          what=f"bind {bind.name!r}: map of {key!r}", source=state.source,
+                          line=text.line)
+    if not value.is_number or not value.is_real:
+        state.fail(f"bind {bind.name!r}: map of {key!r} must be a parameter name or a "
+                   f"number, got {text.value!r}", text.line)
+    return int(value) if isinstance(value, sp.Integer) else float(value)
+
+
+def _visit(comp: Component, env: dict[str, str], path: str, line: int, stack: tuple,
+           state: _State) -> None:
+    if not comp.is_network:
+        for p in comp.params:
+            if p.is_label:
+                continue
+            known = state.globals.get(env[p.name])
+            if known is None or known.value is None:
+                state.use(env[p.name], p.is_constant, None, p.line, f"component {comp.id!r}")
+            state.order[env[p.name]] = None
+        state.instances.append(Instance(path, comp, {p.name: env[p.name] for p in comp.params
+                                                     if not p.is_label}, line))
+        return
+    if len(stack) >= MAX_BIND_DEPTH:
+        state.fail(f"networks nested deeper than {MAX_BIND_DEPTH} levels", comp.line)
+    for bind in comp.binds:
+        child = state.components.get(bind.component)
+        if child is None:
+            state.fail(f"bind {bind.name!r} instantiates unknown component "
+                       f"{bind.component!r}", bind.line)
+        if child.id in stack or child.id == comp.id:
+            state.fail(f"bind {bind.name!r}: component {child.id!r} instantiates itself",
+                       bind.line)
+        maps = dict(bind.maps)
+        for key, text in bind.maps:
+            if child.param(key) is None:
+                state.fail(f"bind {bind.name!r} maps {key!r}, which component {child.id!r} "
+                           "does not declare", text.line)
+        child_env: dict[str, str] = {}
+        for p in child.params:
+            if p.is_label:
+                continue
+            text = maps.get(p.name)
+            if text is None:
+                child_env[p.name] = env.get(p.name, p.name)
+            elif _NAME.fullmatch(text.value):
+                if comp.param(text.value) is None:
+                    state.fail(f"bind {bind.name!r} maps {p.name!r} to {text.value!r}, which "
+                               f"component {comp.id!r} does not declare", text.line)
+                child_env[p.name] = env.get(text.value, text.value)
+            else:
+                state.use(p.name, True, _number(text, p.name, bind, state), text.line,
+                          f"bind {bind.name!r}")
+                child_env[p.name] = p.name
+        _visit(child, child_env, f"{path}.{bind.name}" if stack else bind.name, bind.line,
+               stack + (comp.id,), state)
+
+
+def flatten(components: Mapping[str, Component], root_id: str, *, source: str) -> Flat:
+    """Flatten the component ``root_id`` (a base component or a network).
+
+    Raises
+    ------
+    SpaceExError
+        For an unknown or self-instantiating component, a map of an undeclared parameter,
+        a map that is neither a name nor a number, a name that is a variable in one place
+        and a constant in another, a component without locations, and more than one
+        automaton (parallel composition), naming the line.
+    """
+    if root_id not in components:
+        raise SpaceExError(f"system component {root_id!r} is not in the model (components: "
+                           f"{', '.join(components)})", source=source)
+    root = components[root_id]
+    state = _State(components, source)
+    env = {p.name: p.name for p in root.params if not p.is_label}
+    _visit(root, env, root.id, root.line, (), state)
+    for inst in state.instances:
+        if not inst.component.locations:
+            state.fail(f"component {inst.component.id!r} has no location", inst.line)
+    automata = [inst for inst in state.instances if inst.is_automaton]
+    if len(automata) > 1:
+        where = ", ".join(f"{inst.path!r} (line {inst.line})" for inst in automata)
+        state.fail(f"parallel composition of {len(automata)} components is not supported: "
+                   f"{where}; the toolkit represents a single automaton", automata[1].line)
+    main = automata[0] if automata else state.instances[0]
+    extras = tuple(inst for inst in state.instances if inst is not main)
+    return Flat(root, main, extras, tuple(state.globals[name] for name in state.order))

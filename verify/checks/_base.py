@@ -22,6 +22,7 @@ Example
 from __future__ import annotations
 
 import logging
+import math
 from collections.abc import Mapping, Sequence
 from dataclasses import replace
 from functools import cached_property
@@ -76,7 +77,7 @@ class CheckContext:
     """
 
     def __init__(self, H: HybridAutomaton, *, timeout: float, digits: int = DIGITS):
-        if not (isinstance(timeout, (int, float)) and timeout > 0):
+        if not (isinstance(timeout, (int, float)) and math.isfinite(timeout) and timeout > 0):
             raise ModelError(f"timeout must be a positive number of seconds, got {timeout!r}")
         self.original = H
         self.model = prepare(H, digits=digits)

@@ -1,0 +1,91 @@
+"""``hybrid check MODEL``: the formal well-formedness checks, grouped by check.
+
+Exit status 0 when no finding is an error, 1 when one is, 2 when the input is unusable
+(unknown model, bad file, bad option). A model the core refuses to build for structural
+problems is reported as ``structure`` errors (exit 1).
+"""
+from __future__ import annotations
+
+import math
+
+from hybrid.errors import StructureError
+from verify.check import DEFAULT_TIMEOUT, check, report_structure_error
+from verify.checks import CHECKS
+from verify.findings import SEVERITIES, CheckReport, Finding
+
+from .common import UsageError, load, print_json
+
+__all__ = ["HELP", "add_arguments", "run", "format_report"]
+
+HELP = "check a model formally (z3): determinism, coverage, resets, flows, graph, Zeno"
+
+
+def add_arguments(parser) -> None:
+    parser.add_argument("model", help="NAME[:VARIANT], a .py file with build(), or a model file")
+    parser.add_argument("--json", action="store_true", help="print JSON (keys ok, findings)")
+    parser.add_argument("--timeout", type=float, default=DEFAULT_TIMEOUT, metavar="S",
+                        help=f"seconds per solver query (default {DEFAULT_TIMEOUT:g})")
+    parser.add_argument("--check", action="append", dest="checks", metavar="NAME",
+                        help=f"run only this check (repeatable): {', '.join(CHECKS)}")
+
+
+def _state(values) -> str:
+    return ", ".join(f"{k} = {v}" + ("" if v.q == 1 else f" ({float(v):.6g})")
+                     for k, v in values.items())
+
+
+def _finding_lines(f: Finding) -> list[str]:
+    place = [f"mode {f.mode}"] if f.mode else []
+    if f.edges:
+        place.append(f"edge{'s' if len(f.edges) > 1 else ''} {', '.join(f.edges)}")
+    lines = [f"  {f.severity.upper():<8} {f.kind}" + (f"  [{'; '.join(place)}]" if place else ""),
+             f"           {f.message}"]
+    w = f.witness
+    if w is not None:
+        approx = "" if w.exact else " (approximate)"
+        lines.append(f"           witness{approx}: {_state(w.state)}")
+        if w.post is not None:
+            lines.append(f"           after:   {_state(w.post)}")
+    return lines
+
+
+def _count(n: int, word: str) -> str:
+    return f"{n} {word}{'' if n == 1 or word == 'info' else 's'}"
+
+
+def format_report(report: CheckReport) -> str:
+    """The readable listing: a summary line, then the findings grouped by check."""
+    name = report.model + (f":{report.variant}" if report.variant else "")
+    counts = ", ".join(_count(sum(1 for f in report.findings if f.severity == s), s)
+                       for s in SEVERITIES)
+    lines = [f"hybrid check {name}: {'ok' if report.ok else 'ERRORS'} ({counts}; "
+             f"{len(report.checks)} checks, {report.queries} solver queries)"]
+    for c in report.checks:
+        found = report.by_check(c)
+        if not found:
+            lines.append(f"{c}: ok")
+            continue
+        lines.append(f"{c}: " + ", ".join(
+            _count(n, s) for s in SEVERITIES if (n := sum(1 for f in found if f.severity == s))))
+        for f in found:
+            lines += _finding_lines(f)
+    return "\n".join(lines)
+
+
+def run(args) -> int:
+    if not (math.isfinite(args.timeout) and args.timeout > 0):
+        raise UsageError(f"--timeout must be a positive number of seconds, got {args.timeout:g}")
+    for name in args.checks or ():
+        if name not in CHECKS:
+            raise UsageError(f"unknown check {name!r} (checks: {', '.join(CHECKS)})")
+    try:
+        H = load(args.model)
+    except StructureError as exc:
+        report = report_structure_error(exc)
+    else:
+        report = check(H, timeout=args.timeout, checks=args.checks)
+    if args.json:
+        print_json(report.to_dict())
+    else:
+        print(format_report(report))
+    return 0 if report.ok else 1

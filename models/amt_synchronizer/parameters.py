@@ -15,14 +15,14 @@ Spec = tuple[str, float, str, str, str]
 
 PARAMETERS: tuple[Spec, ...] = (
     # -- masses and inertias (Appendix A) -------------------------------------------------
-    ("m_slv", 0.9, "kg", "mass of the sleeve", "calibrated (sleeves weigh 0.3-1.2 kg)"),
+    ("m_slv", 0.899339, "kg", "mass of the sleeve", "calibrated (sleeves weigh 0.3-1.2 kg)"),
     ("m_syn", 0.08, "kg", "mass of the synchro ring", "brass/steel ring of ~90 mm diameter"),
     ("m_slid", 0.03, "kg", "mass of the sliding blocks", "three small struts/blocks"),
     ("J_out", 8.0, "kg*m^2", "equivalent moment of inertia at the transmission output shaft",
      "vehicle of 1,500 kg, 0.3 m wheels, final drive 4: 1500*0.3^2/4^2"),
-    ("J_syn", 5.0e-5, "kg*m^2", "moment of inertia of the synchro ring",
+    ("J_syn", 5.54935e-05, "kg*m^2", "moment of inertia of the synchro ring",
      "thin ring, 0.08 kg at ~40 mm radius"),
-    ("J_in", 0.015, "kg*m^2", "equivalent moment of inertia at the clutch gear",
+    ("J_in", 0.0148129, "kg*m^2", "equivalent moment of inertia at the clutch gear",
      "calibrated (clutch disc, input and counter shafts reflected: 0.005-0.03)"),
     # -- geometry (Appendix A, Figs. 2-3) -------------------------------------------------
     ("r_gr", 0.045, "m", "radius of the clutch gear (dog teeth pitch radius)",
@@ -32,7 +32,7 @@ PARAMETERS: tuple[Spec, ...] = (
      "6.5 degrees, the usual single-cone angle"),
     ("alpha_slv", 0.7854, "rad", "inner angle of the sleeve (detent groove of the plunger)",
      "45 degrees"),
-    ("alpha_gr", 1.0, "rad", "tooth chamfer angle of sleeve, synchro ring and clutch gear, "
+    ("alpha_gr", 0.959064, "rad", "tooth chamfer angle of sleeve, synchro ring and clutch gear, "
      "measured from the axial direction", "calibrated (the chamfer relation "
      "tan(alpha_gr) = circumferential/axial travel of Table 1)"),
     ("N", 48, "1", "tooth number of sleeve and clutch gear",
@@ -45,25 +45,25 @@ PARAMETERS: tuple[Spec, ...] = (
     ("mu_cone", 0.1, "1", "dynamic friction coefficient between the cones of friction",
      "brass cone in transmission oil"),
     # -- axial positions of the sleeve (Appendix A), metres from neutral -----------------
-    ("x1", 0.00187, "m", "sliding block contacts the synchro ring's end face",
+    ("x1", 0.00188031, "m", "sliding block contacts the synchro ring's end face",
      "calibrated (ring starts moving at 0.0059 s)"),
-    ("x2", 0.00199, "m", "inner cone of the ring contacts the outer cone of the clutch gear",
+    ("x2", 0.0019565, "m", "inner cone of the ring contacts the outer cone of the clutch gear",
      "calibrated (cone contact at 0.0061 s)"),
-    ("x3", 0.00283, "m", "sleeve teeth start to contact the ring's tooth chamfers",
+    ("x3", 0.00303928, "m", "sleeve teeth start to contact the ring's tooth chamfers",
      "calibrated; geometry sets x4 - x3 = x5 - x4 = pi*r_gr/(2*N*tan(alpha_gr))"),
-    ("x6", 0.0079, "m", "sleeve teeth start to contact the clutch gear's chamfers",
+    ("x6", 0.0077651, "m", "sleeve teeth start to contact the clutch gear's chamfers",
      "calibrated (first clutch impact at 0.1413 s)"),
     ("c_gr", 0.0001, "m", "circumferential clearance of the dog teeth in the clutch gear's "
      "tooth spaces (sets x7)", "0.1 mm, usual spline backlash"),
-    ("x8", 0.0120, "m", "sleeve at the self-locking position of the clutch gear",
+    ("x8", 0.011528, "m", "sleeve at the self-locking position of the clutch gear",
      "calibrated (done at 0.1693 s)"),
     # -- inputs, disturbances, thresholds ---------------------------------------------------
     ("Fs", 100.0, "N", "shifting force on the sleeve", "paper, Sect. 4.1"),
-    ("T_fg", 1.0, "N*m", "drag torque at the clutch gear (churning, bearings)",
+    ("T_fg", 1.09757, "N*m", "drag torque at the clutch gear (churning, bearings)",
      "calibrated (1-3 N*m typical)"),
     ("T_fv", 10.0, "N*m", "equivalent drag torque of the vehicle at the output shaft",
      "rolling resistance of 1,500 kg at low speed reflected through the final drive"),
-    ("F_fs", 86.5, "N", "spring force of the spring plunger (detent)",
+    ("F_fs", 86.8666, "N", "spring force of the spring plunger (detent)",
      "calibrated (sleeve deceleration between cone contact and the ring chamfer)"),
     ("eps_omega", 0.01, "rad/s", "speed difference below which sleeve and clutch gear count "
      "as synchronous (the paper's epsilon_omega -> 0+)", "small against 35 rad/s"),

@@ -1,0 +1,40 @@
+"""``hybrid calibrate MODEL --targets FILE [--fit NAME]...``: least-squares calibration."""
+from __future__ import annotations
+
+from hybrid.calibrate import calibrate, load_targets
+
+from .common import load, print_json
+
+HELP = "fit parameters to event times and state values of a targets file"
+
+
+def add_arguments(parser) -> None:
+    parser.add_argument("model", help="NAME[:VARIANT], a .py file with build(), or a model file")
+    parser.add_argument("--targets", required=True, help="TOML file of targets and fit bounds")
+    parser.add_argument("--fit", action="append", metavar="NAME",
+                        help="fit only this parameter (repeatable; default: all in the file)")
+    parser.add_argument("--json", action="store_true", help="print JSON")
+
+
+def _fmt(x) -> str:
+    return "—" if x is None else f"{x:.6g}"
+
+
+def run(args) -> int:
+    H = load(args.model)
+    spec = load_targets(args.targets)
+    result = calibrate(H, spec, fit=args.fit)
+    if args.json:
+        print_json(result.to_json())
+        return 0
+    print(f"{'parameter':<12} {'start':>12} {'fitted':>12}  unit")
+    for name, value in result.values.items():
+        print(f"{name:<12} {spec.start[name]:>12.6g} {value:>12.6g}  {H.parameter(name).unit}")
+    print()
+    print(f"{'target':<48} {'value':>10} {'simulated':>10} {'residual':>9} {'weight':>6}")
+    for row in result.rows:
+        res = "missing" if row["residual"] is None else f"{row['residual']:.2f}"
+        print(f"{row['name'][:48]:<48} {_fmt(row['target']):>10} {_fmt(row['simulated']):>10} "
+              f"{res:>9} {row['weight']:>6g}")
+    print(f"\ncost {result.cost:.6g} after {result.nfev} evaluations: {result.message}")
+    return 0

@@ -20,6 +20,7 @@ __all__ = [
     "ModelError",
     "ParseError",
     "ModelNotFound",
+    "OptionError",
     "Problem",
     "StructureError",
 ]
@@ -58,6 +59,10 @@ class ParseError(ModelError):
 
 class ModelNotFound(HybridError, LookupError):
     """A model reference names no known model, variant or file."""
+
+
+class OptionError(HybridError, ValueError):
+    """An option of a run is invalid: engine name, horizon, tolerance, grid, output file."""
 
 
 @dataclass(frozen=True)

@@ -1,0 +1,163 @@
+"""Closed-form flows: the state as a polynomial in time when the flow is nilpotent.
+
+For a flow ``dx/dt = F(x)`` the Lie derivative of an expression ``g`` is
+``L g = sum_i dg/dx_i * F_i``. When the repeated Lie derivatives of every state variable
+vanish from some order on (constant accelerations, clocks, chains of integrators), the
+Taylor series terminates and is exact:
+
+    x(tau) = sum_k L^k x |_(x0) * tau^k / k!
+
+and so is every polynomial ``f(x(tau))``. The coefficients are expressions of the entry
+state (written with the state symbols themselves) and of the parameters. The bounded model
+checker uses :func:`closed_form` for exact per-step flows; the exact simulation engine
+uses :func:`lie_series` on each guard atom.
+
+Example
+-------
+>>> import sympy as sp
+>>> h, v, g = sp.symbols("h v g", real=True)
+>>> cf = closed_form({h: v, v: -g})
+>>> cf.solution[h]
+-g*tau**2/2 + h + tau*v
+>>> cf.degree
+2
+"""
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass
+from math import factorial
+from types import MappingProxyType
+
+import sympy as sp
+
+from .errors import ModelError
+
+__all__ = ["lie_derivative", "lie_series", "is_nilpotent", "ClosedForm", "closed_form",
+           "mode_closed_form", "MAX_ORDER", "TAU"]
+
+MAX_ORDER = 12
+"""Highest Lie derivative tried before a flow is declared not nilpotent."""
+TAU = sp.Symbol("tau", real=True)
+"""Default symbol of the time elapsed since mode entry."""
+
+
+def lie_derivative(expr: sp.Expr, flow: Mapping[sp.Symbol, sp.Expr]) -> sp.Expr:
+    """``L_F expr = sum_x d(expr)/dx * F[x]`` over the variables of ``flow``.
+
+    Example
+    -------
+    >>> import sympy as sp
+    >>> x, v = sp.symbols("x v", real=True)
+    >>> lie_derivative(x**2, {x: v, v: 0})
+    2*v*x
+    """
+    return sp.Add(*[sp.diff(expr, x) * f for x, f in flow.items() if expr.has(x)])
+
+
+def lie_series(expr: sp.Expr, flow: Mapping[sp.Symbol, sp.Expr], *,
+               max_order: int = MAX_ORDER) -> tuple[sp.Expr, ...] | None:
+    """Taylor coefficients ``c_k = L^k expr / k!`` of ``expr`` along the flow.
+
+    Returns the coefficients up to the last non-zero one when ``L^(n) expr`` expands to
+    zero for some ``n <= max_order + 1``, else ``None`` (the series does not terminate:
+    not a polynomial in time). The zero expression gives ``()``.
+
+    Example
+    -------
+    >>> import sympy as sp
+    >>> x, v, a = sp.symbols("x v a", real=True)
+    >>> lie_series(x - 1, {x: v, v: a})
+    (x - 1, v, a/2)
+    >>> lie_series(x, {x: -x, v: 0}) is None
+    True
+    """
+    coeffs: list[sp.Expr] = []
+    current = sp.expand(expr)
+    for k in range(max_order + 2):
+        if current == 0:
+            while coeffs and coeffs[-1] == 0:
+                coeffs.pop()
+            return tuple(coeffs)
+        if k > max_order:
+            break
+        coeffs.append(current / factorial(k))
+        current = sp.expand(lie_derivative(current, flow))
+    return None
+
+
+def is_nilpotent(flow: Mapping[sp.Symbol, sp.Expr], *, max_order: int = MAX_ORDER) -> bool:
+    """True when every state variable's Lie series terminates (the flow is polynomial in t).
+
+    Example
+    -------
+    >>> import sympy as sp
+    >>> x, v = sp.symbols("x v", real=True)
+    >>> is_nilpotent({x: v, v: 2}), is_nilpotent({x: -x, v: 0})
+    (True, False)
+    """
+    return all(lie_series(x, flow, max_order=max_order) is not None for x in flow)
+
+
+@dataclass(frozen=True)
+class ClosedForm:
+    """The exact solution of a nilpotent flow.
+
+    Attributes
+    ----------
+    tau : Symbol
+        Time since entry.
+    coefficients : mapping Symbol -> tuple of Expr
+        ``x -> (c_0, c_1, ...)`` with ``x(tau) = sum c_k tau^k``; ``c_k`` are expressions
+        of the entry state (the state symbols) and the parameters.
+    solution : mapping Symbol -> Expr
+        ``x -> x(tau)`` as one polynomial expression in ``tau``.
+    degree : int
+        Highest power of ``tau`` in any variable.
+    """
+
+    tau: sp.Symbol
+    coefficients: Mapping[sp.Symbol, tuple[sp.Expr, ...]]
+    solution: Mapping[sp.Symbol, sp.Expr]
+    degree: int
+
+    def along(self, expr: sp.Expr) -> sp.Expr:
+        """``expr`` along the flow: the state symbols replaced by ``x(tau)``."""
+        return sp.expand(expr.xreplace(dict(self.solution)))
+
+
+def closed_form(flow: Mapping[sp.Symbol, sp.Expr], *, tau: sp.Symbol = TAU,
+                max_order: int = MAX_ORDER, where: str = "flow") -> ClosedForm:
+    """The state as polynomials in ``tau`` for a nilpotent flow.
+
+    Raises
+    ------
+    ModelError
+        When the flow of some variable is not nilpotent (message names it and ``where``).
+    """
+    coefficients, solution, degree = {}, {}, 0
+    for x in flow:
+        series = lie_series(x, flow, max_order=max_order)
+        if series is None:
+            raise ModelError(f"{where}: the flow of '{x}' is not nilpotent (its Lie "
+                             f"derivatives do not vanish up to order {max_order})")
+        coefficients[x] = series
+        solution[x] = sp.Add(*[c * tau**k for k, c in enumerate(series)])
+        degree = max(degree, len(series) - 1)
+    return ClosedForm(tau, MappingProxyType(coefficients), MappingProxyType(solution), degree)
+
+
+def mode_closed_form(H, mode_id: str, *, tau: sp.Symbol = TAU,
+                     max_order: int = MAX_ORDER) -> ClosedForm:
+    """:func:`closed_form` of a mode of ``H`` (auxiliaries expanded, parameters symbolic).
+
+    Example
+    -------
+    >>> from hybrid.registry import load_model
+    >>> H = load_model("water_tank")
+    >>> str(mode_closed_form(H, "fill1").solution[H.names["x2"]])
+    '-tau*v2 + x2'
+    """
+    mode = H.mode(mode_id)
+    flow = {x: H.expand(f) for x, f in mode.flow.items()}
+    return closed_form(flow, tau=tau, max_order=max_order, where=f"mode '{mode_id}'")

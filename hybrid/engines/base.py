@@ -1,0 +1,164 @@
+"""What both engines share: tolerances, the outcome of a segment, and the event decision.
+
+An engine advances the state through one mode until the first instant at which an edge is
+enabled (an *event*), the invariant is left with no edge enabled (*blocked*), or the
+horizon is reached. The decision at an instant is the same for every engine
+(:func:`decide`): the Lie jets of the mode's atom functions are evaluated at the state,
+each function is classified (at zero or not, sign just after) by
+:func:`hybrid.guards.classify_jet`, and the guards and the invariant are evaluated from the
+atoms' truth. Engines differ only in how they find the candidate instants.
+
+Contract of an engine class (see :class:`Engine`): ``Engine(compiled, tolerances)``, then
+``segment(mode, t0, x0, p, t_stop) -> Outcome``; ``name`` is the registry name.
+
+Example
+-------
+>>> from hybrid.registry import load_model
+>>> from hybrid.compiled import compile_automaton
+>>> C = compile_automaton(load_model("bouncing_ball"))
+>>> fall = C.modes[0]
+>>> decide(fall, (0.0, 2.0), C.defaults, Tolerances())   # leaving the floor: no event
+((), True)
+>>> decide(fall, (0.0, -2.0), C.defaults, Tolerances())  # arriving: bounce, h >= 0 ends
+((0,), False)
+"""
+from __future__ import annotations
+
+import math
+from collections.abc import Collection, Sequence
+from dataclasses import dataclass, field
+
+from ..compiled import CompiledAutomaton, CompiledMode
+from ..errors import OptionError
+from ..guards import JET_ORDER, TIME_TOL, ZERO_RTOL, atom_truth, classify_jet, evaluate
+from ..trace import Segment
+
+__all__ = ["Tolerances", "Outcome", "Engine", "classify", "decide"]
+
+
+@dataclass(frozen=True)
+class Tolerances:
+    """Numerical options of a run.
+
+    Attributes
+    ----------
+    zero_rtol, time_tol : float
+        The at-zero test of :mod:`hybrid.guards` (relative to the term scale; time
+        resolution in model time units).
+    jet_order : int
+        Highest Lie derivative the just-after rule consults.
+    ode_method, ode_rtol, ode_atol :
+        ``solve_ivp`` method and tolerances of the numeric engine.
+    zeno_cycles : int
+        Repetitions of an event cycle with a constant shrink ratio that declare Zeno.
+    zeno_ratio_tol : float
+        How far the cycle-duration ratios may differ and still count as constant.
+    """
+
+    zero_rtol: float = ZERO_RTOL
+    time_tol: float = TIME_TOL
+    jet_order: int = JET_ORDER
+    ode_method: str = "DOP853"
+    ode_rtol: float = 1e-12
+    ode_atol: float = 1e-12
+    zeno_cycles: int = 4
+    zeno_ratio_tol: float = 1e-6
+
+    def __post_init__(self):
+        for name in ("zero_rtol", "time_tol", "ode_rtol", "ode_atol", "zeno_ratio_tol"):
+            value = getattr(self, name)
+            if not isinstance(value, (int, float)) or not math.isfinite(value) or value < 0:
+                raise OptionError(f"tolerance {name} must be a finite number >= 0, "
+                                  f"got {value!r}")
+        for name, low in (("jet_order", 1), ("zeno_cycles", 3)):
+            value = getattr(self, name)
+            if not isinstance(value, int) or isinstance(value, bool) or value < low:
+                raise OptionError(f"{name} must be an integer >= {low}, got {value!r}")
+
+
+@dataclass(frozen=True)
+class Outcome:
+    """How a segment ended.
+
+    ``kind`` is ``"event"`` (``enabled`` lists the enabled edges' indices), ``"blocked"``,
+    ``"horizon"`` or ``"error"``; ``t`` and ``x`` are the time and state there;
+    ``method`` is ``"exact"`` or ``"numeric"``.
+    """
+
+    kind: str
+    t: float
+    x: tuple[float, ...]
+    method: str
+    enabled: tuple[int, ...] = ()
+    segments: tuple[Segment, ...] = field(default=(), repr=False)
+    message: str = ""
+
+
+def classify(mode: CompiledMode, x: Sequence[float], p: Sequence[float], tol: Tolerances,
+             forced: Collection[int] = ()) -> tuple[list[bool], list[int]]:
+    """At-zero flags and just-after signs of every atom function of ``mode`` at ``x``.
+
+    ``forced`` lists functions known to be at a root (the located event).
+    """
+    jets = mode.jets(x, p)
+    width, nd = mode.jet_width, mode.jet_order + 2
+    rtol, ttol = tol.zero_rtol, tol.time_tol
+    zero, sign = [], []
+    for j in range(len(mode.functions)):
+        base = j * width
+        f = jets[base]
+        if abs(f) > rtol * jets[base + nd] + ttol * abs(jets[base + 1]) and j not in forced:
+            zero.append(False)
+            sign.append(1 if f > 0 else -1)
+            continue
+        z, s = classify_jet(jets[base:base + nd], jets[base + nd:base + width],
+                            zero_rtol=rtol, time_tol=ttol, forced_zero=j in forced)
+        zero.append(z)
+        sign.append(s)
+    return zero, sign
+
+
+def decide(mode: CompiledMode, x: Sequence[float], p: Sequence[float], tol: Tolerances,
+           forced: Collection[int] = ()) -> tuple[tuple[int, ...], bool]:
+    """Edges enabled at ``x`` (compiled edge indices) and whether the invariant holds.
+
+    Both by the just-after rule of :mod:`hybrid.guards`; equality atoms of the invariant
+    are not considered (they are not events).
+    """
+    if not mode.functions:
+        enabled = tuple(e for e, g in zip(mode.edges, mode.guards) if evaluate(g, ()))
+        return enabled, evaluate(mode.invariant, ())
+    zero, sign = classify(mode, x, p, tol, forced)
+    truth = [atom_truth(a.op, zero[a.function], sign[a.function]) for a in mode.atoms]
+    enabled = tuple(e for e, g in zip(mode.edges, mode.guards) if evaluate(g, truth))
+    return enabled, evaluate(mode.invariant, truth)
+
+
+class Engine:
+    """Base of the engines: holds the compiled automaton and the tolerances.
+
+    Subclasses set ``name`` and implement :meth:`segment`.
+    """
+
+    name = "base"
+
+    def __init__(self, compiled: CompiledAutomaton, tolerances: Tolerances):
+        self.compiled = compiled
+        self.tol = tolerances
+
+    def segment(self, mode: CompiledMode, t0: float, x0: tuple[float, ...],
+                p: Sequence[float], t_stop: float) -> Outcome:
+        """Advance from ``(t0, x0)`` in ``mode`` to the first event, block or ``t_stop``."""
+        raise NotImplementedError
+
+    def entry(self, mode: CompiledMode, t0: float, x0: tuple[float, ...],
+              p: Sequence[float], method: str) -> Outcome | None:
+        """The outcome at the entry instant when an edge fires or the invariant fails."""
+        enabled, inv_ok = decide(mode, x0, p, self.tol)
+        if enabled:
+            return Outcome("event", t0, x0, method, enabled)
+        if not inv_ok:
+            return Outcome("blocked", t0, x0, method,
+                           message=f"the state violates the invariant of mode '{mode.id}' "
+                                   "on entry and no guard is enabled")
+        return None

@@ -1,0 +1,115 @@
+"""The exact engine: closed-form flows and polynomial roots, no step size.
+
+In a mode with a closed form (:class:`hybrid.compiled.ExactForm`) every atom function
+along the flow is a polynomial in the time since entry, ``tau``. The candidate instants
+are the roots of these polynomials in ``(time_tol, t_stop - t0]``
+(:func:`hybrid.roots.real_roots`; roots crossing in the direction that can neither enable
+a guard nor leave the invariant are skipped). At each candidate, in time order, the state
+is evaluated from its polynomials and :func:`hybrid.engines.base.decide` says whether an
+edge is enabled or the invariant is left. Modes without a closed form are handed to the
+numeric engine; the trace lists them in ``numeric_modes``.
+
+Example
+-------
+>>> from hybrid.registry import load_model
+>>> from hybrid.compiled import compile_automaton
+>>> from hybrid.engines.base import Tolerances
+>>> C = compile_automaton(load_model("bouncing_ball"))
+>>> out = ExactEngine(C, Tolerances()).segment(C.modes[0], 0.0, (10.0, 0.0), C.defaults, 100.0)
+>>> out.kind, round(out.t, 12), out.enabled
+('event', 1.427843122927, (0,))
+"""
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+
+from ..compiled import CompiledMode
+from ..roots import derivative, polyval, real_roots
+from ..trace import Segment
+from .base import Engine, Outcome, decide
+from .numeric import NumericEngine
+
+__all__ = ["ExactEngine", "PolynomialPiece"]
+
+
+class PolynomialPiece:
+    """Dense output of an exact segment: ``x_i(t) = sum_k c_ik (t - t0)^k``."""
+
+    def __init__(self, coeffs: Sequence[float], layout, t0: float):
+        self.coeffs = tuple(coeffs)
+        self.layout = layout
+        self.t0 = t0
+
+    def __call__(self, t: np.ndarray) -> np.ndarray:
+        tau = np.asarray(t, dtype=float) - self.t0
+        cols = [np.polyval(self.coeffs[o:o + n][::-1], tau) if n else np.zeros_like(tau)
+                for o, n in self.layout]
+        return np.stack(cols, axis=-1)
+
+
+def _state_at(coeffs: Sequence[float], layout, tau: float) -> tuple[float, ...]:
+    return tuple(polyval(coeffs[o:o + n], tau) for o, n in layout)
+
+
+class ExactEngine(Engine):
+    """Closed form where the flow is nilpotent, numeric integration elsewhere."""
+
+    name = "exact"
+
+    def __init__(self, compiled, tolerances):
+        super().__init__(compiled, tolerances)
+        self._numeric = NumericEngine(compiled, tolerances)
+
+    def segment(self, mode: CompiledMode, t0: float, x0: tuple[float, ...],
+                p: Sequence[float], t_stop: float) -> Outcome:
+        if mode.exact is None:
+            return self._numeric.segment(mode, t0, x0, p, t_stop)
+        at_entry = self.entry(mode, t0, x0, p, "exact")
+        if at_entry is not None:
+            return at_entry
+        form = mode.exact
+        sc = form.state_coeffs(x0, p)
+        candidates = self._candidates(mode, form.atom_coeffs(x0, p), t_stop - t0)
+        tol = self.tol.time_tol
+        i = 0
+        while i < len(candidates):
+            tau = candidates[i][0]
+            group = set()
+            while i < len(candidates) and candidates[i][0] - tau <= tol:
+                group.add(candidates[i][1])
+                i += 1
+            x = _state_at(sc, form.state_layout, tau)
+            enabled, inv_ok = decide(mode, x, p, self.tol, group)
+            if enabled or not inv_ok:
+                piece = Segment(mode.id, t0, t0 + tau, "exact",
+                                PolynomialPiece(sc, form.state_layout, t0))
+                if enabled:
+                    return Outcome("event", t0 + tau, x, "exact", enabled, (piece,))
+                return Outcome("blocked", t0 + tau, x, "exact", (), (piece,),
+                               f"the flow leaves the invariant of mode '{mode.id}' and no "
+                               "guard is enabled")
+        x = _state_at(sc, form.state_layout, t_stop - t0)
+        piece = Segment(mode.id, t0, t_stop, "exact", PolynomialPiece(sc, form.state_layout, t0))
+        return Outcome("horizon", t_stop, x, "exact", (), (piece,))
+
+    def _candidates(self, mode: CompiledMode, ac: Sequence[float], horizon: float):
+        """Roots ``(tau, function)`` of the atom polynomials, ascending."""
+        out = []
+        lo, rtol = self.tol.time_tol, self.tol.zero_rtol
+        for j, (o, n) in enumerate(mode.exact.atom_layout):
+            if n < 2:
+                continue
+            c = ac[o:o + n]
+            direction = mode.directions[j]
+            for r in real_roots(c, lo, horizon):
+                if direction:
+                    d = derivative(c)
+                    slope = polyval(d, r)
+                    if slope * direction < 0 and abs(slope) > rtol * sum(
+                            abs(dk) * abs(r) ** k for k, dk in enumerate(d)):
+                        continue
+                out.append((r, j))
+        out.sort()
+        return out

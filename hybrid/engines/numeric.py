@@ -1,0 +1,154 @@
+"""The numeric engine: ``scipy.integrate.solve_ivp`` with terminal, directional events.
+
+Each atom function of the mode is a terminal event of ``solve_ivp`` whose direction is
+the crossing that can enable a guard or leave the invariant. At a located root the
+decision of :func:`hybrid.engines.base.decide` is taken; when nothing fires, integration
+restarts from the root. Events at the entry instant are decided by the just-after rule,
+not by the solver: an event function that is at zero on entry reports the sign it has
+just after entry at the initial instant (so the solver sees no crossing there), and a
+function that is identically zero along the flow is not an event. ``solve_ivp`` locates
+roots with ``brentq`` on the dense output to a few ulps of time; with the default
+``rtol = atol = 1e-12`` of DOP853 event times agree with the exact engine far below
+1e-9 s on the built-in models (polynomial flows are integrated exactly).
+
+Example
+-------
+>>> from hybrid.registry import load_model
+>>> from hybrid.compiled import compile_automaton
+>>> from hybrid.engines.base import Tolerances
+>>> C = compile_automaton(load_model("bouncing_ball"))
+>>> out = NumericEngine(C, Tolerances()).segment(C.modes[0], 0.0, (10.0, 0.0), C.defaults, 100.0)
+>>> out.kind, round(out.t, 12)
+('event', 1.427843122927)
+"""
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+from scipy.integrate import solve_ivp
+
+from ..compiled import CompiledMode
+from ..trace import Segment
+from .base import Engine, Outcome, classify, decide
+
+__all__ = ["NumericEngine"]
+
+_MAX_RESTARTS = 10_000
+_TINY = 1e-300
+
+
+class _Values:
+    """Memoised values: solve_ivp calls every event function with the same (t, y)."""
+
+    def __init__(self, fn, p: Sequence[float]):
+        self.fn, self.p = fn, p
+        self.t = self.y = self.v = None
+
+    def __call__(self, t, y):
+        if t != self.t or y is not self.y:
+            self.t, self.y, self.v = t, y, self.fn(y, self.p)
+        return self.v
+
+
+def _event(values: _Values, j: int, direction: int, t_start: float, start_sign: int):
+    if start_sign:
+        def g(t, y):
+            if t == t_start:
+                return start_sign * max(abs(values(t, y)[j]), _TINY)
+            return values(t, y)[j]
+    else:
+        def g(t, y):
+            return values(t, y)[j]
+    g.terminal = True
+    g.direction = direction
+    return g
+
+
+class NumericEngine(Engine):
+    """Numeric integration of every mode."""
+
+    name = "numeric"
+
+    def segment(self, mode: CompiledMode, t0: float, x0: tuple[float, ...],
+                p: Sequence[float], t_stop: float) -> Outcome:
+        at_entry = self.entry(mode, t0, x0, p, "numeric")
+        if at_entry is not None:
+            return at_entry
+        tol = self.tol
+        flow = mode.flow
+
+        def fun(t, y):
+            return flow(y, p)
+
+        pieces: list[Segment] = []
+        t, x = t0, x0
+        for _ in range(_MAX_RESTARTS):
+            if t >= t_stop:
+                return Outcome("horizon", t, x, "numeric", (), tuple(pieces))
+            events, index = self._events(mode, t, x, p)
+            sol = solve_ivp(fun, (t, t_stop), x, method=tol.ode_method, rtol=tol.ode_rtol,
+                            atol=tol.ode_atol, events=events or None, dense_output=True)
+            if sol.status < 0:
+                return Outcome("error", t, x, "numeric", (), tuple(pieces),
+                               f"solve_ivp failed in mode '{mode.id}': {sol.message}")
+            t_new = float(sol.t[-1])
+            x_new = tuple(float(v) for v in sol.y[:, -1])
+            pieces.append(Segment(mode.id, t, t_new, "numeric", _Dense(sol.sol)))
+            if sol.status == 0:
+                return Outcome("horizon", t_new, x_new, "numeric", (), tuple(pieces))
+            group = {index[k] for k, te in enumerate(sol.t_events)
+                     if len(te) and abs(te[-1] - t_new) <= tol.time_tol and index[k] >= 0}
+            enabled, inv_ok = decide(mode, x_new, p, tol, group)
+            if enabled:
+                return Outcome("event", t_new, x_new, "numeric", enabled, tuple(pieces))
+            if not inv_ok:
+                return Outcome("blocked", t_new, x_new, "numeric", (), tuple(pieces),
+                               f"the flow leaves the invariant of mode '{mode.id}' and "
+                               "no guard is enabled")
+            t, x = t_new, x_new
+        return Outcome("error", t, x, "numeric", (), tuple(pieces),
+                       f"mode '{mode.id}': more than {_MAX_RESTARTS} event restarts")
+
+
+    def _events(self, mode: CompiledMode, t: float, x, p) -> tuple[list, list[int]]:
+        """Event functions from ``(t, x)`` and the atom function each stands for.
+
+        Slope events (touches of equality atoms) stand for ``-1``: their root is not a
+        root of an atom function.
+        """
+        if not mode.functions:
+            return [], []
+        tol = self.tol
+        zero, sign = classify(mode, x, p, tol)
+        values = _Values(mode.values, p)
+        events, index = [], []
+        for j in range(len(mode.functions)):
+            if zero[j] and sign[j] == 0:
+                continue  # identically zero along the flow: never crosses
+            events.append(_event(values, j, mode.directions[j], t, sign[j] if zero[j] else 0))
+            index.append(j)
+        if mode.touch:
+            jets, width = mode.jets(x, p), mode.jet_width
+            nd = mode.jet_order + 2
+            slopes = _Values(mode.slopes, p)
+            for k, j in enumerate(mode.touch):
+                base = j * width
+                d1, d2, s1 = jets[base + 1], jets[base + 2], jets[base + nd + 1]
+                start = 0
+                if abs(d1) <= tol.zero_rtol * s1 + tol.time_tol * abs(d2):
+                    start = (d2 > 0) - (d2 < 0)
+                    if start == 0:
+                        continue  # the slope stays at zero: no touch to find
+                events.append(_event(slopes, k, 0, t, start))
+                index.append(-1)
+        return events, index
+
+
+class _Dense:
+    """Dense output of a numeric segment: states as rows."""
+
+    def __init__(self, sol):
+        self.sol = sol
+
+    def __call__(self, t):
+        return self.sol(t).T

@@ -1,0 +1,337 @@
+"""Guard semantics shared by the simulator and the checks.
+
+A guard or an invariant is rewritten into a Boolean combination of *atoms* ``f(x) op 0``
+(``op`` one of ``< <= == != >= >``) whose functions are free of ``Abs``, ``Min`` and
+``Max`` (eliminated by case splitting), so that along a polynomial flow every atom is a
+polynomial in time. The truth of a condition at an instant is then decided atom by atom:
+
+* an **equality** atom ``f == 0`` is evaluated pointwise: it holds when ``f`` is at zero;
+* an **inequality** atom takes its value *just after* the instant: when ``f`` is not at
+  zero the sign of ``f`` decides; when it is, the sign of the first Lie derivative
+  ``L^k f`` (along the mode's flow) that is not at zero decides; when every derivative up
+  to the jet order is at zero, ``f`` is taken as identically zero (``<=``, ``>=`` hold,
+  ``<``, ``>`` and ``!=`` do not).
+
+This gives both rules of the design: a guard reached on its boundary while the flow
+enters it fires at that instant (``omega - omega_gr < -eps`` crossed), and a guard on its
+boundary with the flow leaving it does not fire (a ball just after a bounce: ``h = 0``,
+``v > 0``, so ``h <= 0`` is false just after). A tangential touch from outside
+(``f = 0``, ``Lf = 0``, ``L²f > 0`` for ``f <= 0``) does not fire either.
+
+"At zero" (:func:`classify_jet`): the k-th jet entry ``d_k = L^k f(x)`` is at zero when
+``|d_k| <= zero_rtol * S_k + time_tol * |d_{k+1}|``, where ``S_k`` is the sum of the
+absolute values of the additive terms of ``L^k f`` (the scale of the terms that cancel)
+and ``time_tol`` is a time resolution: a value that the flow moves through in less than
+``time_tol`` counts as zero. Defaults: ``zero_rtol = 1e-9``, ``time_tol = 1e-12`` (model
+time units), jet order 3.
+
+Several enabled edges (:func:`resolve_priority`): the lowest priority number wins; an
+edge without a priority ranks after every numbered edge; edges tied at the best rank are
+a nondeterministic choice.
+
+Example
+-------
+>>> import sympy as sp
+>>> h, v = sp.symbols("h v", real=True)
+>>> table = AtomTable([h, v])
+>>> tree = table.add((h <= 0) & (v <= 0))
+>>> [(str(table.functions[a.function]), a.op) for a in table.atoms]
+[('h', '<='), ('v', '<=')]
+>>> z, s = classify_jet([0.0, 3.0, -9.81], [0.0, 3.0], zero_rtol=1e-9, time_tol=1e-12)
+>>> z, s    # h = 0 with v = 3 > 0: at zero, positive just after
+(True, 1)
+>>> evaluate(tree, [atom_truth("<=", True, 1), atom_truth("<=", False, 1)])
+False
+"""
+from __future__ import annotations
+
+from collections.abc import Iterable, Mapping, Sequence
+from dataclasses import dataclass
+
+import sympy as sp
+from sympy.core.relational import Relational
+from sympy.logic.boolalg import BooleanFalse, BooleanTrue
+
+from .errors import ModelError
+
+__all__ = [
+    "OPS", "Atom", "AtomTable", "Tree", "decompose", "evaluate", "atom_truth", "is_zero",
+    "classify_jet", "polarities", "term_scale", "lie_jet", "resolve_priority",
+    "ZERO_RTOL", "TIME_TOL", "JET_ORDER",
+]
+
+ZERO_RTOL = 1e-9
+"""Default relative tolerance of the at-zero test (relative to the scale of the terms)."""
+TIME_TOL = 1e-12
+"""Default time resolution of the at-zero test, in model time units."""
+JET_ORDER = 3
+"""Default highest Lie derivative consulted by the just-after rule."""
+
+OPS = ("<", "<=", "==", "!=", ">=", ">")
+_FLIP = {"<": ">", "<=": ">=", "==": "==", "!=": "!=", ">=": "<=", ">": "<"}
+
+Tree = tuple
+"""A decomposed condition: ``("const", bool)``, ``("atom", k)``, ``("not", tree)``,
+``("and", (trees...))`` or ``("or", (trees...))``; ``k`` indexes :attr:`AtomTable.atoms`."""
+
+
+@dataclass(frozen=True)
+class Atom:
+    """The atom ``functions[function] op 0`` of an :class:`AtomTable`."""
+
+    function: int
+    op: str
+
+
+class AtomTable:
+    """Decomposes conditions into atoms over one shared table of functions.
+
+    Functions are shared between atoms: ``x - 1 <= 0`` and ``1 - x < 0`` use one function
+    (the second with the flipped operator), so that along a flow each function's roots are
+    computed once.
+
+    Parameters
+    ----------
+    state : iterable of Symbol
+        The state variables; ``Abs``/``Min``/``Max`` are split only where their arguments
+        depend on them.
+    """
+
+    def __init__(self, state: Iterable[sp.Symbol]):
+        self.state = frozenset(state)
+        self.functions: list[sp.Expr] = []
+        self.atoms: list[Atom] = []
+        self._fn_index: dict[sp.Expr, int] = {}
+        self._atom_index: dict[tuple[int, str], int] = {}
+
+    def add(self, condition: sp.Basic, *, where: str = "condition") -> Tree:
+        """Decompose ``condition`` (a sympy Boolean) and return its tree.
+
+        Raises
+        ------
+        ModelError
+            For a Boolean function other than And/Or/Not/Implies, or a non-condition.
+        """
+        if isinstance(condition, bool):
+            return ("const", condition)
+        if isinstance(condition, BooleanTrue):
+            return ("const", True)
+        if isinstance(condition, BooleanFalse):
+            return ("const", False)
+        if isinstance(condition, Relational):
+            return self._relation(condition.lhs - condition.rhs, condition.rel_op)
+        if isinstance(condition, sp.And):
+            return ("and", tuple(self.add(a, where=where) for a in condition.args))
+        if isinstance(condition, sp.Or):
+            return ("or", tuple(self.add(a, where=where) for a in condition.args))
+        if isinstance(condition, sp.Not):
+            return ("not", self.add(condition.args[0], where=where))
+        if isinstance(condition, sp.Implies):
+            a, b = condition.args
+            return ("or", (("not", self.add(a, where=where)), self.add(b, where=where)))
+        raise ModelError(f"{where}: unsupported condition {condition} "
+                         f"({type(condition).__name__})")
+
+    def _relation(self, f: sp.Expr, op: str) -> Tree:
+        piece = self._piecewise(f)
+        if piece is None:
+            return ("atom", self._atom(f, op))
+        branches = []
+        for case, replacement in _cases(piece):
+            branches.append(("and", (self.add(case), self._relation(
+                f.xreplace({piece: replacement}), op))))
+        return ("or", tuple(branches))
+
+    def _piecewise(self, f: sp.Expr) -> sp.Basic | None:
+        pieces = [a for a in f.atoms(sp.Abs, sp.Min, sp.Max) if a.free_symbols & self.state]
+        inner = [a for a in pieces
+                 if not any(b is not a and a.has(b) for b in pieces)]
+        return min(inner, key=sp.default_sort_key) if inner else None
+
+    def _atom(self, f: sp.Expr, op: str) -> int:
+        f = sp.expand(f) if f.is_polynomial(*self.state) else f
+        if f in self._fn_index:
+            j = self._fn_index[f]
+        elif -f in self._fn_index:
+            j, op = self._fn_index[-f], _FLIP[op]
+        else:
+            j = self._fn_index[f] = len(self.functions)
+            self.functions.append(f)
+        key = (j, op)
+        if key not in self._atom_index:
+            self._atom_index[key] = len(self.atoms)
+            self.atoms.append(Atom(j, op))
+        return self._atom_index[key]
+
+
+def _cases(piece: sp.Basic) -> list[tuple[sp.Basic, sp.Expr]]:
+    """Case split of one Abs/Min/Max: ``[(condition, replacement), ...]``."""
+    if isinstance(piece, sp.Abs):
+        g = piece.args[0]
+        return [(g >= 0, g), (g < 0, -g)]
+    first, rest = piece.args[0], piece.args[1:]
+    other = rest[0] if len(rest) == 1 else type(piece)(*rest)
+    if isinstance(piece, sp.Max):
+        return [(first >= other, first), (first < other, other)]
+    return [(first <= other, first), (first > other, other)]
+
+
+def decompose(condition: sp.Basic, state: Iterable[sp.Symbol]) -> tuple[Tree, AtomTable]:
+    """Decompose one condition; returns its tree and the table of its atoms.
+
+    Example
+    -------
+    >>> import sympy as sp
+    >>> x = sp.Symbol("x", real=True)
+    >>> tree, table = decompose(sp.Abs(x) <= 1, [x])
+    >>> [(str(table.functions[a.function]), a.op) for a in table.atoms]
+    [('x', '>='), ('x - 1', '<='), ('x', '<'), ('-x - 1', '<=')]
+    """
+    table = AtomTable(state)
+    return table.add(condition), table
+
+
+def evaluate(tree: Tree, truth: Sequence[bool]) -> bool:
+    """Truth of a decomposed condition given the truth of each atom."""
+    kind = tree[0]
+    if kind == "atom":
+        return truth[tree[1]]
+    if kind == "and":
+        return all(evaluate(t, truth) for t in tree[1])
+    if kind == "or":
+        return any(evaluate(t, truth) for t in tree[1])
+    if kind == "not":
+        return not evaluate(tree[1], truth)
+    return bool(tree[1])
+
+
+def polarities(tree: Tree, sign: int = 1) -> dict[int, set[int]]:
+    """Atom index -> signs (+1, -1) of its occurrences: -1 under an odd number of ``not``.
+
+    Example
+    -------
+    >>> polarities(("and", (("atom", 0), ("not", ("atom", 1)))))
+    {0: {1}, 1: {-1}}
+    """
+    out: dict[int, set[int]] = {}
+    kind = tree[0]
+    if kind == "atom":
+        out.setdefault(tree[1], set()).add(sign)
+    elif kind in ("and", "or"):
+        for t in tree[1]:
+            for k, s in polarities(t, sign).items():
+                out.setdefault(k, set()).update(s)
+    elif kind == "not":
+        out = polarities(tree[1], -sign)
+    return out
+
+
+def atom_truth(op: str, at_zero: bool, sign: int) -> bool:
+    """Truth of ``f op 0`` from the at-zero flag and the just-after sign of ``f``.
+
+    Example
+    -------
+    >>> atom_truth("<", True, -1), atom_truth("<", True, 0), atom_truth("==", True, 1)
+    (True, False, True)
+    """
+    if op == "==":
+        return at_zero
+    if op == "!=":
+        return sign != 0
+    if op == "<":
+        return sign < 0
+    if op == "<=":
+        return sign <= 0
+    if op == ">":
+        return sign > 0
+    return sign >= 0
+
+
+def is_zero(value: float, scale: float, slope: float, *, zero_rtol: float = ZERO_RTOL,
+            time_tol: float = TIME_TOL) -> bool:
+    """The at-zero test ``|value| <= zero_rtol * scale + time_tol * |slope|``."""
+    return abs(value) <= zero_rtol * scale + time_tol * abs(slope)
+
+
+def classify_jet(jet: Sequence[float], scales: Sequence[float], *, zero_rtol: float = ZERO_RTOL,
+                 time_tol: float = TIME_TOL, forced_zero: bool = False) -> tuple[bool, int]:
+    """At-zero flag and just-after sign of a function from its Lie jet.
+
+    Parameters
+    ----------
+    jet : sequence of float
+        ``f(x), Lf(x), ..., L^(K+1) f(x)``.
+    scales : sequence of float
+        ``S_0 .. S_K``: term scales of ``f .. L^K f`` at ``x`` (see :func:`term_scale`).
+    forced_zero : bool
+        The caller knows ``x`` is a root of ``f`` (a located event).
+
+    Returns
+    -------
+    (bool, int)
+        Whether ``f`` is at zero, and the sign (-1, 0, +1) it has just after: the sign of
+        ``f`` when not at zero, else of the first derivative not at zero, else 0.
+    """
+    order = len(scales)
+    for k in range(order):
+        nxt = abs(jet[k + 1]) if k + 1 < len(jet) else 0.0
+        value = jet[k]
+        if (k == 0 and forced_zero) or abs(value) <= zero_rtol * scales[k] + time_tol * nxt:
+            continue
+        return k > 0, (1 if value > 0 else -1)
+    return True, 0
+
+
+def term_scale(expr: sp.Expr) -> sp.Expr:
+    """Sum of the absolute values of the additive terms of ``expr`` (expanded).
+
+    Example
+    -------
+    >>> import sympy as sp
+    >>> a, b = sp.symbols("a b", real=True)
+    >>> term_scale(a - 2*b + 1)
+    Abs(a) + 2*Abs(b) + 1
+    """
+    expanded = sp.expand(expr)
+    return sp.Add(*[sp.Abs(t) for t in sp.Add.make_args(expanded)])
+
+
+def lie_jet(f: sp.Expr, flow: Mapping[sp.Symbol, sp.Expr], order: int = JET_ORDER
+            ) -> tuple[tuple[sp.Expr, ...], tuple[sp.Expr, ...]]:
+    """Lie derivatives ``f, Lf, ..., L^(order+1) f`` and the term scales ``S_0..S_order``.
+
+    Example
+    -------
+    >>> import sympy as sp
+    >>> h, v, g = sp.symbols("h v g", real=True)
+    >>> derivs, scales = lie_jet(h, {h: v, v: -g}, order=1)
+    >>> derivs, scales
+    ((h, v, -g), (Abs(h), Abs(v)))
+    """
+    from .closed_form import lie_derivative
+
+    derivs = [f]
+    for _ in range(order + 1):
+        derivs.append(sp.expand(lie_derivative(derivs[-1], flow)))
+    return tuple(derivs), tuple(term_scale(d) for d in derivs[:order + 1])
+
+
+def resolve_priority(edges: Sequence) -> tuple:
+    """The enabled edges that rank best: one edge when priorities decide, else the tie.
+
+    Lower ``priority`` numbers rank first; ``None`` ranks after every number.
+
+    Example
+    -------
+    >>> from types import SimpleNamespace as E
+    >>> [e.id for e in resolve_priority([E(id="a", priority=2), E(id="b", priority=1)])]
+    ['b']
+    >>> [e.id for e in resolve_priority([E(id="a", priority=None), E(id="b", priority=None)])]
+    ['a', 'b']
+    """
+    def rank(e):
+        return (e.priority is None, e.priority if e.priority is not None else 0)
+    if not edges:
+        return ()
+    best = min(rank(e) for e in edges)
+    return tuple(e for e in edges if rank(e) == best)

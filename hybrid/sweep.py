@@ -1,0 +1,384 @@
+"""``sweep()``: many simulations over a grid or samples of parameters, streamed to JSONL.
+
+Each run becomes one JSON line ``{"index": i, "point": {...swept values...}, <trace JSON>}``
+(the trace keys of :meth:`hybrid.trace.Trace.to_json`, ``parameters`` holding every
+parameter of the run). Lines are appended and flushed as batches of runs complete, by the
+calling process only; the text of a line depends only on the run, so a run gives the same
+bytes whichever process computed it.
+
+With ``resume=True`` the runs already in the file are skipped and a truncated last line
+(the sweep was killed mid-write) is cut off first: a sweep killed at any moment and
+resumed ends with every run exactly once and the same lines as an uninterrupted sweep
+(in completion order; sort by ``index`` to compare). A file written by a different sweep
+(other points) is refused.
+
+Work runs on any :class:`concurrent.futures.Executor`: in the calling process for
+``workers=1``, a local process pool by default, or a Dask cluster
+(:func:`dask_executor`). Workers receive the model as its reference (``NAME[:VARIANT]``
+or file path) and compile it once per process; runs are batched per task so that task
+overhead does not dominate.
+
+Example
+-------
+>>> from hybrid.registry import load_model
+>>> from hybrid.grid import parse_grid
+>>> H = load_model("bouncing_ball")
+>>> result = sweep(H, parse_grid(H, ["e=0.5:0.7:3"]), workers=1)
+>>> [(r["index"], r["point"]["e"], r["status"]) for r in result.runs]
+[(0, 0.5, 'zeno'), (1, 0.6, 'zeno'), (2, 0.7, 'zeno')]
+"""
+from __future__ import annotations
+
+import contextlib
+import json
+import logging
+import os
+import pickle
+import sys
+import threading
+from collections.abc import Iterable, Iterator, Mapping, Sequence
+from concurrent.futures import FIRST_COMPLETED, Executor, ProcessPoolExecutor, wait
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from .automaton import HybridAutomaton
+from .compiled import compile_automaton, compile_key
+from .engines import Tolerances
+from .errors import HybridError, OptionError
+from .grid import Grid
+from .registry import load_model
+from .simulate import check_run_options, parameter_vector, simulate
+
+__all__ = ["sweep", "SweepResult", "dask_executor", "read_results"]
+
+log = logging.getLogger(__name__)
+
+_MODELS: dict[str, HybridAutomaton] = {}
+
+
+@dataclass(frozen=True)
+class SweepResult:
+    """The runs of a sweep, sorted by index.
+
+    Attributes
+    ----------
+    runs : tuple of dict
+        One parsed JSON line per run.
+    path : str or None
+        The JSONL file, when one was written.
+    computed, resumed : int
+        Runs computed now, and runs found already done in the file.
+    """
+
+    runs: tuple[dict[str, Any], ...] = field(repr=False)
+    path: str | None
+    computed: int
+    resumed: int
+
+    def __len__(self) -> int:
+        return len(self.runs)
+
+    def statuses(self) -> dict[str, int]:
+        """Status -> number of runs, in order of first appearance."""
+        out: dict[str, int] = {}
+        for r in self.runs:
+            out[r["status"]] = out.get(r["status"], 0) + 1
+        return out
+
+
+@dataclass(frozen=True)
+class _Options:
+    reference: str | None
+    engine: str
+    t_end: float
+    max_events: int
+    tolerances: Tolerances | None
+
+
+# -- workers ----------------------------------------------------------------------------
+def _worker_model(reference: str) -> HybridAutomaton:
+    H = _MODELS.get(reference)
+    if H is None:
+        H = _MODELS[reference] = load_model(reference)
+    return H
+
+
+def _line(H: HybridAutomaton, index: int, parameters: dict, point: dict,
+          options: _Options) -> str:
+    try:
+        data = simulate(H, parameters=parameters, t_end=options.t_end, engine=options.engine,
+                        max_events=options.max_events,
+                        tolerances=options.tolerances).to_json()
+    except HybridError as exc:
+        data = {"model": H.name, "engine": options.engine, "parameters": parameters,
+                "status": "error", "message": str(exc), "t_end": None, "modes": [],
+                "events": [], "metrics": {}}
+    return json.dumps({"index": index, "point": point, **data}, ensure_ascii=False,
+                      allow_nan=False, separators=(",", ":"))
+
+
+def _run_batch(model: str | HybridAutomaton, items: Sequence[tuple], options: _Options
+               ) -> list[tuple[int, str]]:
+    """Worker task: simulate a batch of ``(index, parameters, point)``; returns lines."""
+    H = _worker_model(model) if isinstance(model, str) else model
+    return [(i, _line(H, i, params, point, options)) for i, params, point in items]
+
+
+# -- the model as workers see it ----------------------------------------------------------
+def _reference_of(H: HybridAutomaton) -> str | None:
+    """A reference that loads a model of the same structure as ``H``, if one exists."""
+    candidates = []
+    if H.source:
+        candidates.append(H.source if not H.variant or not H.source.endswith(".py")
+                          else f"{H.source}:{H.variant}")
+    candidates.append(f"{H.name}:{H.variant}" if H.variant else H.name)
+    key = compile_key(H)
+    for ref in candidates:
+        try:
+            other = _worker_model(ref)
+        except (HybridError, OSError):
+            continue
+        if compile_key(other) == key and set(other.metrics) == set(H.metrics):
+            return ref
+    return None
+
+
+def _transport(H: HybridAutomaton, reference: str | None) -> str | HybridAutomaton:
+    if reference is not None:
+        return reference
+    ref = _reference_of(H)
+    if ref is not None:
+        return ref
+    try:
+        pickle.dumps(H)
+    except Exception:  # noqa: BLE001 - pickling fails in many ways (lambdas, locals)
+        raise OptionError(f"model '{H.name}' has no reference (registered name or file) "
+                          "and cannot be pickled for worker processes; pass the model "
+                          "reference, or workers=1") from None
+    return H
+
+
+# -- the output file ------------------------------------------------------------------
+def read_results(path: str | os.PathLike, *, repair: bool = False) -> list[dict[str, Any]]:
+    """The complete lines of a sweep file, parsed; a truncated last line is ignored.
+
+    With ``repair=True`` the truncated tail is also cut off the file.
+
+    Raises
+    ------
+    OptionError
+        A complete line that is not a JSON object with an integer ``index``.
+    """
+    path = Path(path)
+    data = path.read_bytes()
+    end = data.rfind(b"\n") + 1
+    if repair and end < len(data):
+        log.info("%s: cutting off a truncated last line (%d bytes)", path, len(data) - end)
+        with open(path, "r+b") as fh:
+            fh.truncate(end)
+    out = []
+    for number, raw in enumerate(data[:end].splitlines(), 1):
+        try:
+            row = json.loads(raw)
+        except ValueError:
+            raise OptionError(f"{path}: line {number} is not JSON") from None
+        if not isinstance(row, dict) or not isinstance(row.get("index"), int):
+            raise OptionError(f"{path}: line {number} is not a sweep result (no index)")
+        out.append(row)
+    return out
+
+
+def _resume(path: Path, items: Sequence[tuple]) -> dict[int, dict]:
+    done: dict[int, dict] = {}
+    for row in read_results(path, repair=True):
+        i = row["index"]
+        if not 0 <= i < len(items) or row.get("point") != json.loads(json.dumps(items[i][2])):
+            raise OptionError(f"{path}: run {i} does not belong to this sweep (different "
+                              "grid, samples or model); use another --out file")
+        if i in done:
+            log.warning("%s: run %d appears twice; keeping the first", path, i)
+            continue
+        done[i] = row
+    return done
+
+
+# -- the driver -----------------------------------------------------------------------
+def _items(H: HybridAutomaton, points: Iterable[Mapping[str, Any]],
+           base: Mapping[str, Any] | None) -> list[tuple]:
+    defaults = dict(H.parameter_values)
+    if base:
+        defaults.update(base)
+    items = []
+    for i, point in enumerate(points):
+        params = dict(defaults)
+        params.update(point)
+        items.append((i, params, dict(point)))
+    names = set(defaults)
+    C = compile_automaton(H)
+    for _, params, _ in items:
+        if len(params) != len(names):
+            parameter_vector(C, H, params)  # an unknown name: raises, naming the known
+    for _, params, _ in items[:1] + items[-1:]:
+        parameter_vector(C, H, params)  # values checked before any work
+    return items
+
+
+def _batches(todo: Sequence[tuple], size: int) -> Iterator[Sequence[tuple]]:
+    for start in range(0, len(todo), size):
+        yield todo[start:start + size]
+
+
+def _progress_bar(total: int, initial: int, progress: bool | None, name: str):
+    enabled = sys.stderr.isatty() if progress is None else bool(progress)
+    if not enabled:
+        return contextlib.nullcontext(None)
+    from tqdm import tqdm
+    return tqdm(total=total, initial=initial, desc=name, unit="run", file=sys.stderr)
+
+
+def sweep(model: HybridAutomaton | str, points: Grid | Iterable[Mapping[str, Any]], *,
+          base: Mapping[str, Any] | None = None, out: str | os.PathLike | None = None,
+          resume: bool = False, executor: Executor | None = None, workers: int | None = None,
+          engine: str = "exact", t_end: float = 100.0, max_events: int = 10_000,
+          tolerances: Tolerances | None = None, progress: bool | None = None,
+          batch_size: int | None = None) -> SweepResult:
+    """Simulate ``model`` at every point; stream one JSON line per run to ``out``.
+
+    Parameters
+    ----------
+    model : HybridAutomaton or str
+        The automaton, or its reference (``NAME[:VARIANT]``, a file path).
+    points : Grid or iterable of mappings
+        Parameter values of each run (a :class:`hybrid.grid.Grid`, or samples).
+    base : mapping, optional
+        Parameter values common to every run (``--set``), under the points.
+    out : path, optional
+        JSONL file; overwritten unless ``resume``.
+    resume : bool
+        Skip the runs already in ``out`` (see the module docstring).
+    executor : concurrent.futures.Executor, optional
+        Where batches run; not shut down by ``sweep``.
+    workers : int, optional
+        Size of the default process pool (default: the CPU count); ``1`` runs in the
+        calling process. Ignored when ``executor`` is given.
+    engine, t_end, max_events, tolerances :
+        As for :func:`hybrid.simulate.simulate`.
+    progress : bool, optional
+        Show a tqdm bar; by default only when stderr is a terminal.
+    batch_size : int, optional
+        Runs per task (default: about four tasks per worker, at most 100 runs each).
+
+    Returns
+    -------
+    SweepResult
+
+    Raises
+    ------
+    ModelError
+        Unknown parameter names in the points or ``base``.
+    OptionError
+        Bad options, or an ``out`` file from another sweep when resuming.
+    """
+    reference = model if isinstance(model, str) else None
+    H = _worker_model(model) if reference else model
+    if not isinstance(H, HybridAutomaton):
+        raise OptionError(f"sweep: expected a HybridAutomaton or a model reference, got "
+                          f"{type(model).__name__}")
+    check_run_options(t_end=t_end, max_events=max_events, engine=engine)
+    if workers is not None and (not isinstance(workers, int) or workers < 1):
+        raise OptionError(f"workers must be an integer >= 1, got {workers!r}")
+    if resume and out is None:
+        raise OptionError("resume needs an output file")
+    items = _items(H, points, base)
+    options = _Options(reference, engine, t_end, max_events, tolerances)
+    path = Path(out) if out is not None else None
+    if path is not None and not path.parent.exists():
+        raise OptionError(f"{path}: directory {path.parent} does not exist")
+    done = _resume(path, items) if resume and path is not None and path.exists() else {}
+    todo = [it for it in items if it[0] not in done]
+    local = executor is None and (workers == 1 or len(todo) <= 1)
+    n_workers = workers or os.cpu_count() or 1
+    size = batch_size or max(1, min(100, -(-len(todo) // (4 * n_workers))))
+    rows = dict(done)
+    fh = open(path, "a" if done else "w", encoding="utf-8") if path is not None else None
+    try:
+        with _progress_bar(len(items), len(done), progress, H.name) as bar:
+            def collect(lines: list[tuple[int, str]]) -> None:
+                if fh is not None:
+                    fh.write("".join(text + "\n" for _, text in lines))
+                    fh.flush()
+                for i, text in lines:
+                    rows[i] = json.loads(text)
+                if bar is not None:
+                    bar.update(len(lines))
+
+            if local:
+                for batch in _batches(todo, size):
+                    collect(_run_batch(H, batch, options))
+            else:
+                _distribute(H, reference, todo, size, options, executor, n_workers, collect)
+    finally:
+        if fh is not None:
+            fh.close()
+    return SweepResult(tuple(rows[i] for i in sorted(rows)), str(path) if path else None,
+                       len(todo), len(done))
+
+
+def _distribute(H, reference, todo, size, options, executor, n_workers, collect) -> None:
+    target = _transport(H, reference)  # loaded here and compiled: forked workers inherit
+    own = executor is None
+    if own:
+        import multiprocessing
+        method = "fork" if threading.active_count() == 1 else "spawn"
+        executor = ProcessPoolExecutor(max_workers=n_workers,
+                                       mp_context=multiprocessing.get_context(method))
+    try:
+        pending = set()
+        batches = _batches(todo, size)
+        window = 4 * n_workers
+        for batch in batches:
+            pending.add(executor.submit(_run_batch, target, list(batch), options))
+            if len(pending) >= window:
+                finished, pending = wait(pending, return_when=FIRST_COMPLETED)
+                for f in finished:
+                    collect(f.result())
+        while pending:
+            finished, pending = wait(pending, return_when=FIRST_COMPLETED)
+            for f in finished:
+                collect(f.result())
+    finally:
+        if own:
+            executor.shutdown(wait=True, cancel_futures=True)
+
+
+@contextlib.contextmanager
+def dask_executor(address: str, *, workers: int = 2) -> Iterator[Executor]:
+    """A ``concurrent.futures`` executor on a Dask ``distributed`` cluster.
+
+    ``address`` is a scheduler address (``tcp://host:8786``) or ``"local"`` to start a
+    ``LocalCluster`` of ``workers`` single-threaded worker processes for the duration.
+
+    Raises
+    ------
+    OptionError
+        When ``distributed`` is not installed (``pip install hybrid-verify[dask]``).
+    """
+    try:
+        from distributed import Client, LocalCluster
+    except ImportError:
+        raise OptionError("--dask needs the 'distributed' package: "
+                          "pip install 'hybrid-verify[dask]'") from None
+    with contextlib.ExitStack() as stack:
+        if address == "local":
+            cluster = stack.enter_context(LocalCluster(
+                n_workers=workers, threads_per_worker=1, processes=True,
+                dashboard_address=None, silence_logs=logging.WARNING))
+            client = stack.enter_context(Client(cluster))
+        else:
+            try:
+                client = stack.enter_context(Client(address, timeout="10s"))
+            except (OSError, TimeoutError, ValueError) as exc:
+                raise OptionError(f"cannot connect to the Dask scheduler at {address!r}: "
+                                  f"{exc}") from None
+        yield client.get_executor()

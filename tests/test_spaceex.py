@@ -378,3 +378,53 @@ def test_cli_export_to_a_missing_directory_writes_nothing(tmp_path, capsys):
                  "--cfg", str(cfg)]) == 2
     assert "does not exist" in capsys.readouterr().err
     assert not cfg.exists() and not list(tmp_path.iterdir())
+
+
+# -- round trips keep the check findings and the simulation trace ---------------------------
+def _references() -> list[str]:
+    return [name if variant == "default" else f"{name}:{variant}"
+            for name, info in sorted(available_models().items()) for variant in info.variants]
+
+
+def _slow_if_large(ref: str):
+    return pytest.param(ref, marks=pytest.mark.slow) if ref.startswith("amt_") else ref
+
+
+def _without_analyses(H):
+    """The automaton without its parameter studies (run settings, not checked)."""
+    from hybrid.automaton import HybridAutomaton
+    return HybridAutomaton(name=H.name, variables=H.variables, parameters=H.parameters,
+                           auxiliaries=H.auxiliaries, modes=H.modes, edges=H.edges,
+                           initial_mode=H.initial_mode, initial=H.initial,
+                           description=H.description, variant=H.variant)
+
+
+@pytest.mark.parametrize("ref", _references())
+def test_round_trip_gives_the_same_simulation_trace(ref):
+    simulate = pytest.importorskip("hybrid.simulate").simulate
+    H = load_model(ref)
+    G = _round_trip(H)
+    a, b = simulate(H).to_json(), simulate(G).to_json()
+    # metrics are Python functions of the model module: no file format carries them
+    assert b.pop("metrics") == {}
+    a.pop("metrics")
+    assert a == b
+
+
+@pytest.mark.parametrize("ref", [_slow_if_large(r) for r in _references()])
+def test_round_trip_gives_the_same_check_findings(ref):
+    check = pytest.importorskip("verify.check").check
+    H = _without_analyses(load_model(ref))
+    G = _without_analyses(_round_trip(load_model(ref)))
+    assert check(G).to_dict() == check(H).to_dict()
+
+
+def test_cli_check_of_an_exported_model_gives_the_findings_of_the_original(tmp_path, capsys):
+    pytest.importorskip("reports.cli.cmd_check")
+    out = tmp_path / "water_tank.xml"
+    assert main(["export", "water_tank", "--format", "spaceex", "-o", str(out)]) == 0
+    capsys.readouterr()
+    status = main(["check", "water_tank", "--json"])
+    original = capsys.readouterr().out
+    assert main(["check", str(out), "--json"]) == status
+    assert capsys.readouterr().out == original

@@ -43,7 +43,8 @@ _TOKEN = re.compile(r"""
 _TO_TOOLKIT = {"&&": "and", "&": "and", "||": "or", "|": "or", "!": "not", "~": "not",
                "=": "=="}
 _FUNCTION_ALIASES = {"abs": "Abs", "min": "Min", "max": "Max"}
-_TO_SPACEEX = {"and": "&", "or": "|", "not": "!", "**": "^"}
+_TO_SPACEEX = {"and": "&", "or": "|", "not": "!", "**": "^", "Abs": "abs", "Min": "min",
+               "Max": "max"}
 
 
 @dataclass(frozen=True)

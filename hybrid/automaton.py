@@ -389,7 +389,7 @@ class HybridAutomaton:
                               reset={x: sub(r) for x, r in e.reset.items()},
                               impulse=sub(e.impulse)) for e in self.edges)
         return self._copy(parameters=(), auxiliaries=(), modes=modes, edges=edges,
-                          initial={x: sub(v) for x, v in self.initial.items()})
+                          initial={x: sub(v) for x, v in self.initial.items()}, analyses=())
 
     def _copy(self, **changes) -> "HybridAutomaton":
         fields = dict(name=self.name, variables=self.variables, parameters=self.parameters,

@@ -112,7 +112,8 @@ class _Context:
         self.Jall = s_.J_in + s_.J_syn + s_.J_out
         self.c = s_.r_gr * sp.cos(s_.alpha_gr)
         self.sa = sp.sin(s_.alpha_gr)
-        self.ta = sp.tan(s_.alpha_gr)
+        # tan(alpha_gr) as sin/cos, so identities survive exact rationalization (D15)
+        self.ta = sp.tan(s_.alpha_gr) if published else self.sa / sp.cos(s_.alpha_gr)
         # the printed chamfer guards use tan(theta_gr), a misprint of tan(alpha_gr) (D1)
         self.t_guard = sp.tan(s_.theta_gr) if published else self.ta
         # slot walls: printed guards use pi/N, invariants pi/(2N) (D2)
@@ -268,6 +269,12 @@ class _Context:
                     priority=None if self.published else priority, impulse=impulse,
                     description=desc)
 
+    def approaching(self, bodies) -> sp.Basic:
+        """The contact closes: an impact needs a positive normal velocity (D14)."""
+        if self.published:
+            return sp.true
+        return poisson_impact(bodies, 0).normal_velocity > 0
+
     def ring_wall(self, wall: str, other=None, x0=None):
         """Guard of chamfer contact ``wall`` (L or U) between the sleeve and ring or gear."""
         s = self.s
@@ -329,11 +336,11 @@ class _Context:
             common = (s.J_syn * ring_after + s.J_in * s.omega_gr) / (s.J_syn + s.J_in)
             sync = {s.v_slv: post[s.v_slv], s.omega_slv: post[s.omega_slv],
                     s.omega_syn: common, s.omega_gr: common}
-            slip = sign  # sign(omega_gr - omega_syn) while the ring is between sleeve and gear
+            # too small to synchronize: the Poisson impact of Sect. 3.3 alone; the cone
+            # friction keeps acting through the torque T_syn of the flow (D16)
             nosync = {s.v_slv: post[s.v_slv], s.omega_slv: post[s.omega_slv],
-                      s.omega_syn: ring_after + slip * self.kc * total / s.J_syn,
-                      s.omega_gr: s.omega_gr - slip * self.kc * total / s.J_in}
-            contact = self.ring_wall(w)
+                      s.omega_syn: ring_after}
+            contact = self.ring_wall(w) & self.approaching(bodies)
             prio = 3 if w == walls[0] else 4
             low = dI1 <= dI3 if P else dI1 < dI3                                            # D3
             self.edge(g_sync1, mode, "S5", contact & (dI3 <= dI1), sync, prio, total,
@@ -383,9 +390,10 @@ class _Context:
 
     def _synchronous_edges(self) -> None:
         s, w = self.s, self.w_guard
-        for eid, wall, prio in (("g23", "L", 3), ("g24", "U", 4)):
+        for eid, wall, prio in (("g23", "L", 5), ("g24", "U", 6)):
             reset, total = self.coupled_reset(wall, "S5")
-            self.edge(eid, "S5", "S5", self.ring_wall(wall), reset, prio, total,
+            closing = self.approaching(self.coupled_impact(wall))
+            self.edge(eid, "S5", "S5", self.ring_wall(wall) & closing, reset, prio, total,
                       f"chamfer {wall} impact, ring and gear stay synchronous (N*s)")
             if not self.published:
                 self._ring_plastic_edge(eid, wall)
@@ -408,7 +416,8 @@ class _Context:
                   desc="pressure between lug boss and slot wall vanishes")
         for eid, wall, pos in (("g30", "U", -w), ("g31", "L", w)):
             reset, total = self.coupled_reset(wall, "S6")
-            self.edge(eid, "S6", "S5", sp.Eq(s.theta_syn, s.theta_slv + pos) & (s.x_slv >= s.x4),
+            self.edge(eid, "S6", "S5", sp.Eq(s.theta_syn, s.theta_slv + pos) & (s.x_slv >= s.x4)
+                      & self.approaching(self.coupled_impact(wall)),
                       reset, 0, total, f"chamfer {wall} impact lifts the lug boss off the wall (N*s)")
 
     def _ring_plastic_edge(self, eid: str, wall: str) -> None:
@@ -419,10 +428,11 @@ class _Context:
         slide = "S11" if wall == "L" else "S12"
         c = hit.compressed
         self.edge(f"{eid}s", "S5", slide,
-                  self.ring_wall(wall) & (hit.normal_velocity <= s.u_stick),
+                  self.ring_wall(wall) & (hit.normal_velocity > 0)
+                  & (hit.normal_velocity <= s.u_stick),
                   {s.v_slv: c[s.v_slv], s.omega_slv: c[s.omega_slv],
                    s.omega_syn: c[s.omega_syn], s.omega_gr: c[s.omega_syn]},
-                  1 if wall == "L" else 2, hit.compression,
+                  3 if wall == "L" else 4, hit.compression,
                   f"slow impact on chamfer {wall} of ring and gear: plastic, the sleeve "
                   f"slides on (N*s)")
         self.edge(f"lift_{slide}", slide, "S5", s.x_slv <= s.x3, {}, None,
@@ -441,7 +451,7 @@ class _Context:
             dI3 = self.aux(f"dI3_{mode}", s.J_in * sp.Abs(s.omega_gr - s.omega_syn) / self.kc,
                            "N*s", f"chamfer impulse whose cone friction synchronizes the gear "
                            f"(Σ{n})")
-            on_chamfer = s.x_slv >= s.x4
+            on_chamfer = (s.x_slv >= s.x4) & (sp.true if self.published else s.v_slv > 0)
             self.edge(g_gear, mode, "S5", sp.Eq(s.omega_syn, s.omega_gr), {}, 0,
                       desc="ring (with the sleeve) synchronous with the clutch gear")
             self.edge(g_sync, mode, "S5", on_chamfer & (dI1 + dI2 >= dI3),
@@ -471,7 +481,7 @@ class _Context:
             post = apply_impulse(bodies, total)
             reset = {s.v_slv: post[s.v_slv], s.omega_slv: post[s.omega_slv],
                      s.omega_syn: post[s.omega_slv], s.omega_gr: post[s.omega_gr]}
-            contact = self.ring_wall(wall, s.theta_gr, s.x6)
+            contact = self.ring_wall(wall, s.theta_gr, s.x6) & self.approaching(bodies)
             self.edge(eid, "S13", "S13", contact, reset, prio, total,
                       f"impact on clutch-gear chamfer {wall}, eqs. (4)-(5) (N*s)")
             if not P:
@@ -493,10 +503,13 @@ class _Context:
         if not P:
             pitch = 2 * pi / s.N
             before_tips = s.x_slv < s.x6
-            self.edge("w13lo", "S13", "S13", (s.theta_slv - s.theta_gr + pi / s.N <= 0) & before_tips,
+            psi = s.theta_slv - s.theta_gr
+            self.edge("w13lo", "S13", "S13", (psi + pi / s.N <= 0) & (psi + 3 * pi / s.N > 0)
+                      & before_tips & (s.omega_slv < s.omega_gr),
                       {s.theta_gr: s.theta_gr - pitch}, 6,
                       desc="sleeve tooth passes to the next tooth space of the gear (D9)")
-            self.edge("w13hi", "S13", "S13", (s.theta_slv - s.theta_gr - pi / s.N >= 0) & before_tips,
+            self.edge("w13hi", "S13", "S13", (psi - pi / s.N >= 0) & (psi - 3 * pi / s.N < 0)
+                      & before_tips & (s.omega_slv > s.omega_gr),
                       {s.theta_gr: s.theta_gr + pitch}, 6,
                       desc="sleeve tooth passes to the previous tooth space of the gear (D9)")
 

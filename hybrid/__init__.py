@@ -16,9 +16,13 @@ from .builder import ModelBuilder
 from .errors import HybridError, ModelError, ModelNotFound, ParseError, Problem, StructureError
 from .expressions import parse_expr, to_text
 from .registry import available_models, load_model
+from .simulate import simulate
+from .sweep import sweep
+from .trace import Event, Trace
 
 __all__ = [
     "Analysis", "Auxiliary", "Edge", "HybridAutomaton", "Mode", "Parameter", "Variable",
     "ModelBuilder", "HybridError", "ModelError", "ModelNotFound", "ParseError", "Problem",
     "StructureError", "parse_expr", "to_text", "available_models", "load_model",
+    "simulate", "sweep", "Trace", "Event",
 ]

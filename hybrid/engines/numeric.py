@@ -23,18 +23,21 @@ Example
 """
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 
 from scipy.integrate import solve_ivp
 
 from ..compiled import CompiledMode
 from ..trace import Segment
-from .base import Engine, Outcome, classify, decide
+from .base import Engine, Outcome, decide
 
 __all__ = ["NumericEngine"]
 
 _MAX_RESTARTS = 10_000
+_MAX_STALLS = 20
 _TINY = 1e-300
+_NOISE = 64 * 2.220446049250313e-16
 
 
 class _Values:
@@ -50,10 +53,15 @@ class _Values:
         return self.v
 
 
-def _event(values: _Values, j: int, direction: int, t_start: float, start_sign: int):
+def _event(values: _Values, j: int, direction: int, t_start: float, start_sign: int,
+           window: float):
+    """Event function of value ``j``; within ``window`` of the start it keeps the sign the
+    value has just after the start (rounding noise around zero is not a crossing)."""
     if start_sign:
+        t_mask = t_start + window
+
         def g(t, y):
-            if t == t_start:
+            if t <= t_mask:
                 return start_sign * max(abs(values(t, y)[j]), _TINY)
             return values(t, y)[j]
     else:
@@ -62,6 +70,25 @@ def _event(values: _Values, j: int, direction: int, t_start: float, start_sign: 
     g.terminal = True
     g.direction = direction
     return g
+
+
+def _start(d0: float, d1: float, d2: float, s0: float, s1: float, tol) -> tuple[int, float]:
+    """Just-after sign of a value at zero on entry, and how long rounding noise may last.
+
+    ``d0, d1, d2``: the value and its first two Lie derivatives; ``s0, s1``: term scales.
+    Returns ``(0, 0)`` when the value is not at zero.
+    """
+    if abs(d0) > tol.zero_rtol * s0 + tol.time_tol * abs(d1):
+        return 0, 0.0
+    if abs(d1) > tol.zero_rtol * s1 + tol.time_tol * abs(d2):
+        sign = 1 if d1 > 0 else -1
+    else:
+        sign = (d2 > 0) - (d2 < 0)
+    noise = _NOISE * s0
+    escape = [noise / abs(d1)] if d1 else []
+    if d2:
+        escape.append(math.sqrt(2.0 * noise / abs(d2)))
+    return sign, max(tol.time_tol, min(escape, default=0.0))
 
 
 class NumericEngine(Engine):
@@ -82,6 +109,7 @@ class NumericEngine(Engine):
 
         pieces: list[Segment] = []
         t, x = t0, x0
+        stalls = 0
         for _ in range(_MAX_RESTARTS):
             if t >= t_stop:
                 return Outcome("horizon", t, x, "numeric", (), tuple(pieces))
@@ -105,6 +133,11 @@ class NumericEngine(Engine):
                 return Outcome("blocked", t_new, x_new, "numeric", (), tuple(pieces),
                                f"the flow leaves the invariant of mode '{mode.id}' and "
                                "no guard is enabled")
+            stalls = stalls + 1 if t_new - t <= tol.time_tol else 0
+            if stalls > _MAX_STALLS:
+                return Outcome("error", t_new, x_new, "numeric", (), tuple(pieces),
+                               f"mode '{mode.id}': event location makes no progress at "
+                               f"t={t_new:.12g}")
             t, x = t_new, x_new
         return Outcome("error", t, x, "numeric", (), tuple(pieces),
                        f"mode '{mode.id}': more than {_MAX_RESTARTS} event restarts")
@@ -119,27 +152,26 @@ class NumericEngine(Engine):
         if not mode.functions:
             return [], []
         tol = self.tol
-        zero, sign = classify(mode, x, p, tol)
+        jets, width, nd = mode.jets(x, p), mode.jet_width, mode.jet_order + 2
         values = _Values(mode.values, p)
         events, index = [], []
         for j in range(len(mode.functions)):
-            if zero[j] and sign[j] == 0:
+            d, sc = jets[j * width:j * width + nd], jets[j * width + nd:(j + 1) * width]
+            sign, window = _start(d[0], d[1], d[2], sc[0], sc[1], tol)
+            if sign == 0 and window:
                 continue  # identically zero along the flow: never crosses
-            events.append(_event(values, j, mode.directions[j], t, sign[j] if zero[j] else 0))
+            events.append(_event(values, j, mode.directions[j], t, sign, window))
             index.append(j)
         if mode.touch:
-            jets, width = mode.jets(x, p), mode.jet_width
-            nd = mode.jet_order + 2
             slopes = _Values(mode.slopes, p)
             for k, j in enumerate(mode.touch):
-                base = j * width
-                d1, d2, s1 = jets[base + 1], jets[base + 2], jets[base + nd + 1]
-                start = 0
-                if abs(d1) <= tol.zero_rtol * s1 + tol.time_tol * abs(d2):
-                    start = (d2 > 0) - (d2 < 0)
-                    if start == 0:
-                        continue  # the slope stays at zero: no touch to find
-                events.append(_event(slopes, k, 0, t, start))
+                d, sc = jets[j * width:j * width + nd], jets[j * width + nd:(j + 1) * width]
+                if len(d) < 4:
+                    continue
+                sign, window = _start(d[1], d[2], d[3], sc[1], sc[2], tol)
+                if sign == 0 and window:
+                    continue  # the slope stays at zero: no touch to find
+                events.append(_event(slopes, k, 0, t, sign, window))
                 index.append(-1)
         return events, index
 

@@ -1,0 +1,142 @@
+"""The synchronizer model of Chen & Tian (2016): structure, the Sect. 4.1 run, its physics."""
+import math
+
+import pytest
+import sympy as sp
+
+from hybrid.registry import load_model
+from hybrid.simulate import simulate
+
+PAPER_MODES = [f"S{i}" for i in range(1, 16)]
+PAPER_EDGES = [f"g{i}" for i in range(1, 49)]
+
+
+@pytest.fixture(scope="module")
+def corrected():
+    return load_model("amt_synchronizer")
+
+
+@pytest.fixture(scope="module")
+def published():
+    return load_model("amt_synchronizer:as_published")
+
+
+def test_as_published_has_exactly_the_papers_15_modes_and_48_guards(published):
+    assert [m.id for m in published.modes] == PAPER_MODES
+    assert [m.label for m in published.modes] == [f"Σ{i}" for i in range(1, 16)]
+    assert sorted(e.id for e in published.edges) == sorted(PAPER_EDGES)
+    assert published.mode("S15").terminal
+
+
+def test_corrected_keeps_every_paper_id_and_names_its_additions_apart(corrected):
+    ids = {m.id for m in corrected.modes}
+    assert set(PAPER_MODES) <= ids
+    assert not any(i.startswith("S") and i[1:].isdigit() and i not in PAPER_MODES for i in ids)
+    assert set(PAPER_EDGES) <= {e.id for e in corrected.edges}
+    self_loops = {e.id for e in corrected.edges if e.is_self_loop}
+    assert {"g7", "g10", "g16", "g19", "g23", "g24", "g42", "g43"} <= self_loops
+    assert corrected.graph.number_of_edges() == len(corrected.edges)
+
+
+def test_ten_continuous_variables_of_sect_3_2(corrected):
+    assert {v.name for v in corrected.variables} == {
+        "v_slv", "omega_slv", "v_syn", "omega_syn", "omega_gr",
+        "x_slv", "theta_slv", "x_syn", "theta_syn", "theta_gr"}
+
+
+@pytest.mark.parametrize("engine", ["exact", "numeric"])
+def test_sect_4_1_example_is_reproduced(corrected, engine):
+    trace = simulate(corrected, t_end=1.0, engine=engine)
+    assert trace.status == "terminal"
+    paper_modes = [m for m in trace.modes if m in PAPER_MODES]
+    assert paper_modes == ["S1", "S2", "S3", "S5", "S7", "S9", "S11", "S13", "S14", "S15"]
+    m = trace.metrics
+    assert 3 <= m["clutch_impacts"] <= 6
+    assert m["t_sum"] == pytest.approx(0.1693, rel=0.10)
+    assert m["I_max"] == pytest.approx(1.41, rel=0.20)
+    assert m["I_max_source"] == "clutch"
+    assert (m["ring_case"], m["clutch_case"]) == (5, 4)
+
+
+def test_engines_agree_on_the_sect_4_1_run(corrected):
+    exact = simulate(corrected, t_end=1.0, engine="exact")
+    numeric = simulate(corrected, t_end=1.0, engine="numeric")
+    assert [e.edge for e in exact.events] == [e.edge for e in numeric.events]
+    for a, b in zip(exact.events, numeric.events):
+        assert abs(a.t - b.t) < 1e-9
+    assert exact.metrics["clutch_case"] == numeric.metrics["clutch_case"]
+
+
+def _equalities(expr):
+    if isinstance(expr, sp.Eq):
+        return [expr]
+    if isinstance(expr, sp.And):
+        return [a for arg in expr.args for a in _equalities(arg)]
+    return []
+
+
+def _lie(mode, expr, state):
+    f = expr.lhs - expr.rhs
+    return sp.simplify(sum(sp.diff(f, x) * mode.flow[x] for x in state))
+
+
+def _velocity_solution(H, equalities):
+    """Solve the invariant's velocity-level equalities (no positions) for some velocities."""
+    positions = {H.variable(n).symbol for n in ("x_slv", "theta_slv", "x_syn", "theta_syn",
+                                                  "theta_gr")}
+    velocity_level = [e.lhs - e.rhs for e in equalities if not (e.free_symbols & positions)]
+    return sp.solve(velocity_level, dict=True)[0] if velocity_level else {}
+
+
+def test_corrected_flows_preserve_every_equality_invariant(corrected):
+    """Each equality's Lie derivative vanishes on the invariant (position constraints
+    differentiate into the velocity constraints)."""
+    C = corrected.concrete(exact=True)
+    for mode in C.modes:
+        inv = mode.invariant
+        if mode.id == "S6":  # one of the two slot walls: the wall disjunction drops out
+            inv = sp.And(*[a for a in inv.args if not isinstance(a, sp.Or)])
+        equalities = _equalities(inv)
+        on_invariant = _velocity_solution(C, equalities)
+        for eq in equalities:
+            lie = _lie(mode, eq, C.state_symbols)
+            assert sp.simplify(lie.subs(on_invariant)) == 0, (mode.id, eq, lie)
+
+
+def test_printed_equation_15_violates_invariant_I11(published):
+    """The sign of the chamfer torque on the ring in (15) contradicts (16) and I11."""
+    C = published.concrete(exact=True)
+    mode = C.mode("S11")
+    eq = next(e for e in _equalities(mode.invariant) if e.has(C.variable("v_slv").symbol))
+    lie = _lie(mode, eq, C.state_symbols)
+    assert abs(float(lie)) > 1.0  # rad*m/s^2: the constraint drifts at once
+
+
+def test_derived_axial_stops_follow_the_chamfer_geometry(corrected, published):
+    p = corrected.parameter_values
+    t = math.tan(p["alpha_gr"])
+    half = math.pi * p["r_gr"] / (2 * p["N"] * t)
+    subs = corrected.parameter_substitution()
+    values = {a.name: float(a.expr.xreplace(subs))
+              for a in corrected.auxiliaries if a.name in ("x4", "x5", "x7")}
+    assert values["x4"] == pytest.approx(p["x3"] + half, rel=1e-12)
+    assert values["x5"] == pytest.approx(p["x3"] + 2 * half, rel=1e-12)
+    assert values["x7"] == pytest.approx(p["x6"] + (2 * half * t - p["c_gr"]) / t, rel=1e-12)
+    for name, value in values.items():  # the printed variant starts from the same geometry
+        assert published.parameter(name).value == pytest.approx(value, rel=1e-12)
+    assert p["x3"] < values["x4"] < values["x5"] < p["x6"] < values["x7"] < p["x8"]
+
+
+def test_dtheta0_sets_the_tooth_position_on_arrival_at_the_clutch_gear(corrected):
+    trace = simulate(corrected, parameters={"dtheta0": 0.02}, t_end=1.0)
+    arrival = next(e for e in trace.events if e.edge == "g40")
+    assert arrival.post["theta_slv"] - arrival.post["theta_gr"] == pytest.approx(0.02, abs=1e-12)
+
+
+def test_every_impact_edge_records_its_impulse(corrected):
+    trace = simulate(corrected, t_end=1.0)
+    for ev in trace.events:
+        edge = corrected.edge(ev.edge)
+        assert (ev.impulse is not None) == (edge.impulse is not None)
+    first = next(e for e in trace.events if e.edge in ("g42", "g43"))
+    assert first.impulse == pytest.approx(trace.metrics["I_max"])

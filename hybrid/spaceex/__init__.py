@@ -27,7 +27,8 @@ from .cfg import MAX_CFG_BYTES, SpaceExConfig, parse_cfg
 from .components import Component, read_components
 from .errors import SpaceExError
 from .flatten import flatten
-from .reader import MAY_POLICIES, Initially, build_automaton
+from .initial import Initially
+from .reader import MAY_POLICIES, build_automaton
 from .writer import SYSTEM, SpaceExFiles, to_spaceex_files
 from .xmltree import MAX_BYTES, parse_xml
 

@@ -28,12 +28,14 @@ from typing import Any
 
 import sympy as sp
 
+from ..automaton import Analysis, Auxiliary
 from ..errors import ModelError, ParseError
 from ..expressions import parse_expr
 from ..model_json import _check_nesting
 from .errors import SpaceExError
 
-__all__ = ["MARKER", "make_note", "read_note", "Meta", "expand", "parse_original", "restore"]
+__all__ = ["MARKER", "make_note", "read_note", "Meta", "expand", "parse_original", "restore",
+           "read_auxiliaries", "expansion", "read_analyses", "read_bounds"]
 
 MARKER = "hybrid-toolkit:"
 """The prefix of the line of a note that carries the toolkit's data."""
@@ -168,3 +170,55 @@ def restore(original: Any, spaceex: sp.Basic, names: Mapping[str, sp.Basic],
                        "using the SpaceEx text", meta.source, meta.line, what, spaceex, full)
         return spaceex
     return expr
+
+
+# -- the model-level note -------------------------------------------------------------------
+def read_auxiliaries(meta: Meta, names: dict[str, sp.Symbol]) -> list[Auxiliary]:
+    raw = meta.get("auxiliaries", list, [])
+    entries = []
+    for i, a in enumerate(raw):
+        entry = Meta(a if isinstance(a, dict) else None, source=meta.source, line=meta.line,
+                     where=f"{meta.where} auxiliary {i}")
+        if not isinstance(a, dict) or not entry.text("name").isidentifier():
+            meta.fail("auxiliaries", "an array of {name, expr, unit, description}")
+        names[entry.text("name")] = sp.Symbol(entry.text("name"), real=True)
+        entries.append(entry)
+    out = []
+    for entry in entries:
+        expr = parse_original(entry.text("expr"), names, boolean=False,
+                              what=f"auxiliary {entry.text('name')!r}", meta=entry)
+        if expr is None:
+            continue
+        out.append(Auxiliary(entry.text("name"), names[entry.text("name")], expr,
+                             entry.text("unit"), entry.text("description")))
+    return out
+
+
+def expansion(aux: list[Auxiliary]) -> dict[sp.Symbol, sp.Basic]:
+    done: dict[sp.Symbol, sp.Basic] = {}
+    for _ in range(len(aux) + 1):
+        done = {a.symbol: expand(a.expr, done) for a in aux}
+    return done
+
+
+def read_analyses(meta: Meta) -> list[Analysis]:
+    out = []
+    for i, a in enumerate(meta.get("analyses", list, [])):
+        entry = Meta(a if isinstance(a, dict) else None, source=meta.source, line=meta.line,
+                     where=f"{meta.where} analysis {i}")
+        grid = entry.get("grid", dict, {})
+        metrics = entry.get("metrics", list, [])
+        if not all(isinstance(v, str) for v in grid.values()) or \
+                not all(isinstance(m, str) for m in metrics):
+            meta.fail("analyses", "analyses with text grids and metric names")
+        out.append(Analysis(entry.text("name"), entry.text("title"), grid, tuple(metrics),
+                            entry.text("x"), entry.get("group", str), entry.text("description")))
+    return out
+
+
+def read_bounds(meta: Meta) -> tuple:
+    bounds = meta.get("bounds", list, [None, None])
+    if len(bounds) != 2 or not all(b is None or (isinstance(b, (int, float))
+                                                 and not isinstance(b, bool)) for b in bounds):
+        meta.fail("bounds", "[lower, upper] (null for none)")
+    return tuple(bounds)

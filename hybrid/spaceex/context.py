@@ -1,0 +1,46 @@
+"""The state the SpaceEx reader threads through its steps: file, flattened model, symbols.
+
+Example
+-------
+>>> import sympy as sp
+>>> ctx = ModelContext("m.xml", None, {"x": sp.Symbol("x", real=True)}, {})
+>>> ctx.is_variable(ctx.symbols["x"])
+True
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import sympy as sp
+
+from .errors import SpaceExError
+from .flatten import Flat, Instance
+
+__all__ = ["ModelContext", "RANGE_OPS"]
+
+RANGE_OPS = ("<=", ">=", "<", ">")
+"""Relations that make a flow, an assignment or an initial condition a range."""
+
+
+@dataclass
+class ModelContext:
+    """What every step needs: the file, the flattened model, the symbols, the constants.
+
+    ``constants`` maps each constant's name to its value (None until one is known: the
+    initial condition may still give it).
+    """
+
+    source: str
+    flat: Flat
+    symbols: dict[str, sp.Symbol]
+    constants: dict[str, int | float | None]
+
+    def fail(self, message: str, line: int | None, source: str | None = None) -> None:
+        raise SpaceExError(message, source=source or self.source, line=line)
+
+    def names(self, inst: Instance) -> dict[str, sp.Symbol]:
+        """The names an instance's texts use, mapped to the global symbols."""
+        return {local: self.symbols[glob] for local, glob in inst.names.items()}
+
+    def is_variable(self, symbol: sp.Symbol) -> bool:
+        return symbol.name not in self.constants

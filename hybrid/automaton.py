@@ -76,6 +76,8 @@ class Parameter:
     value: Number
     unit: str = ""
     description: str = ""
+    source: str = ""
+    """Where the value comes from (a paper, a measurement, a calibration)."""
 
 
 @dataclass(frozen=True)
@@ -413,7 +415,8 @@ class HybridAutomaton:
         return (
             self.name,
             tuple((v.name, v.unit, tuple(v.bounds), v.description) for v in self.variables),
-            tuple((p.name, float(p.value), p.unit, p.description) for p in self.parameters),
+            tuple((p.name, float(p.value), p.unit, p.description, p.source)
+                  for p in self.parameters),
             tuple((a.name, a.expr, a.unit, a.description) for a in self.auxiliaries),
             tuple((m.id, emap(m.flow), m.invariant, m.label, m.terminal, m.description)
                   for m in self.modes),

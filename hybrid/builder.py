@@ -71,10 +71,10 @@ class ModelBuilder:
         return sym
 
     def parameter(self, name: str, value: int | float, unit: str = "",
-                  description: str = "") -> sp.Symbol:
-        """Declare a parameter with its default value; returns its symbol."""
+                  description: str = "", *, source: str = "") -> sp.Symbol:
+        """Declare a parameter with its default value (and where it comes from)."""
         sym = sp.Symbol(name, real=True)
-        self._parameters.append(Parameter(name, sym, value, unit, description))
+        self._parameters.append(Parameter(name, sym, value, unit, description, source))
         return sym
 
     def auxiliary(self, name: str, expr: sp.Expr, unit: str = "",

@@ -42,7 +42,7 @@ MAX_NESTING = 12
 _TOP_KEYS = {"format", "version", "name", "description", "variant", "variables",
              "parameters", "auxiliaries", "modes", "edges", "initial", "analyses"}
 _VARIABLE_KEYS = {"name", "unit", "bounds", "description"}
-_PARAMETER_KEYS = {"name", "value", "unit", "description"}
+_PARAMETER_KEYS = {"name", "value", "unit", "description", "source"}
 _AUX_KEYS = {"name", "expr", "unit", "description"}
 _MODE_KEYS = {"id", "label", "flow", "invariant", "terminal", "description"}
 _EDGE_KEYS = {"id", "source", "target", "guard", "reset", "priority", "impulse",
@@ -65,7 +65,8 @@ def to_dict(H: HybridAutomaton) -> dict[str, Any]:
     out["variables"] = [{"name": v.name, "unit": v.unit, "bounds": list(v.bounds),
                          "description": v.description} for v in H.variables]
     out["parameters"] = [{"name": p.name, "value": p.value, "unit": p.unit,
-                          "description": p.description} for p in H.parameters]
+                          "description": p.description,
+                          **({"source": p.source} if p.source else {})} for p in H.parameters]
     if H.auxiliaries:
         out["auxiliaries"] = [{"name": a.name, "expr": to_text(a.expr), "unit": a.unit,
                                "description": a.description} for a in H.auxiliaries]
@@ -245,6 +246,8 @@ def from_dict(data: Any, *, source: str = "<dict>") -> HybridAutomaton:  # noqa:
         parameters.append(Parameter(pname, sym, r.number(p["value"], f"{where}.value"),
                                     r.string(p.get("unit"), f"{where}.unit", optional=True),
                                     r.string(p.get("description"), f"{where}.description",
+                                             optional=True),
+                                    r.string(p.get("source"), f"{where}.source",
                                              optional=True)))
     raw_aux = r.array(top.get("auxiliaries", []), "auxiliaries")
     aux_names = []

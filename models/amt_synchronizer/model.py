@@ -63,14 +63,15 @@ def declare(variant: str) -> ModelBuilder:
             ("theta_gr", "rad", "angle of the clutch gear")):
         setattr(s, name, b.variable(name, unit, description=desc))
     values = {name: value for name, value, *_ in PARAMETERS}
-    for name, value, unit, desc, _source in PARAMETERS:
+    for name, value, unit, desc, source in PARAMETERS:
         if published and name == "c_gr":
             continue
-        setattr(s, name, b.parameter(name, value, unit, desc))
+        setattr(s, name, b.parameter(name, value, unit, desc, source=source))
     positions = published_positions(values)
     for name, formula, desc in GEOMETRY:
         if published:  # Appendix A: independent parameters (D13)
-            setattr(s, name, b.parameter(name, positions[name], "m", desc.split(":")[0]))
+            setattr(s, name, b.parameter(name, positions[name], "m", desc.split(":")[0],
+                                         source=f"geometry at the defaults: {formula}"))
     if not published:
         g = {"x3": s.x3, "x6": s.x6, "r_gr": s.r_gr, "N": s.N, "alpha_gr": s.alpha_gr,
              "c_gr": s.c_gr}

@@ -211,6 +211,14 @@ def test_expression_text_never_reaches_eval(tmp_path):
     assert err.value.line == 12 and "location 'off' flow" in err.value.reason
 
 
+def test_unknown_system_in_the_cfg_is_refused_naming_the_cfg_line():
+    with pytest.raises(SpaceExError) as err:
+        loads((DATA / "network.xml").read_text(), cfg='# x\nsystem = "plan"\n',
+              source="n.xml", cfg_source="n.cfg")
+    assert (err.value.source, err.value.line) == ("n.cfg", 2)
+    assert "'plan' is not a component" in err.value.reason
+
+
 def test_missing_initial_condition_says_how_to_give_one():
     xml_text = (DATA / "thermostat.xml").read_text()
     with pytest.raises(SpaceExError, match="no initial condition.*--init"):
@@ -252,7 +260,7 @@ def _rich_model():
     b = ModelBuilder("rich", description="a model with every feature", variant="demo")
     x = b.variable("x", "m", bounds=(0, None), description="position")
     v = b.variable("v", "m/s", description="velocity")
-    k = b.parameter("k", 2, "1/s", "rate")
+    k = b.parameter("k", 2, "1/s", "rate", source="Table 1 of the paper")
     c = b.parameter("c", 0.25, "1", "restitution")
     push = b.auxiliary("push", k * Abs_(v) + 1, "N", "contact force")
     b.mode("move", flow={x: v, v: -push}, invariant=(x >= 0) & (x <= 10), label="Σ1",

@@ -40,6 +40,10 @@ def _system(components: dict[str, Component], cfg: SpaceExConfig | None,
             source: str) -> str:
     """The component to analyse: the configuration's ``system``, else the one not bound."""
     if cfg is not None and cfg.system:
+        if cfg.system not in components:
+            raise SpaceExError(f"system {cfg.system!r} is not a component of {source} "
+                               f"(components: {', '.join(components)})", source=cfg.source,
+                               line=cfg.settings["system"].line)
         return cfg.system
     bound = {b.component for c in components.values() for b in c.binds}
     roots = [cid for cid in components if cid not in bound]

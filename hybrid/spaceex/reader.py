@@ -260,7 +260,8 @@ def _declarations(flat: Flat, meta: Meta, ctx: ModelContext) -> tuple[list, list
         entry = meta.sub("parameters" if g.constant else "variables", g.name)
         if g.constant:
             parameters.append(Parameter(g.name, ctx.symbols[g.name], ctx.constants[g.name],
-                                        entry.text("unit"), entry.text("description")))
+                                        entry.text("unit"), entry.text("description"),
+                                        entry.text("source")))
         else:
             variables.append(Variable(g.name, ctx.symbols[g.name], entry.text("unit"),
                                       read_bounds(entry), entry.text("description")))

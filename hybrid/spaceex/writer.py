@@ -98,7 +98,8 @@ def _model_meta(H: HybridAutomaton) -> dict[str, Any]:
     meta["variables"] = {v.name: _present(unit=v.unit, description=v.description,
                                           bounds=None if v.bounds == (None, None)
                                           else list(v.bounds)) for v in H.variables}
-    meta["parameters"] = {p.name: _present(unit=p.unit, description=p.description)
+    meta["parameters"] = {p.name: _present(unit=p.unit, description=p.description,
+                                           source=p.source)
                           for p in H.parameters}
     if H.auxiliaries:
         meta["auxiliaries"] = [{"name": a.name, "expr": to_text(a.expr), "unit": a.unit,

@@ -436,3 +436,18 @@ def test_cli_check_of_an_exported_model_gives_the_findings_of_the_original(tmp_p
     original = capsys.readouterr().out
     assert main(["check", str(out), "--json"]) == status
     assert capsys.readouterr().out == original
+
+
+def test_cli_simulate_of_an_exported_model_gives_the_trace_of_the_original(tmp_path, capsys):
+    pytest.importorskip("reports.cli.cmd_simulate")
+    import json
+    out = tmp_path / "ball.xml"
+    assert main(["export", "bouncing_ball", "--format", "spaceex", "-o", str(out)]) == 0
+    capsys.readouterr()
+    assert main(["simulate", "bouncing_ball", "--json"]) == 0
+    original = json.loads(capsys.readouterr().out)
+    assert main(["simulate", str(out), "--json"]) == 0
+    imported = json.loads(capsys.readouterr().out)
+    assert imported.pop("metrics") == {}  # Python functions: not carried by files
+    original.pop("metrics")
+    assert imported == original

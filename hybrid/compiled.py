@@ -35,12 +35,13 @@ import logging
 import weakref
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
+from functools import cached_property
 
 import sympy as sp
 
 from .automaton import HybridAutomaton
 from .closed_form import MAX_ORDER, lie_series
-from .guards import JET_ORDER, Atom, AtomTable, Tree, lie_jet, polarities
+from .guards import JET_ORDER, TRUTH_TABLE, Atom, AtomTable, Tree, lie_jet, polarities
 
 __all__ = ["CompiledAutomaton", "CompiledMode", "CompiledEdge", "ExactForm",
            "compile_automaton", "compile_key"]
@@ -122,6 +123,11 @@ class CompiledMode:
     @property
     def jet_width(self) -> int:
         return 2 * self.jet_order + 3
+
+    @cached_property
+    def truth_tables(self) -> tuple[tuple[int, tuple], ...]:
+        """``(function, TRUTH_TABLE[op])`` of each atom, for fast evaluation."""
+        return tuple((a.function, TRUTH_TABLE[a.op]) for a in self.atoms)
 
 
 class CompiledAutomaton:

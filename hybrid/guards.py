@@ -56,7 +56,7 @@ from .errors import ModelError
 
 __all__ = [
     "OPS", "Atom", "AtomTable", "Tree", "decompose", "evaluate", "atom_truth", "is_zero",
-    "classify_jet", "polarities", "term_scale", "lie_jet", "resolve_priority",
+    "classify_jet", "polarities", "term_scale", "lie_jet", "resolve_priority", "TRUTH_TABLE",
     "ZERO_RTOL", "TIME_TOL", "JET_ORDER",
 ]
 
@@ -192,14 +192,20 @@ def decompose(condition: sp.Basic, state: Iterable[sp.Symbol]) -> tuple[Tree, At
 
 
 def evaluate(tree: Tree, truth: Sequence[bool]) -> bool:
-    """Truth of a decomposed condition given the truth of each atom."""
+    """Truth of a decomposed condition given the truth of each atom (short-circuit)."""
     kind = tree[0]
     if kind == "atom":
         return truth[tree[1]]
     if kind == "and":
-        return all(evaluate(t, truth) for t in tree[1])
+        for t in tree[1]:
+            if not evaluate(t, truth):
+                return False
+        return True
     if kind == "or":
-        return any(evaluate(t, truth) for t in tree[1])
+        for t in tree[1]:
+            if evaluate(t, truth):
+                return True
+        return False
     if kind == "not":
         return not evaluate(tree[1], truth)
     return bool(tree[1])
@@ -234,6 +240,10 @@ def atom_truth(op: str, at_zero: bool, sign: int) -> bool:
     >>> atom_truth("<", True, -1), atom_truth("<", True, 0), atom_truth("==", True, 1)
     (True, False, True)
     """
+    return TRUTH_TABLE[op][at_zero][sign + 1]
+
+
+def _truth(op: str, at_zero: bool, sign: int) -> bool:
     if op == "==":
         return at_zero
     if op == "!=":
@@ -245,6 +255,11 @@ def atom_truth(op: str, at_zero: bool, sign: int) -> bool:
     if op == ">":
         return sign > 0
     return sign >= 0
+
+
+TRUTH_TABLE = {op: tuple(tuple(_truth(op, z, s) for s in (-1, 0, 1)) for z in (False, True))
+               for op in OPS}
+"""``TRUTH_TABLE[op][at_zero][sign + 1]``: :func:`atom_truth` as a lookup."""
 
 
 def is_zero(value: float, scale: float, slope: float, *, zero_rtol: float = ZERO_RTOL,

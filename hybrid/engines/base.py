@@ -30,7 +30,7 @@ from dataclasses import dataclass, field
 
 from ..compiled import CompiledAutomaton, CompiledMode
 from ..errors import OptionError
-from ..guards import JET_ORDER, TIME_TOL, ZERO_RTOL, atom_truth, classify_jet, evaluate
+from ..guards import JET_ORDER, TIME_TOL, ZERO_RTOL, classify_jet, evaluate
 from ..trace import Segment
 
 __all__ = ["Tolerances", "Outcome", "Engine", "classify", "decide"]
@@ -103,18 +103,17 @@ def classify(mode: CompiledMode, x: Sequence[float], p: Sequence[float], tol: To
     jets = mode.jets(x, p)
     width, nd = mode.jet_width, mode.jet_order + 2
     rtol, ttol = tol.zero_rtol, tol.time_tol
-    zero, sign = [], []
-    for j in range(len(mode.functions)):
+    n = len(mode.functions)
+    zero, sign = [False] * n, [0] * n
+    for j in range(n):
         base = j * width
         f = jets[base]
         if abs(f) > rtol * jets[base + nd] + ttol * abs(jets[base + 1]) and j not in forced:
-            zero.append(False)
-            sign.append(1 if f > 0 else -1)
+            sign[j] = 1 if f > 0 else -1
             continue
-        z, s = classify_jet(jets[base:base + nd], jets[base + nd:base + width],
-                            zero_rtol=rtol, time_tol=ttol, forced_zero=j in forced)
-        zero.append(z)
-        sign.append(s)
+        zero[j], sign[j] = classify_jet(jets[base:base + nd], jets[base + nd:base + width],
+                                        zero_rtol=rtol, time_tol=ttol,
+                                        forced_zero=j in forced)
     return zero, sign
 
 
@@ -129,7 +128,7 @@ def decide(mode: CompiledMode, x: Sequence[float], p: Sequence[float], tol: Tole
         enabled = tuple(e for e, g in zip(mode.edges, mode.guards) if evaluate(g, ()))
         return enabled, evaluate(mode.invariant, ())
     zero, sign = classify(mode, x, p, tol, forced)
-    truth = [atom_truth(a.op, zero[a.function], sign[a.function]) for a in mode.atoms]
+    truth = [table[zero[j]][sign[j] + 1] for j, table in mode.truth_tables]
     enabled = tuple(e for e, g in zip(mode.edges, mode.guards) if evaluate(g, truth))
     return enabled, evaluate(mode.invariant, truth)
 

@@ -1,0 +1,100 @@
+"""``hybrid simulate MODEL``: one run, as an event table, JSON or a figure.
+
+Exit status 0 for any completed run (whatever its status), 1 when the run ended with
+status ``error``, 2 for unusable input.
+"""
+from __future__ import annotations
+
+from hybrid.engines import ENGINES
+from hybrid.grid import apply_assignments, evaluate_value
+from hybrid.simulate import simulate
+from hybrid.trace import Trace
+
+from .common import UsageError, load, print_json, write_atomic
+
+HELP = "simulate a model and print its events, status and metrics"
+
+
+def add_arguments(parser) -> None:
+    parser.add_argument("model", help="NAME[:VARIANT], a .py file with build(), or a model file")
+    parser.add_argument("--set", action="append", default=[], metavar="NAME=VALUE",
+                        help="parameter value, an expression of the parameters (repeatable)")
+    parser.add_argument("--engine", choices=sorted(ENGINES), default="exact")
+    parser.add_argument("--t-end", type=float, default=100.0, metavar="T",
+                        help="horizon (default 100)")
+    parser.add_argument("--max-events", type=int, default=10_000, metavar="N")
+    parser.add_argument("--initial", action="append", default=[], metavar="VAR=VALUE",
+                        help="initial value of a state variable (repeatable)")
+    parser.add_argument("--mode", help="initial mode (default: the model's)")
+    parser.add_argument("--json", action="store_true", help="print the trace as JSON")
+    parser.add_argument("--plot", metavar="FILE", help="draw the trajectories (.svg or .png)")
+
+
+def plot_format(path: str | None) -> str | None:
+    """The figure format of ``--plot FILE`` (checked before any work is done)."""
+    if path is None:
+        return None
+    from reports.figures import format_of
+    try:
+        return format_of(path)
+    except ValueError as exc:
+        raise UsageError(str(exc)) from None
+
+
+def initial_values(H, texts, values) -> dict[str, float]:
+    out = {}
+    for text in texts:
+        name, sep, rhs = text.partition("=")
+        name = name.strip()
+        if not sep or not rhs.strip():
+            raise UsageError(f"--initial {text!r}: expected VAR=VALUE")
+        H.variable(name)
+        out[name] = float(evaluate_value(H, rhs.strip(), values, what=f"initial {name}"))
+    return out
+
+
+def format_trace(trace: Trace) -> str:
+    """The event table, mode sequence and metrics as text."""
+    lines = [f"{trace.model}: {trace.status} at t = {trace.t_end:.9g} ({trace.engine} engine)",
+             f"  {trace.message}"]
+    if trace.numeric_modes and trace.engine != "numeric":
+        lines.append(f"  integrated numerically: {', '.join(trace.numeric_modes)}")
+    lines.append("")
+    if trace.events:
+        w_edge = max(4, *(len(e.edge) for e in trace.events))
+        w_move = max(10, *(len(e.source) + len(e.target) + 4 for e in trace.events))
+        lines.append(f"  {'#':>4}  {'t':>16}  {'edge':<{w_edge}}  {'transition':<{w_move}}"
+                     "  impulse")
+        for i, e in enumerate(trace.events, 1):
+            move = f"{e.source} -> {e.target}"
+            imp = "" if e.impulse is None else f"{e.impulse:.6g}"
+            lines.append(f"  {i:>4}  {e.t:>16.10g}  {e.edge:<{w_edge}}  {move:<{w_move}}  {imp}")
+    else:
+        lines.append("  no events")
+    lines.append("")
+    lines.append("modes: " + " -> ".join(
+        m if trace.labels.get(m, m) == m else f"{m} ({trace.labels[m]})" for m in trace.modes))
+    if trace.metrics:
+        lines.append("metrics:")
+        width = max(len(k) for k in trace.metrics)
+        for name, value in trace.metrics.items():
+            text = f"{value:.9g}" if isinstance(value, float) else str(value)
+            lines.append(f"  {name:<{width}}  {text}")
+    return "\n".join(lines)
+
+
+def run(args) -> int:
+    fmt = plot_format(args.plot)
+    H = load(args.model)
+    values = apply_assignments(H, args.set)
+    initial = initial_values(H, args.initial, values)
+    trace = simulate(H, parameters=values, t_end=args.t_end, engine=args.engine,
+                     max_events=args.max_events, initial=initial or None, mode=args.mode)
+    if fmt is not None:
+        from reports.figures import figure_bytes, plot_trace
+        write_atomic(args.plot, figure_bytes(plot_trace(trace), fmt))
+    if args.json:
+        print_json(trace.to_json())
+    else:
+        print(format_trace(trace))
+    return 1 if trace.status == "error" else 0

@@ -1,0 +1,102 @@
+"""``hybrid sweep MODEL --grid NAME=START:STOP:COUNT ...``: many runs, streamed to JSONL.
+
+With ``--out FILE`` each run is appended to FILE as it completes and a summary is printed;
+without it the JSON lines are printed in run order. ``--resume`` skips the runs already in
+FILE. Work runs on a local process pool (``--workers N``) or a Dask cluster
+(``--dask ADDRESS``, or ``--dask local`` for a LocalCluster on this machine).
+"""
+from __future__ import annotations
+
+import contextlib
+import sys
+import time
+
+from hybrid.engines import ENGINES
+from hybrid.grid import apply_assignments, parse_grid
+from hybrid.sweep import dask_executor, sweep
+
+from .cmd_simulate import plot_format
+from .common import UsageError, load, write_atomic
+
+HELP = "simulate a model over a parameter grid (JSONL output, resumable, parallel)"
+
+
+def add_arguments(parser) -> None:
+    parser.add_argument("model", help="NAME[:VARIANT], a .py file with build(), or a model file")
+    parser.add_argument("--grid", action="append", required=True, metavar="NAME=START:STOP:COUNT",
+                        help="a swept parameter; bounds may be expressions of the parameters "
+                             "(repeatable: the grid is the product, first axis slowest)")
+    parser.add_argument("--set", action="append", default=[], metavar="NAME=VALUE",
+                        help="parameter value common to all runs (repeatable)")
+    parser.add_argument("--out", metavar="FILE.jsonl", help="stream one JSON line per run here")
+    parser.add_argument("--resume", action="store_true", help="skip runs already in --out")
+    parser.add_argument("--workers", type=int, metavar="N",
+                        help="worker processes (default: CPU count; 1 = in this process)")
+    parser.add_argument("--dask", metavar="ADDRESS|local",
+                        help="run on a Dask cluster (scheduler address, or 'local')")
+    parser.add_argument("--engine", choices=sorted(ENGINES), default="exact")
+    parser.add_argument("--t-end", type=float, default=100.0, metavar="T")
+    parser.add_argument("--max-events", type=int, default=10_000, metavar="N")
+    parser.add_argument("--plot", metavar="FILE", help="draw --metric against the first "
+                        "grid axis (.svg or .png)")
+    parser.add_argument("--metric", metavar="NAME", help="metric to plot (default: the "
+                        "model's first)")
+    parser.add_argument("--x", metavar="NAME", help="parameter on the plot's horizontal axis "
+                        "(default: the first grid axis)")
+    parser.add_argument("--batch-size", type=int, metavar="N", help="runs per task")
+    progress = parser.add_mutually_exclusive_group()
+    progress.add_argument("--progress", dest="progress", action="store_true", default=None,
+                          help="show a progress bar (default: on a terminal)")
+    progress.add_argument("--no-progress", dest="progress", action="store_false")
+
+
+def _check(args, H, grid) -> tuple[str | None, str | None, str | None]:
+    fmt = plot_format(args.plot)
+    if args.resume and not args.out:
+        raise UsageError("--resume needs --out FILE")
+    if args.workers is not None and args.workers < 1:
+        raise UsageError("--workers must be at least 1")
+    if args.batch_size is not None and args.batch_size < 1:
+        raise UsageError("--batch-size must be at least 1")
+    metric = args.metric
+    if metric is None and fmt is not None:
+        if not H.metrics:
+            raise UsageError(f"model '{H.name}' declares no metric to plot")
+        metric = next(iter(H.metrics))
+    if metric is not None and metric not in H.metrics:
+        raise UsageError(f"unknown metric {metric!r} (known: {', '.join(H.metrics) or 'none'})")
+    x = args.x or grid.names[0]
+    if x not in grid.names:
+        raise UsageError(f"--x {x!r} is not a grid axis (axes: {', '.join(grid.names)})")
+    return fmt, metric, x
+
+
+def run(args) -> int:
+    H = load(args.model)
+    values = apply_assignments(H, args.set)
+    grid = parse_grid(H, args.grid, values)
+    fmt, metric, x = _check(args, H, grid)
+    base = {k: v for k, v in values.items() if k not in grid.names}
+    start = time.perf_counter()
+    with (dask_executor(args.dask, workers=args.workers or 2) if args.dask
+          else contextlib.nullcontext(None)) as executor:
+        result = sweep(args.model, grid, base=base, out=args.out, resume=args.resume,
+                       executor=executor, workers=args.workers, engine=args.engine,
+                       t_end=args.t_end, max_events=args.max_events, progress=args.progress,
+                       batch_size=args.batch_size)
+    elapsed = time.perf_counter() - start
+    if fmt is not None:
+        from reports.figures import figure_bytes, plot_sweep
+        write_atomic(args.plot, figure_bytes(plot_sweep(result, x=x, metric=metric), fmt))
+    statuses = ", ".join(f"{n} {s}" for s, n in result.statuses().items())
+    summary = (f"{len(result)} runs ({result.computed} computed, {result.resumed} resumed) "
+               f"in {elapsed:.2f} s: {statuses}")
+    if args.out:
+        print(f"{summary}; results in {args.out}")
+    else:
+        import json
+        for row in result.runs:
+            sys.stdout.write(json.dumps(row, ensure_ascii=False, allow_nan=False,
+                                        separators=(",", ":")) + "\n")
+        print(summary, file=sys.stderr)
+    return 0

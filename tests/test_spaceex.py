@@ -398,15 +398,6 @@ def _slow_if_large(ref: str):
     return pytest.param(ref, marks=pytest.mark.slow) if ref.startswith("amt_") else ref
 
 
-def _without_analyses(H):
-    """The automaton without its parameter studies (run settings, not checked)."""
-    from hybrid.automaton import HybridAutomaton
-    return HybridAutomaton(name=H.name, variables=H.variables, parameters=H.parameters,
-                           auxiliaries=H.auxiliaries, modes=H.modes, edges=H.edges,
-                           initial_mode=H.initial_mode, initial=H.initial,
-                           description=H.description, variant=H.variant)
-
-
 @pytest.mark.parametrize("ref", _references())
 def test_round_trip_gives_the_same_simulation_trace(ref):
     simulate = pytest.importorskip("hybrid.simulate").simulate
@@ -422,8 +413,8 @@ def test_round_trip_gives_the_same_simulation_trace(ref):
 @pytest.mark.parametrize("ref", [_slow_if_large(r) for r in _references()])
 def test_round_trip_gives_the_same_check_findings(ref):
     check = pytest.importorskip("verify.check").check
-    H = _without_analyses(load_model(ref))
-    G = _without_analyses(_round_trip(load_model(ref)))
+    H = load_model(ref)
+    G = _round_trip(H)
     assert check(G).to_dict() == check(H).to_dict()
 
 

@@ -120,7 +120,7 @@ def parse_assignment(H: HybridAutomaton, text: str,
     H.parameter(name)
     try:
         return name, evaluate_value(H, rest.strip(), values, what=f"value of {name}")
-    except ModelError as exc:
+    except (ModelError, OptionError) as exc:
         raise type(exc)(f"--set {text!r}: {exc}") from None
 
 
@@ -158,7 +158,7 @@ def parse_axis(H: HybridAutomaton, text: str, values: Mapping[str, Number]) -> A
     try:
         start = evaluate_value(H, parts[0].strip(), values, what="start")
         stop = evaluate_value(H, parts[1].strip(), values, what="stop")
-    except ModelError as exc:
+    except (ModelError, OptionError) as exc:
         raise type(exc)(f"grid axis {text!r}: {exc}") from None
     if count == 1:
         return Axis(name, (start,))

@@ -65,3 +65,28 @@ def test_three_way_split_with_tolerance_band_is_a_family_and_covers_its_trigger(
 def test_correct_models_have_no_coverage_findings():
     for name in ("impact_family", "boundary_touch", "equality_guard", "ball_contact_only"):
         assert coverage(name) == (), name
+
+
+def test_equality_trigger_the_flow_only_passes_through_is_not_a_hole():
+    from hybrid import ModelBuilder
+    b = ModelBuilder("slot_wall")
+    phi, w = b.variable("phi"), b.variable("w")
+    b.mode("free", flow={phi: w, w: 0})
+    b.mode("wall", flow={phi: 0, w: 0}, terminal=True)
+    b.edge("hit", "free", "wall", guard=sp.Eq(phi, -1) & (w < 0))
+    b.edge("rest", "free", "wall", guard=sp.Eq(phi, -1) & sp.Eq(w, 0))
+    b.initial("free", {phi: 0, w: -1})
+    H = b.build()
+    assert len(families(H.out_edges("free"))) == 1       # a family: hit / rest split by w
+    assert check(H, checks=["coverage"]).findings == ()  # w > 0 at the wall: moving away
+
+
+def test_remainders_on_two_different_expressions_are_not_a_split():
+    from hybrid import ModelBuilder
+    b = ModelBuilder("tooth_shift")
+    x, psi, w = b.variable("x"), b.variable("psi"), b.variable("w")
+    b.mode("m", flow={x: 1, psi: w, w: 0})
+    b.edge("lo", "m", "m", guard=(x < 1) & (psi <= -1) & (w < 0), reset={psi: psi + 2})
+    b.edge("hi", "m", "m", guard=(x < 1) & (psi >= 1) & (w > 0), reset={psi: psi - 2})
+    b.initial("m", {x: 0, psi: 0, w: 0})
+    assert families(b.build().out_edges("m")) == []

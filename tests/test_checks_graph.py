@@ -29,3 +29,16 @@ def test_edge_undecided_for_an_unsupported_flow_is_unknown_not_dead():
 
 def test_terminal_modes_are_not_sinks():
     assert graph("impact_family") == []
+
+
+def test_edge_always_preempted_by_a_better_priority_is_dead():
+    from hybrid import ModelBuilder
+    b = ModelBuilder("preempted")
+    x, y = b.variable("x"), b.variable("y")
+    b.mode("m", flow={x: 1, y: 0}, invariant=x <= 1)
+    b.mode("end", flow={x: 0, y: 0}, terminal=True)
+    b.edge("first", "m", "end", guard=x >= 1, priority=0)
+    b.edge("second", "m", "end", guard=(x >= 1) & (y > 0), priority=1)
+    b.initial("m", {x: 0, y: 1})
+    findings = check(b.build(), checks=["graph"]).findings
+    assert [(f.kind, f.edges) for f in findings] == [("dead-edge", ("second",))]

@@ -119,3 +119,23 @@ def test_cli_entry_point_runs_as_a_program():
     done = subprocess.run([sys.executable, "-m", "reports.cli", "check", "thermostat"],
                           capture_output=True, text=True, timeout=300)
     assert done.returncode == 0 and "hybrid check thermostat: ok" in done.stdout
+
+
+def test_cli_summarises_many_unknowns_and_lists_them_with_verbose(tmp_path, capsys):
+    model = tmp_path / "waves.py"
+    model.write_text("import sympy as sp\n"
+                     "from hybrid import ModelBuilder\n"
+                     "def build(variant=None):\n"
+                     "    b = ModelBuilder('waves')\n"
+                     "    x = b.variable('x')\n"
+                     "    b.mode('m', flow={x: 1})\n"
+                     "    for k in range(5):\n"
+                     "        b.edge(f'e{k}', 'm', 'm', guard=sp.sin(x) >= k, reset={x: 0})\n"
+                     "    b.initial('m', {x: 0})\n"
+                     "    return b.build()\n")
+    code, terse, _ = run_cli(capsys, str(model), "--check", "determinism")
+    assert code == 0
+    assert "unknown x10  (unsupported expression sin(x))" in terse
+    assert "m:e0/e1, m:e0/e2" in terse
+    code, verbose, _ = run_cli(capsys, str(model), "--check", "determinism", "--verbose")
+    assert verbose.count("could not decide whether the guards of") == 10

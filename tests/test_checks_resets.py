@@ -32,3 +32,16 @@ def test_reset_leaving_declared_bounds_is_a_warning():
 def test_impact_resets_land_inside_their_invariants():
     for name in ("impact_family", "ball_contact_only", "equality_guard", "boundary_touch"):
         assert resets(name) == (), name
+
+
+def test_reset_of_an_edge_preempted_by_a_better_priority_is_not_checked_there():
+    from hybrid import ModelBuilder
+    b = ModelBuilder("preempted_reset")
+    x = b.variable("x")
+    b.mode("a", flow={x: 1}, invariant=x <= 3)
+    b.mode("b", flow={x: 0}, invariant=x >= 0, terminal=True)
+    b.edge("far", "a", "b", guard=x >= 2, priority=0)
+    b.edge("near", "a", "b", guard=x >= 1, reset={x: 2 - x}, priority=1)
+    b.initial("a", {x: 0})
+    # x := 2 - x leaves x >= 0 only from x > 2, where 'far' is taken instead
+    assert check(b.build(), checks=["resets"]).findings == ()

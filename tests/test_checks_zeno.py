@@ -59,3 +59,26 @@ def test_contact_only_ball_is_zeno_not_livelock_thanks_to_the_boundary_rule():
     after_bounce = {h: sp.Integer(0), v: sp.Integer(4)}
     assert holds(H.edge("bounce").guard, after_bounce)
     assert dict(f.witness.state) == {"h": 0, "v": 0}
+
+
+def test_pitch_shift_repeated_at_one_instant_is_a_finite_chain_not_a_livelock():
+    (f,) = zeno(load("pitch_shift"))
+    assert (f.severity, f.kind, f.edges) == ("info", "instant-chain", ("shift",))
+    H = exact_model("pitch_shift")
+    guard = H.edge("shift").guard
+    s, post = at(H, f.witness.state), at(H, f.witness.post)
+    assert holds(guard, s) and holds(guard, post)        # fires twice in a row ...
+    psi = H.variable("psi").symbol
+    assert post[psi] == s[psi] - 2                       # ... moving towards the range
+
+
+def test_cycle_preempted_by_a_better_priority_edge_is_not_reported():
+    from hybrid import ModelBuilder
+    b = ModelBuilder("preempted")
+    x = b.variable("x")
+    b.mode("m", flow={x: -1})
+    b.mode("end", flow={x: 0}, terminal=True)
+    b.edge("stop", "m", "end", guard=x >= 0, priority=0)
+    b.edge("tick", "m", "m", guard=x >= 0, reset={x: x + 1}, priority=1)
+    b.initial("m", {x: 0})
+    assert zeno(b.build()) == ()

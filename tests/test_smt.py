@@ -149,3 +149,16 @@ def test_timeout_must_be_positive():
     enc = Encoder([x])
     with pytest.raises(ModelError, match="timeout"):
         solve(enc, [], timeout=0)
+
+
+def test_trigonometric_constants_keep_their_identities_exactly():
+    a = sp.Rational(959064, 10**6)
+    cache = {}
+    s, c, t = (rationalize(f(a), cache=cache) for f in (sp.sin, sp.cos, sp.tan))
+    assert s**2 + c**2 == 1 and t == s / c
+    assert abs(s - sp.sin(a)) < sp.Rational(1, 10**29) and abs(t - sp.tan(a)) < sp.Rational(1, 10**28)
+
+
+def test_pi_is_one_rational_everywhere_so_multiples_stay_consistent():
+    cache = {}
+    assert 2 * rationalize(sp.pi / 18, cache=cache) == rationalize(sp.pi / 9, cache=cache)

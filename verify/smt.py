@@ -4,7 +4,8 @@ The translator covers what the models use: rational and polynomial arithmetic, d
 (each divisor gets the side condition ``divisor != 0``), integer powers, comparisons,
 ``And Or Not Implies Xor``, ``Abs Min Max Piecewise`` (as z3 ``If``). Numbers that are not
 rational (``pi``, ``tan(1/3)``, a 64-bit float) become exact rationals rounded to
-:data:`DIGITS` significant decimal digits. A non-polynomial function of a state variable
+:data:`DIGITS` significant decimal digits (:func:`rationalize`: one rounding per constant,
+trigonometric identities kept exact). A non-polynomial function of a state variable
 (``sin(theta)``, ``sqrt(x)``) raises :class:`UnsupportedExpression` naming it: nothing is
 dropped. Every solver call has a time-out; a time-out or z3 ``unknown`` is returned as
 the status ``"unknown"``, never as a pass. Each :class:`Encoder` owns its z3 context, and a
@@ -67,7 +68,11 @@ class UnsupportedExpression(ModelError):
 
 
 # -- numbers -----------------------------------------------------------------------------
+_TRIG = (sp.sin, sp.cos, sp.tan, sp.cot, sp.sec, sp.csc)
+
+
 def _rational_number(e: sp.Basic, digits: int) -> sp.Rational:
+    """One constant rounded to ``digits`` significant digits (53-bit floats: their decimal)."""
     if isinstance(e, sp.Rational):
         return e
     if isinstance(e, sp.Float) and e._prec <= 53:
@@ -78,31 +83,70 @@ def _rational_number(e: sp.Basic, digits: int) -> sp.Rational:
     return sp.Rational(str(value))
 
 
-def rationalize(expr: sp.Basic, *, digits: int = DIGITS) -> sp.Basic:
-    """Replace every constant sub-expression that is not rational by a Rational.
+def _trig(e: sp.Basic, digits: int, cache: dict) -> sp.Rational:
+    """sin, cos, tan... of a constant angle, from one rounded ``t = tan(angle/2)``.
 
-    ``pi``, ``tan(alpha)`` for a numeric ``alpha``, ``sqrt(2)`` are rounded to ``digits``
-    significant decimal digits; 53-bit floats become the decimal they print as. Rationals
-    and expressions of symbols are kept.
+    The rational point ``(cos, sin) = ((1 - t²), 2t) / (1 + t²)`` lies exactly on the unit
+    circle, so ``sin² + cos² = 1`` and ``tan = sin/cos`` hold exactly, as the model's
+    algebra (impact laws, contact constraints) assumes.
+    """
+    angle = e.args[0]
+    if angle not in cache:
+        t = _rational_number(sp.tan(angle / 2), digits)
+        cache[angle] = ((1 - t**2) / (1 + t**2), 2 * t / (1 + t**2))
+    c, s = cache[angle]
+    if c == 0 and isinstance(e, (sp.tan, sp.sec)) or s == 0 and isinstance(e, (sp.cot, sp.csc)):
+        raise UnsupportedExpression(e, "infinite at this angle")
+    return {sp.sin: s, sp.cos: c}.get(e.func) if e.func in (sp.sin, sp.cos) else \
+        {sp.tan: s / c if c else None, sp.cot: c / s if s else None,
+         sp.sec: 1 / c if c else None, sp.csc: 1 / s if s else None}[e.func]
+
+
+def _rat(e: sp.Basic, digits: int, cache: dict) -> sp.Basic:
+    if isinstance(e, (sp.Rational, sp.Symbol, BooleanTrue, BooleanFalse)) or not e.args and \
+            not (isinstance(e, sp.Expr) and e.is_number):
+        return e
+    if isinstance(e, sp.Expr) and e.is_number:
+        if isinstance(e, (sp.Float, sp.NumberSymbol)) or e is sp.E:
+            if e not in cache:
+                cache[e] = _rational_number(e, digits)
+            return cache[e]
+        if isinstance(e, _TRIG):
+            return _trig(e, digits, cache)
+        if isinstance(e, (sp.Add, sp.Mul)) or (isinstance(e, sp.Pow) and e.exp.is_Integer):
+            return e.func(*[_rat(a, digits, cache) for a in e.args])
+        if e not in cache:  # sqrt(2), exp(1/3), ...: one rounding per constant
+            cache[e] = _rational_number(e, digits)
+        return cache[e]
+    args = tuple(_rat(a, digits, cache) if isinstance(a, sp.Basic) else a for a in e.args)
+    if all(a is b for a, b in zip(args, e.args)):
+        return e
+    return e.func(*args)
+
+
+def rationalize(expr: sp.Basic, *, digits: int = DIGITS, cache: dict | None = None
+                ) -> sp.Basic:
+    """Replace every irrational constant by a Rational, consistently.
+
+    Each constant *atom* is rounded once to ``digits`` significant decimal digits (``pi``
+    is one Rational everywhere, so ``2*(pi/18) == pi/9`` still holds); trigonometric
+    functions of one constant angle come from one rounded ``tan(angle/2)``, which keeps
+    ``sin² + cos² = 1`` and ``tan = sin/cos`` exact; 53-bit floats become the decimal they
+    print as. Arithmetic on the rounded atoms is exact. Pass the same ``cache`` dict to
+    several calls to share the roundings between the expressions of one model.
 
     Example
     -------
     >>> import sympy as sp
     >>> x = sp.Symbol("x", real=True)
     >>> rationalize(x * sp.tan(sp.Rational(1, 10)) + sp.Float(0.1), digits=4)
-    1003*x/10000 + 1/10
+    62550000*x/623434999 + 1/10
+    >>> a = sp.Rational(9, 10)
+    >>> c = {}
+    >>> rationalize(sp.sin(a), cache=c)**2 + rationalize(sp.cos(a), cache=c)**2
+    1
     """
-    if isinstance(expr, (sp.Rational, sp.Symbol, BooleanTrue, BooleanFalse)):
-        return expr
-    if isinstance(expr, sp.Expr) and expr.is_number:
-        return _rational_number(expr, digits)
-    if not expr.args:
-        return expr
-    args = tuple(rationalize(a, digits=digits) if isinstance(a, sp.Basic) else a
-                 for a in expr.args)
-    if all(a is b for a, b in zip(args, expr.args)):
-        return expr
-    return expr.func(*args)
+    return _rat(expr, digits, {} if cache is None else cache)
 
 
 def _real(value: sp.Rational, ctx: z3.Context) -> z3.ArithRef:
@@ -133,6 +177,7 @@ class Encoder:
         self.vars: Mapping[sp.Symbol, z3.ArithRef] = MappingProxyType(
             {s: z3.Real(s.name, self.ctx) for s in self.symbols})
         self._cache: dict[sp.Basic, tuple[z3.ExprRef, tuple[z3.BoolRef, ...]]] = {}
+        self._constants: dict = {}
 
     def encode(self, expr: sp.Basic) -> tuple[z3.ExprRef, tuple[z3.BoolRef, ...]]:
         """``(term, side_conditions)``: the z3 term and the conditions under which it is defined.
@@ -174,7 +219,10 @@ class Encoder:
         if isinstance(e, sp.Expr) and e.is_number:
             if e in (sp.oo, -sp.oo, sp.zoo, sp.nan):
                 raise UnsupportedExpression(e, "not a finite number")
-            return _real(_rational_number(e, self.digits), ctx)
+            value = rationalize(e, digits=self.digits, cache=self._constants)
+            if not isinstance(value, sp.Rational):
+                raise UnsupportedExpression(e, "not a finite real number")
+            return _real(value, ctx)
         if isinstance(e, Relational):
             return self._relation(e, side)
         if isinstance(e, (sp.And, sp.Or, sp.Not, sp.Implies, sp.Xor, sp.Equivalent,

@@ -16,7 +16,7 @@ DEFECTIVE = ("overlap", "overlap_priority", "coverage_hole", "blocked", "reset_o
              "reset_bounds", "flow_equality", "graph_defects", "livelock_self_loop",
              "livelock_two_modes", "unsupported_sin", "initial_outside", "pi_guards")
 CORRECT = ("impact_family", "ball_contact_only", "equality_guard", "coupled_equal_flows",
-           "division_guard", "boundary_touch")
+           "division_guard", "boundary_touch", "pitch_shift")
 HARD = ("hard_nonlinear",)
 """Models whose queries need more than a few milliseconds (time-out tests)."""
 

@@ -34,19 +34,27 @@ from hybrid.errors import ModelError
 
 from ..findings import Finding, Verdict, Witness
 from ..smt import DIGITS, Encoder, UnsupportedExpression, rationalize, solve
+from ._conditions import AllOf, Condition, Negation, encode, truth
 from ._semantics import just_after
 
-__all__ = ["prepare", "CheckContext"]
+__all__ = ["prepare", "CheckContext", "show"]
 
 log = logging.getLogger("verify.checks")
 
 
 def prepare(H: HybridAutomaton, *, digits: int = DIGITS) -> HybridAutomaton:
     """The concrete automaton the checks use: exact parameters, rationalised constants."""
+    if H.analyses:  # concrete() drops the parameters that analyses' grids name
+        H = HybridAutomaton(
+            name=H.name, variables=H.variables, parameters=H.parameters,
+            auxiliaries=H.auxiliaries, modes=H.modes, edges=H.edges,
+            initial_mode=H.initial_mode, initial=H.initial, metrics=H.metrics,
+            description=H.description, variant=H.variant, source=H.source)
     C = H.concrete(exact=True)
+    constants: dict = {}  # one rounding per constant, shared by all expressions
 
     def rat(e):
-        return None if e is None else rationalize(e, digits=digits)
+        return None if e is None else rationalize(e, digits=digits, cache=constants)
 
     modes = tuple(replace(m, flow={x: rat(f) for x, f in m.flow.items()},
                           invariant=rat(m.invariant)) for m in C.modes)
@@ -57,6 +65,25 @@ def prepare(H: HybridAutomaton, *, digits: int = DIGITS) -> HybridAutomaton:
         initial_mode=C.initial_mode, initial={x: rat(v) for x, v in C.initial.items()},
         metrics=C.metrics, analyses=(), description=C.description, variant=C.variant,
         source=C.source)
+
+
+def show(expr: sp.Basic) -> str:
+    """An expression for a message: long rationals as 6-digit decimals.
+
+    Example
+    -------
+    >>> import sympy as sp
+    >>> x = sp.Symbol("x")
+    >>> show(x >= sp.Rational(9097230425211718, 1781894571834835697))
+    'x >= 0.00510537'
+    """
+    long = {r: sp.Float(r, 6) for r in expr.atoms(sp.Rational)
+            if abs(r.p) > 10**6 or r.q > 10**6}
+    return sp.sstr(expr.xreplace(long) if long else expr)
+
+
+def _conjunction(condition) -> Condition:
+    return AllOf(tuple(condition)) if isinstance(condition, (list, tuple)) else condition
 
 
 def _bound(value) -> sp.Rational:
@@ -120,6 +147,20 @@ class CheckContext:
             self._fires[edge_id] = just_after(e.guard, flow, self.model.state_symbols)
         return self._fires[edge_id]
 
+    def taken(self, edge_id: str) -> Condition:
+        """Where the edge is taken: it fires and no edge of better priority fires.
+
+        Ranks as :func:`hybrid.guards.resolve_priority`: lower numbers first, an edge
+        without a priority after every numbered one.
+        """
+        e = self.model.edge(edge_id)
+
+        def rank(x):
+            return (x.priority is None, x.priority if x.priority is not None else 0)
+        better = [Negation(self.fires(h.id)) for h in self.model.out_edges(e.source)
+                  if rank(h) < rank(e)]
+        return AllOf((self.fires(edge_id), *better)) if better else self.fires(edge_id)
+
     def stays(self, mode_id: str) -> sp.Basic:
         """Where the mode's invariant still holds just after (the flow does not leave it)."""
         if mode_id not in self._stays:
@@ -138,13 +179,16 @@ class CheckContext:
         return out
 
     # -- solving -----------------------------------------------------------------------
-    def search(self, condition: sp.Basic) -> tuple[Verdict, dict | None, bool, str]:
+    def search(self, condition: Condition | Sequence) -> tuple[Verdict, dict | None, bool, str]:
         """Find a state satisfying ``condition``: ``(verdict, state, exact, reason)``.
 
-        ``FAILS`` means a state was found (the defect exists), ``HOLDS`` that none exists.
+        ``condition`` is a sympy condition, a :mod:`._conditions` tree, or a list of them
+        (their conjunction). ``FAILS`` means a state was found (the defect exists),
+        ``HOLDS`` that none exists.
         """
         try:
-            constraints = self.encoder.constraint(condition)
+            term, side = encode(self.encoder, _conjunction(condition))
+            constraints = [term, *dict.fromkeys(side)]
         except UnsupportedExpression as exc:
             return Verdict.UNKNOWN, None, False, f"unsupported expression {exc.expr}"
         self.queries += 1
@@ -158,14 +202,12 @@ class CheckContext:
             return Verdict.UNKNOWN, None, False, f"z3: {reason}"
         return Verdict.FAILS, dict(result.model), result.exact, ""
 
-    def confirm(self, condition: sp.Basic, state: Mapping[sp.Symbol, sp.Rational]) -> bool:
+    def confirm(self, condition: Condition | Sequence,
+                state: Mapping[sp.Symbol, sp.Rational]) -> bool:
         """True when substituting ``state`` makes ``condition`` exactly true."""
-        value = condition.xreplace(dict(state))
-        if value not in (sp.true, sp.false):
-            value = sp.simplify(value)
-        return value is sp.true
+        return truth(_conjunction(condition), state)
 
-    def judge(self, condition: sp.Basic, *, check: str, kind: str, severity: str,
+    def judge(self, condition: Condition | Sequence, *, check: str, kind: str, severity: str,
               mode: str | None, edges: Sequence[str], message: str, question: str,
               edge: str | None = None, reset: Mapping | None = None) -> list[Finding]:
         """Search for a state satisfying the defect ``condition`` and report it.
@@ -185,7 +227,7 @@ class CheckContext:
                                reset=reset)
         return [Finding(check, severity, kind, mode, tuple(edges), message, witness)]
 
-    def witness(self, condition: sp.Basic, state: Mapping[sp.Symbol, sp.Rational], *,
+    def witness(self, condition: Condition | Sequence, state: Mapping[sp.Symbol, sp.Rational], *,
                 exact: bool, mode: str | None, edge: str | None,
                 reset: Mapping | None = None) -> Witness:
         """The witness of a state found for ``condition``, confirmed in sympy."""

@@ -27,7 +27,7 @@ from sympy.core.relational import Relational
 from hybrid.closed_form import lie_derivative
 from hybrid.guards import JET_ORDER, decompose
 
-__all__ = ["jet", "just_after", "atom_functions", "canonical", "conjuncts", "closure",
+__all__ = ["jet", "just_after", "atom_functions", "canonical", "core", "conjuncts", "closure",
            "after_reset", "JET_ORDER"]
 
 
@@ -58,10 +58,13 @@ def _signs(derivs: tuple[sp.Expr, ...]) -> tuple[sp.Basic, sp.Basic, sp.Basic]:
     return pos, neg, zero
 
 
-def _atom_condition(f: sp.Expr, op: str, flow: Mapping[sp.Symbol, sp.Expr]) -> sp.Basic:
-    if op == "==":
+def _atom_condition(f: sp.Expr, op: str, flow: Mapping[sp.Symbol, sp.Expr],
+                    persist: bool) -> sp.Basic:
+    if op == "==" and not persist:
         return sp.Eq(f, 0)
     pos, neg, zero = _signs(jet(f, flow))
+    if op == "==":
+        return zero
     return {"<": neg, "<=": sp.Not(pos), ">": pos, ">=": sp.Not(neg),
             "!=": sp.Not(zero)}[op]
 
@@ -80,15 +83,17 @@ def _tree(tree: tuple, atoms: list) -> sp.Basic:
 
 
 def just_after(condition: sp.Basic, flow: Mapping[sp.Symbol, sp.Expr],
-               state: Iterable[sp.Symbol]) -> sp.Basic:
+               state: Iterable[sp.Symbol], *, persist: bool = False) -> sp.Basic:
     """Where ``condition`` holds in the simulator's sense: equalities now, the rest just after.
 
     ``Abs``, ``Min`` and ``Max`` are split into cases as :func:`hybrid.guards.decompose`
     splits them; each inequality atom becomes "the first non-zero derivative among
-    ``f .. L³f`` has the right sign".
+    ``f .. L³f`` has the right sign". With ``persist=True`` an equality atom must also
+    hold just after (``f .. L³f`` all zero): the flow stays on the surface.
     """
     tree, table = decompose(condition, state)
-    atoms = [_atom_condition(table.functions[a.function], a.op, flow) for a in table.atoms]
+    atoms = [_atom_condition(table.functions[a.function], a.op, flow, persist)
+             for a in table.atoms]
     return _tree(tree, atoms)
 
 
@@ -120,6 +125,29 @@ def canonical(atom: Relational) -> Relational:
     if op in ("==", "!=") and p.could_extract_minus_sign():
         p = -p
     return {"==": sp.Eq, "!=": sp.Ne, ">": sp.Gt, ">=": sp.Ge}[op](p, 0, evaluate=False)
+
+
+def core(atom: Relational) -> sp.Expr:
+    """The expression an atom compares, without constant term, scale, sign or ``Abs``.
+
+    Example
+    -------
+    >>> import sympy as sp
+    >>> w, v = sp.symbols("w v")
+    >>> core(w - v < -2), core(sp.Abs(3*v - 3*w) <= 1), core(2*w > 2*v + 1)
+    (v - w, v - w, v - w)
+    """
+    f = canonical(atom).lhs
+    _, rest = f.as_coeff_Add()
+    if isinstance(rest, sp.Mul):
+        rest = rest.as_coeff_Mul()[1]
+    if isinstance(rest, sp.Abs):
+        rest = sp.expand(rest.args[0])
+    if isinstance(rest, sp.Add):
+        rest = rest.primitive()[1]
+    elif isinstance(rest, sp.Mul):
+        rest = rest.as_coeff_Mul()[1]
+    return -rest if rest.could_extract_minus_sign() else rest
 
 
 def conjuncts(expr: sp.Basic) -> tuple[sp.Basic, ...]:

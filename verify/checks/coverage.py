@@ -1,11 +1,14 @@
 """Check ``coverage``: split triggers must be covered, and invariant exits must be guarded.
 
 **Families.** Edges of one mode whose guards are ``T & c1``, ``T & c2``, ... with a common
-set of conjuncts ``T`` (compared in canonical form) and remainders ``c_i`` over the same
-variables split one trigger ``T`` by a condition (the paper's g2/g3/g4 split cone contact
-by the sign of omega_slv - omega_gr). The check searches for a state of the mode where
-``T`` holds and no edge of the mode fires: every guard false, and none holding in the
-simulator's just-after sense either. Such a state is a ``coverage-hole`` (error).
+set of conjuncts ``T`` (compared in canonical form) and remainders ``c_i`` that all compare
+one expression (up to constants, scale, sign and ``Abs``) split one trigger ``T`` by a
+condition (the paper's g2/g3/g4 split cone contact by omega_slv - omega_gr against
+eps_omega). The check searches for a state of the mode where ``T`` holds and keeps
+holding just after (an equality of ``T`` must persist: a state the flow only passes
+through needs no edge) and no edge of the mode fires: every guard false, and none
+holding in the simulator's just-after sense either. Such a state is a ``coverage-hole``
+(error).
 
 **Exits.** Where the flow leaves an inequality of the invariant (the state satisfies the
 closed invariant, and the invariant is false just after: an atom ``p >= 0`` at ``p = 0``
@@ -31,22 +34,31 @@ from __future__ import annotations
 import sympy as sp
 
 from hybrid.automaton import Edge
-from hybrid.expressions import to_text
 
 from ..findings import Finding
-from ._base import CheckContext
-from ._semantics import closure, conjuncts
+from ._base import CheckContext, show
+from sympy.core.relational import Relational
+
+from ._conditions import Negation
+from ._semantics import closure, conjuncts, core, just_after
 
 __all__ = ["NAME", "run", "families"]
 
 NAME = "coverage"
 
 
+def _split_core(rest: list) -> sp.Expr | None:
+    """The one expression all remainder atoms compare (``w > eps``, ``Abs(w) <= eps``)."""
+    cores = {core(c) if isinstance(c, Relational) else None for c in rest}
+    return cores.pop() if len(cores) == 1 and None not in cores else None
+
+
 def families(edges: tuple[Edge, ...]) -> list[tuple[tuple, tuple[Edge, ...]]]:
     """``[(T, members)]``: groups of edges whose guards share the conjuncts ``T``.
 
-    Members have a non-empty remainder beyond ``T``, and the remainders of one family
-    use the same variables. Families are listed once, in model order.
+    Every member's remainder beyond ``T`` compares one expression (the same for the
+    whole family, up to constants, scale, sign and ``Abs``): the split condition.
+    Families are listed once, in model order.
     """
     parts = {e.id: conjuncts(e.guard) for e in edges}
     seen, out = set(), []
@@ -56,12 +68,12 @@ def families(edges: tuple[Edge, ...]) -> list[tuple[tuple, tuple[Edge, ...]]]:
             if not common:
                 continue
             T = tuple(c for c in parts[a.id] if c in common)
-            groups: dict[frozenset, list[Edge]] = {}
+            groups: dict[sp.Expr, list[Edge]] = {}
             for e in edges:
                 rest = [c for c in parts[e.id] if c not in common]
-                if common <= set(parts[e.id]) and rest:
-                    symbols = frozenset().union(*(c.free_symbols for c in rest))
-                    groups.setdefault(symbols, []).append(e)
+                split = _split_core(rest) if common <= set(parts[e.id]) and rest else None
+                if split is not None:
+                    groups.setdefault(split, []).append(e)
             for members in groups.values():
                 key = (T, tuple(e.id for e in members))
                 if len(members) >= 2 and key not in seen:
@@ -73,12 +85,14 @@ def families(edges: tuple[Edge, ...]) -> list[tuple[tuple, tuple[Edge, ...]]]:
 def _family_findings(ctx: CheckContext, mode_id: str) -> list[Finding]:
     out = []
     edges = ctx.model.out_edges(mode_id)
-    nothing_fires = sp.And(*[sp.Not(e.guard) for e in edges],
-                           *[sp.Not(ctx.fires(e.id)) for e in edges])
+    nothing_fires = [Negation(e.guard) for e in edges] + \
+        [Negation(ctx.fires(e.id)) for e in edges]
     for T, members in families(edges):
         ids = tuple(e.id for e in members)
-        trigger = to_text(sp.And(*T))
-        condition = sp.And(ctx.domain(mode_id), *T, nothing_fires)
+        trigger = show(sp.And(*T))
+        m = ctx.mode(mode_id)
+        stays = just_after(sp.And(*T), m.flow, ctx.model.state_symbols, persist=True)
+        condition = [ctx.domain(mode_id), *T, stays, *nothing_fires]
         out += ctx.judge(
             condition, check=NAME, kind="coverage-hole", severity="error", mode=mode_id,
             edges=ids,
@@ -95,13 +109,13 @@ def _exit_findings(ctx: CheckContext, mode_id: str) -> list[Finding]:
     if m.terminal or m.invariant is sp.true:
         return []
     edges = ctx.model.out_edges(mode_id)
-    condition = sp.And(ctx.bounds, closure(m.invariant), sp.Not(ctx.stays(mode_id)),
-                       *[sp.Not(ctx.fires(e.id)) for e in edges])
+    condition = [ctx.bounds, closure(m.invariant), Negation(ctx.stays(mode_id)),
+                 *[Negation(ctx.fires(e.id)) for e in edges]]
     return ctx.judge(
         condition, check=NAME, kind="blocked", severity="error", mode=mode_id,
         edges=tuple(e.id for e in edges),
         message=(f"in mode '{mode_id}' the flow can leave the invariant "
-                 f"'{to_text(m.invariant)}' at a state where no guard holds: a run "
+                 f"'{show(m.invariant)}' at a state where no guard holds: a run "
                  "would be blocked there"),
         question=f"whether every exit from the invariant of '{mode_id}' is guarded")
 

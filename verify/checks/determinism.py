@@ -27,8 +27,6 @@ from __future__ import annotations
 
 from itertools import combinations
 
-import sympy as sp
-
 from hybrid.automaton import Edge
 from hybrid.guards import resolve_priority
 
@@ -56,7 +54,7 @@ def run(ctx: CheckContext) -> list[Finding]:
     for m in ctx.model.modes:
         for a, b in combinations(ctx.model.out_edges(m.id), 2):
             severity, note = _priority_note(a, b)
-            condition = sp.And(ctx.domain(m.id), ctx.fires(a.id), ctx.fires(b.id))
+            condition = [ctx.domain(m.id), ctx.fires(a.id), ctx.fires(b.id)]
             out += ctx.judge(
                 condition, check=NAME, kind="overlap", severity=severity, mode=m.id,
                 edges=(a.id, b.id),

@@ -25,10 +25,9 @@ from __future__ import annotations
 import sympy as sp
 
 from hybrid.closed_form import lie_derivative
-from hybrid.expressions import to_text
 
 from ..findings import Finding
-from ._base import CheckContext
+from ._base import CheckContext, show
 from ._semantics import conjuncts
 
 __all__ = ["NAME", "run"]
@@ -50,7 +49,7 @@ def run(ctx: CheckContext) -> list[Finding]:
                 sp.And(ctx.domain(m.id), sp.Ne(rate, 0)), check=NAME,
                 kind="flow-leaves-equality", severity="error", mode=m.id, edges=(),
                 message=(f"the flow of mode '{m.id}' does not preserve the equality "
-                         f"invariant '{to_text(atom)}': its rate of change "
-                         f"{to_text(rate)} is not zero on it"),
-                question=f"whether the flow of '{m.id}' preserves '{to_text(atom)}'")
+                         f"invariant '{show(atom)}': its rate of change "
+                         f"{show(rate)} is not zero on it"),
+                question=f"whether the flow of '{m.id}' preserves '{show(atom)}'")
     return out

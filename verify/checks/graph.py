@@ -1,7 +1,8 @@
 """Check ``graph``: dead edges, unreachable modes, sink modes not marked terminal.
 
 * ``dead-edge`` (warning): no state of the source mode (bounds and invariant) where the
-  edge fires (its guard in the simulator's just-after sense): z3 proves it unsatisfiable.
+  edge is taken (its guard holds in the simulator's just-after sense and no edge of
+  better priority fires): z3 proves it unsatisfiable.
   There is no witness state, since none exists.
 * ``unreachable-mode`` (warning): no path of live edges (edges not proved dead) leads
   from the initial mode to it. This is graph reachability, an over-approximation: a
@@ -27,7 +28,6 @@ Example
 from __future__ import annotations
 
 import networkx as nx
-import sympy as sp
 
 from ..findings import Finding, Verdict
 from ._base import CheckContext
@@ -41,12 +41,13 @@ def dead_edges(ctx: CheckContext) -> tuple[list[str], list[Finding]]:
     """Ids of the edges proved dead, and the findings (dead edges, unknowns)."""
     dead, out = [], []
     for e in ctx.model.edges:
-        verdict, _, _, reason = ctx.search(sp.And(ctx.domain(e.source), ctx.fires(e.id)))
+        verdict, _, _, reason = ctx.search([ctx.domain(e.source), ctx.taken(e.id)])
         if verdict is Verdict.HOLDS:
             dead.append(e.id)
             out.append(Finding(NAME, "warning", "dead-edge", e.source, (e.id,),
                                f"edge '{e.id}' ({e.source} -> {e.target}) can never fire: "
-                               f"its guard never holds inside mode '{e.source}'"))
+                               f"its guard never holds inside mode '{e.source}', or an edge of "
+                               "better priority always fires there first"))
         elif verdict is Verdict.UNKNOWN:
             out.append(Finding(NAME, "warning", "unknown", e.source, (e.id,),
                                f"could not decide whether edge '{e.id}' can fire: {reason}"))

@@ -1,7 +1,8 @@
 """Check ``resets``: a jump taken from a guard state lands inside the target mode.
 
 For each edge, the check searches for a pre-state inside the source mode (bounds and
-invariant) where the edge fires (its guard in the simulator's just-after sense) whose
+invariant) where the edge is taken (its guard holds in the simulator's just-after sense
+and no edge of better priority fires) whose
 post-state (the reset applied, other variables unchanged) violates the target mode's
 invariant (``reset-outside-invariant``, an error) or, while inside the invariant, a
 variable's declared bounds (``reset-outside-bounds``, a warning). The witness gives both
@@ -24,11 +25,10 @@ from __future__ import annotations
 
 import sympy as sp
 
-from hybrid.expressions import to_text
 
 from ..findings import Finding
-from ._base import CheckContext
-from ._semantics import after_reset
+from ._base import CheckContext, show
+from ._conditions import Negation, at
 
 __all__ = ["NAME", "run"]
 
@@ -40,23 +40,23 @@ def run(ctx: CheckContext) -> list[Finding]:
     out: list[Finding] = []
     for e in ctx.model.edges:
         target = ctx.mode(e.target)
-        taken = sp.And(ctx.domain(e.source), ctx.fires(e.id))
-        lands_inside = after_reset(target.invariant, e.reset)
+        taken = [ctx.domain(e.source), ctx.taken(e.id)]
+        lands_inside = at(target.invariant, e.reset)
         if target.invariant is not sp.true:
             out += ctx.judge(
-                sp.And(taken, sp.Not(lands_inside)), check=NAME,
+                [*taken, Negation(lands_inside)], check=NAME,
                 kind="reset-outside-invariant", severity="error", mode=e.source,
                 edges=(e.id,), edge=e.id, reset=e.reset,
                 message=(f"edge '{e.id}' ({e.source} -> {e.target}) can jump to a state "
-                         f"outside the invariant '{to_text(target.invariant)}' of "
+                         f"outside the invariant '{show(target.invariant)}' of "
                          f"'{e.target}'"),
                 question=f"whether the reset of '{e.id}' lands inside '{e.target}'")
         if ctx.bounds is not sp.true and e.reset:
             out += ctx.judge(
-                sp.And(taken, lands_inside, sp.Not(after_reset(ctx.bounds, e.reset))),
+                [*taken, lands_inside, Negation(at(ctx.bounds, e.reset))],
                 check=NAME, kind="reset-outside-bounds", severity="warning", mode=e.source,
                 edges=(e.id,), edge=e.id, reset=e.reset,
                 message=(f"edge '{e.id}' can jump to a state outside the variables' "
-                         f"declared bounds '{to_text(ctx.bounds)}'"),
+                         f"declared bounds '{show(ctx.bounds)}'"),
                 question=f"whether the reset of '{e.id}' respects the variables' bounds")
     return out

@@ -276,6 +276,14 @@ class _Context:
             return sp.true
         return poisson_impact(bodies, 0).normal_velocity > 0
 
+    def within_tooth_space(self, wall: str) -> sp.Basic:
+        """A chamfer is a segment: it ends at the tooth tip ``psi = ±pi/N`` (D11)."""
+        if self.published:
+            return sp.true
+        s = self.s
+        psi = s.theta_slv - s.theta_gr
+        return psi + pi / s.N >= 0 if wall == "L" else psi - pi / s.N <= 0
+
     def ring_wall(self, wall: str, other=None, x0=None):
         """Guard of chamfer contact ``wall`` (L or U) between the sleeve and ring or gear."""
         s = self.s
@@ -482,7 +490,8 @@ class _Context:
             post = apply_impulse(bodies, total)
             reset = {s.v_slv: post[s.v_slv], s.omega_slv: post[s.omega_slv],
                      s.omega_syn: post[s.omega_slv], s.omega_gr: post[s.omega_gr]}
-            contact = self.ring_wall(wall, s.theta_gr, s.x6) & self.approaching(bodies)
+            contact = self.ring_wall(wall, s.theta_gr, s.x6) & self.approaching(bodies) \
+                & self.within_tooth_space(wall)
             self.edge(eid, "S13", "S13", contact, reset, prio, total,
                       f"impact on clutch-gear chamfer {wall}, eqs. (4)-(5) (N*s)")
             if not P:
@@ -503,14 +512,13 @@ class _Context:
                   "sleeve reaches the self-locking position (N*s)")
         if not P:
             pitch = 2 * pi / s.N
-            before_tips = s.x_slv < s.x6
             psi = s.theta_slv - s.theta_gr
             self.edge("w13lo", "S13", "S13", (psi + pi / s.N <= 0) & (psi + 3 * pi / s.N > 0)
-                      & before_tips & (s.omega_slv < s.omega_gr),
+                      & (s.omega_slv < s.omega_gr),
                       {s.theta_gr: s.theta_gr - pitch}, 6,
                       desc="sleeve tooth passes to the next tooth space of the gear (D9)")
             self.edge("w13hi", "S13", "S13", (psi - pi / s.N >= 0) & (psi - 3 * pi / s.N < 0)
-                      & before_tips & (s.omega_slv > s.omega_gr),
+                      & (s.omega_slv > s.omega_gr),
                       {s.theta_gr: s.theta_gr + pitch}, 6,
                       desc="sleeve tooth passes to the previous tooth space of the gear (D9)")
 

@@ -255,13 +255,13 @@ class _Context:
             self.contact_forces[wall] = N
             acc = constrained_accelerations(bodies, free, N)
             k = 1 if wall == "L" else -1
-            on_wall = sp.Eq((s.theta_slv - s.theta_gr + k * pi / s.N) * s.r_gr,
-                            k * self.ta * (s.x_slv - s.x6))
             no_normal_speed = sp.Eq(s.r_gr * (s.omega_slv - s.omega_gr), k * self.ta * s.v_slv)
             b.mode(mid, label=label,
                    flow=self.flows(v_slv=acc[s.v_slv], omega_slv=acc[s.omega_slv],
                                    omega_syn=acc[s.omega_slv], omega_gr=acc[s.omega_gr]),
-                   invariant=I13 & on_wall & no_normal_speed & (s.x_slv >= s.x6) & (s.x_slv <= s.x7),
+                   # velocity level, like the paper's I11: with no normal speed the flow
+                   # keeps the sleeve on the wall it entered on
+                   invariant=I13 & no_normal_speed & (s.x_slv >= s.x6),
                    description=f"sleeve slides on clutch-gear chamfer {wall} (persistent contact)")
 
     # -- edges -------------------------------------------------------------------------------

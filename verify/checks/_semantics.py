@@ -48,13 +48,19 @@ def jet(f: sp.Expr, flow: Mapping[sp.Symbol, sp.Expr], order: int = JET_ORDER
     return tuple(out)
 
 
+def _rel(op, d: sp.Expr) -> sp.Basic:
+    """``d op 0`` built without sympy's (slow) evaluation unless ``d`` is a number."""
+    return op(d, 0) if d.is_Number else op(d, 0, evaluate=False)
+
+
 def _signs(derivs: tuple[sp.Expr, ...]) -> tuple[sp.Basic, sp.Basic, sp.Basic]:
     """(positive, negative, zero) just after: the sign of the first non-zero derivative."""
     pos, neg = sp.false, sp.false
     for d in reversed(derivs):
-        pos = sp.Or(d > 0, sp.And(sp.Eq(d, 0), pos))
-        neg = sp.Or(d < 0, sp.And(sp.Eq(d, 0), neg))
-    zero = sp.And(*[sp.Eq(d, 0) for d in derivs])
+        zero = _rel(sp.Eq, d)
+        pos = sp.Or(_rel(sp.Gt, d), sp.And(zero, pos))
+        neg = sp.Or(_rel(sp.Lt, d), sp.And(zero, neg))
+    zero = sp.And(*[_rel(sp.Eq, d) for d in derivs])
     return pos, neg, zero
 
 

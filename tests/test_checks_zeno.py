@@ -82,3 +82,16 @@ def test_cycle_preempted_by_a_better_priority_edge_is_not_reported():
     b.edge("tick", "m", "m", guard=x >= 0, reset={x: x + 1}, priority=1)
     b.initial("m", {x: 0})
     assert zeno(b.build()) == ()
+
+
+@pytest.mark.parametrize("name", ["livelock_self_loop", "livelock_two_modes"])
+def test_livelock_witness_replayed_in_the_simulator_jumps_without_time_passing(name):
+    from hybrid.simulate import simulate
+    H = load(name)
+    (f,) = zeno(H)
+    w = f.witness
+    trace = simulate(H, initial={k: float(v) for k, v in w.state.items()}, mode=w.mode,
+                     t_end=1.0, max_events=50)
+    cycle = [e.edge for e in trace.events[:2 * len(f.edges)]]
+    assert cycle == list(f.edges) * 2
+    assert all(e.t == 0.0 for e in trace.events) and trace.status == "zeno"

@@ -95,10 +95,9 @@ class CompiledMode:
     ``jets(x, p)`` returns, for each atom function ``j`` in turn, ``jet_width`` numbers:
     ``L^0 f_j .. L^(K+1) f_j`` followed by the term scales ``S_0 .. S_K``. ``values(x, p)``
     returns ``f_j(x)`` only. ``directions[j]`` is the crossing direction of ``f_j`` that
-    can enable a guard or violate the invariant (+1, -1, or 0 for both). ``touch`` lists
-    the functions of equality atoms of guards, which also fire at a tangential touch;
-    ``slopes(x, p)`` returns their Lie derivatives (a numeric solver finds touches as
-    roots of the slope).
+    can enable a guard or violate the invariant (+1, -1, or 0 for both). ``slopes(x, p)``
+    returns the first Lie derivatives ``L f_j`` (a numeric solver finds the extrema of
+    the atom functions, hence touches and brief excursions, as roots of the slopes).
     """
 
     index: int
@@ -115,7 +114,6 @@ class CompiledMode:
     guards: tuple[Tree, ...]
     invariant: Tree
     directions: tuple[int, ...]
-    touch: tuple[int, ...]
     slopes: Callable
     exact: ExactForm | None
     numeric_reason: str
@@ -184,8 +182,6 @@ class CompiledAutomaton:
             scales.append(s)
         jets = [e for d, s in zip(derivs, scales) for e in (*d, *s)]
         exact, reason = self._exact(m.id, flow, functions, max_order)
-        touch = tuple(sorted({table.atoms[k].function for g in guards for k in polarities(g)
-                              if table.atoms[k].op == "=="}))
         return CompiledMode(
             index=i, id=m.id, label=m.label, terminal=m.terminal,
             flow=_lambdify(self.state, self.params, [flow[x] for x in self.state]),
@@ -193,8 +189,8 @@ class CompiledAutomaton:
             values=_lambdify(self.state, self.params, functions),
             jets=_lambdify(self.state, self.params, jets), jet_order=self.jet_order,
             edges=tuple(e.index for e in out), guards=guards, invariant=invariant,
-            directions=_directions(table, guards, invariant), touch=touch,
-            slopes=_lambdify(self.state, self.params, [derivs[j][1] for j in touch]),
+            directions=_directions(table, guards, invariant),
+            slopes=_lambdify(self.state, self.params, [d[1] for d in derivs]),
             exact=exact,
             numeric_reason=reason)
 

@@ -225,7 +225,7 @@ class _Run:
             self.stop("error", f"edge '{edge.id}' at t={out.t:.12g}: "
                                f"{type(exc).__name__}: {exc} ({_state_text(C, pre)})")
             return
-        if not all(math.isfinite(v) for v in post):
+        if not all(map(math.isfinite, post)):
             self.stop("error", f"edge '{edge.id}' at t={out.t:.12g}: the reset gives a "
                                f"non-finite state ({_state_text(C, post)})")
             return

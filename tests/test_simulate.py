@@ -266,3 +266,19 @@ def test_dense_output_follows_the_flow_and_jumps_at_events():
     numeric = simulate(load_model("bouncing_ball"), t_end=2.0, engine="numeric")
     tn, yn = numeric.sample(20)
     assert yn[tn <= t1, 0] == pytest.approx(10.0 - 9.81 / 2 * tn[tn <= t1] ** 2, abs=1e-9)
+
+
+@pytest.mark.parametrize("engine", ENGINES)
+@pytest.mark.parametrize("x0", [0.99, 0.9999])
+def test_a_brief_dip_through_a_guard_inside_one_solver_step_is_found(engine, x0):
+    # x = x0 - 2t + t^2 dips below 0 between 1 -+ sqrt(1 - x0); plain solve_ivp steps over
+    # both crossings, the numeric engine finds them through the extremum of x (v = 0)
+    b = ModelBuilder("dip")
+    x, v = b.variable("x"), b.variable("v")
+    b.mode("m", flow={x: v, v: 2})
+    b.mode("end", flow={x: 0, v: 0}, terminal=True)
+    b.edge("e", "m", "end", guard=x <= 0)
+    b.initial("m", {x: x0, v: -2})
+    tr = simulate(b.build(), engine=engine)
+    assert tr.status == "terminal"
+    assert tr.events[0].t == pytest.approx(1 - math.sqrt(1 - x0), rel=1e-9)

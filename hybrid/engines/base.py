@@ -26,7 +26,8 @@ from __future__ import annotations
 
 import math
 from collections.abc import Collection, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass
+from typing import NamedTuple
 
 from ..compiled import CompiledAutomaton, CompiledMode
 from ..errors import OptionError
@@ -76,9 +77,8 @@ class Tolerances:
                 raise OptionError(f"{name} must be an integer >= {low}, got {value!r}")
 
 
-@dataclass(frozen=True)
-class Outcome:
-    """How a segment ended.
+class Outcome(NamedTuple):
+    """How a segment ended (an immutable record).
 
     ``kind`` is ``"event"`` (``enabled`` lists the enabled edges' indices), ``"blocked"``,
     ``"horizon"`` or ``"error"``; ``t`` and ``x`` are the time and state there;
@@ -90,7 +90,7 @@ class Outcome:
     x: tuple[float, ...]
     method: str
     enabled: tuple[int, ...] = ()
-    segments: tuple[Segment, ...] = field(default=(), repr=False)
+    segments: tuple[Segment, ...] = ()
     message: str = ""
 
 

@@ -50,7 +50,7 @@ class PolynomialPiece:
 
 
 def _state_at(coeffs: Sequence[float], layout, tau: float) -> tuple[float, ...]:
-    return tuple(polyval(coeffs[o:o + n], tau) for o, n in layout)
+    return tuple([polyval(coeffs[o:o + n], tau) for o, n in layout])
 
 
 class ExactEngine(Engine):

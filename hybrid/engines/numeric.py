@@ -27,17 +27,19 @@ import math
 from collections.abc import Sequence
 
 from scipy.integrate import solve_ivp
+from scipy.optimize import brentq
 
 from ..compiled import CompiledMode
 from ..trace import Segment
-from .base import Engine, Outcome, decide
+from .base import Engine, Outcome, classify, decide
 
 __all__ = ["NumericEngine"]
 
 _MAX_RESTARTS = 10_000
 _MAX_STALLS = 20
 _TINY = 1e-300
-_NOISE = 64 * 2.220446049250313e-16
+_EPS = 2.220446049250313e-16
+_NOISE = 64 * _EPS
 
 
 class _Values:
@@ -113,7 +115,7 @@ class NumericEngine(Engine):
         for _ in range(_MAX_RESTARTS):
             if t >= t_stop:
                 return Outcome("horizon", t, x, "numeric", (), tuple(pieces))
-            events, index = self._events(mode, t, x, p)
+            events, index, signs = self._events(mode, t, x, p)
             sol = solve_ivp(fun, (t, t_stop), x, method=tol.ode_method, rtol=tol.ode_rtol,
                             atol=tol.ode_atol, events=events or None, dense_output=True)
             if sol.status < 0:
@@ -121,12 +123,15 @@ class NumericEngine(Engine):
                                f"solve_ivp failed in mode '{mode.id}': {sol.message}")
             t_new = float(sol.t[-1])
             x_new = tuple(float(v) for v in sol.y[:, -1])
-            pieces.append(Segment(mode.id, t, t_new, "numeric", _Dense(sol.sol)))
             if sol.status == 0:
+                pieces.append(Segment(mode.id, t, t_new, "numeric", _Dense(sol.sol)))
                 return Outcome("horizon", t_new, x_new, "numeric", (), tuple(pieces))
-            group = {index[k] for k, te in enumerate(sol.t_events)
-                     if len(te) and abs(te[-1] - t_new) <= tol.time_tol and index[k] >= 0}
-            enabled, inv_ok = decide(mode, x_new, p, tol, group)
+            fired = [index[k] for k, te in enumerate(sol.t_events)
+                     if len(te) and abs(te[-1] - t_new) <= tol.time_tol]
+            t_new, x_new, roots = self._located(mode, sol, events, index, signs, t, t_new,
+                                                x_new, p, fired)
+            pieces.append(Segment(mode.id, t, t_new, "numeric", _Dense(sol.sol)))
+            enabled, inv_ok = decide(mode, x_new, p, tol, roots)
             if enabled:
                 return Outcome("event", t_new, x_new, "numeric", enabled, tuple(pieces))
             if not inv_ok:
@@ -142,38 +147,64 @@ class NumericEngine(Engine):
         return Outcome("error", t, x, "numeric", (), tuple(pieces),
                        f"mode '{mode.id}': more than {_MAX_RESTARTS} event restarts")
 
+    def _located(self, mode, sol, events, index, signs, t, t_new, x_new, p, fired):
+        """The candidate instant of a stop, its state and the functions at a root there.
 
-    def _events(self, mode: CompiledMode, t: float, x, p) -> tuple[list, list[int]]:
-        """Event functions from ``(t, x)`` and the atom function each stands for.
+        The solver stopped at ``t_new`` at the roots (``fired``) of atom functions or of
+        their slopes (extrema). No slope has a root in ``(t, t_new)``, so every atom
+        function is monotone there: one whose sign at ``t_new`` differs from its sign
+        after ``t`` without a located root was stepped over (two crossings inside one
+        step); its root is located by ``brentq`` on the dense output and the earliest
+        such root becomes the candidate. An extremum where the function is at zero is a
+        touch.
+        """
+        roots = {j for j in fired if j >= 0}
+        zero, sign = classify(mode, x_new, p, self.tol, roots)
+        missed = []
+        for j, start in enumerate(signs):
+            if j not in roots and not zero[j] and start and sign[j] != start:
+                g = events[index.index(j)]
+                root = brentq(lambda s: g(s, sol.sol(s)), t, t_new, xtol=4 * _EPS,
+                              rtol=4 * _EPS)
+                missed.append((root, j))
+        if missed:
+            root, _ = min(missed)
+            if root < t_new - self.tol.time_tol:
+                group = {k for r, k in missed if r - root <= self.tol.time_tol}
+                return root, tuple(float(v) for v in sol.sol(root)), group
+            roots.update(k for _, k in missed)
+        roots.update(-j - 1 for j in fired if j < 0 and zero[-j - 1])
+        return t_new, x_new, roots
 
-        Slope events (touches of equality atoms) stand for ``-1``: their root is not a
-        root of an atom function.
+    def _events(self, mode: CompiledMode, t: float, x, p) -> tuple[list, list[int], list[int]]:
+        """Event functions from ``(t, x)``, what each stands for, and the start signs.
+
+        ``index[k]`` is ``j`` for the root of atom function ``f_j`` and ``-j - 1`` for the
+        root of its slope ``L f_j`` (an extremum); ``signs[j]`` is the sign ``f_j`` has
+        just after ``t`` (0 when it is identically zero along the flow).
         """
         if not mode.functions:
-            return [], []
+            return [], [], []
         tol = self.tol
         jets, width, nd = mode.jets(x, p), mode.jet_width, mode.jet_order + 2
-        values = _Values(mode.values, p)
-        events, index = [], []
+        values, slopes = _Values(mode.values, p), _Values(mode.slopes, p)
+        events, index, signs = [], [], []
         for j in range(len(mode.functions)):
             d, sc = jets[j * width:j * width + nd], jets[j * width + nd:(j + 1) * width]
             sign, window = _start(d[0], d[1], d[2], sc[0], sc[1], tol)
+            signs.append(sign if window else (1 if d[0] > 0 else -1))
             if sign == 0 and window:
                 continue  # identically zero along the flow: never crosses
             events.append(_event(values, j, mode.directions[j], t, sign, window))
             index.append(j)
-        if mode.touch:
-            slopes = _Values(mode.slopes, p)
-            for k, j in enumerate(mode.touch):
-                d, sc = jets[j * width:j * width + nd], jets[j * width + nd:(j + 1) * width]
-                if len(d) < 4:
-                    continue
-                sign, window = _start(d[1], d[2], d[3], sc[1], sc[2], tol)
-                if sign == 0 and window:
-                    continue  # the slope stays at zero: no touch to find
-                events.append(_event(slopes, k, 0, t, sign, window))
-                index.append(-1)
-        return events, index
+            if len(d) < 4:
+                continue
+            sign, window = _start(d[1], d[2], d[3], sc[1], sc[2], tol)
+            if sign == 0 and window:
+                continue  # the slope stays at zero: f is linear along the flow
+            events.append(_event(slopes, j, 0, t, sign, window))
+            index.append(-j - 1)
+        return events, index, signs
 
 
 class _Dense:

@@ -5,9 +5,10 @@ roots in ``(lo, hi]``. Degrees are small (1-4) and the call is made for every at
 every mode entry, so this module avoids numpy (whose call overhead is 20x the work):
 
 * degree 1 and 2: closed form; the quadratic uses the cancellation-free formula
-  ``q = -(b + sign(b) sqrt(b^2 - 4ac)) / 2``, roots ``q/a`` and ``c/q``; a discriminant
-  within rounding of zero is a double root ``-b/2a`` (a tangential touch); one Newton
-  step polishes each root;
+  ``q = -(b + sign(b) sqrt(b^2 - 4ac)) / 2``, roots ``q/a`` and ``c/q`` (accurate to a
+  few ulps); a discriminant within rounding of zero is a double root ``-b/2a`` (a
+  tangential touch); two close roots, where the formula loses digits, get one Newton
+  step each;
 * degree 3 and more: the roots of the derivative split the interval into monotone
   pieces; a sign change in a piece is solved by safeguarded Newton-bisection to full
   precision, and a critical point where ``p`` vanishes (within rounding of its terms) is
@@ -164,7 +165,9 @@ def real_roots(coeffs: Sequence[float], lo: float, hi: float) -> list[float]:
     if deg == 1:
         roots = [-c[0] / c[1]]
     elif deg == 2:
-        roots = [_polish(c, r) for r in _quadratic(c[0], c[1], c[2])]
+        roots = _quadratic(c[0], c[1], c[2])
+        if len(roots) == 2 and roots[1] - roots[0] < 1e-4 * max(abs(roots[0]), abs(roots[1])):
+            roots = [_polish(c, r) for r in roots]  # close roots: the formula loses digits
     else:
         return [r for r in _isolate(c, lo, hi) if lo < r <= hi]
     return [r for r in roots if lo < r <= hi]

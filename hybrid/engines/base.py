@@ -127,10 +127,41 @@ def decide(mode: CompiledMode, x: Sequence[float], p: Sequence[float], tol: Tole
     if not mode.functions:
         enabled = tuple(e for e, g in zip(mode.edges, mode.guards) if evaluate(g, ()))
         return enabled, evaluate(mode.invariant, ())
-    zero, sign = classify(mode, x, p, tol, forced)
-    truth = [table[zero[j]][sign[j] + 1] for j, table in mode.truth_tables]
+    truth = _LazyTruth(mode, mode.jets(x, p), tol, forced)
     enabled = tuple(e for e, g in zip(mode.edges, mode.guards) if evaluate(g, truth))
     return enabled, evaluate(mode.invariant, truth)
+
+
+class _LazyTruth:
+    """Atom truths of one decision, each function classified on first use only."""
+
+    __slots__ = ("jets", "tables", "forced", "width", "nd", "rtol", "ttol", "atoms", "memo")
+
+    def __init__(self, mode: CompiledMode, jets, tol: Tolerances, forced: Collection[int]):
+        self.jets, self.tables, self.forced = jets, mode.truth_tables, forced
+        self.width, self.nd = mode.jet_width, mode.jet_order + 2
+        self.rtol, self.ttol = tol.zero_rtol, tol.time_tol
+        self.atoms: list = [None] * len(mode.atoms)
+        self.memo: dict[int, tuple[bool, int]] = {}
+
+    def __getitem__(self, k: int) -> bool:
+        value = self.atoms[k]
+        if value is None:
+            j, table = self.tables[k]
+            cls = self.memo.get(j)
+            if cls is None:
+                cls = self.memo[j] = self._classify(j)
+            value = self.atoms[k] = table[cls[0]][cls[1] + 1]
+        return value
+
+    def _classify(self, j: int) -> tuple[bool, int]:
+        jets, base, nd = self.jets, j * self.width, self.nd
+        f = jets[base]
+        forced = j in self.forced
+        if not forced and abs(f) > self.rtol * jets[base + nd] + self.ttol * abs(jets[base + 1]):
+            return False, (1 if f > 0 else -1)
+        return classify_jet(jets[base:base + nd], jets[base + nd:base + self.width],
+                            zero_rtol=self.rtol, time_tol=self.ttol, forced_zero=forced)
 
 
 class Engine:

@@ -98,18 +98,30 @@ class ExactEngine(Engine):
         """Roots ``(tau, function)`` of the atom polynomials, ascending."""
         out = []
         lo, rtol = self.tol.time_tol, self.tol.zero_rtol
+        directions = mode.directions
         for j, (o, n) in enumerate(mode.exact.atom_layout):
             if n < 2:
                 continue
             c = ac[o:o + n]
-            direction = mode.directions[j]
-            for r in real_roots(c, lo, horizon):
-                if direction:
-                    d = derivative(c)
-                    slope = polyval(d, r)
-                    if slope * direction < 0 and abs(slope) > rtol * sum(
-                            abs(dk) * abs(r) ** k for k, dk in enumerate(d)):
-                        continue
+            roots = real_roots(c, lo, horizon)
+            if not roots:
+                continue
+            direction = directions[j]
+            for r in roots:
+                if direction and _wrong_way(c, r, direction, rtol):
+                    continue
                 out.append((r, j))
         out.sort()
         return out
+
+
+def _wrong_way(c: Sequence[float], r: float, direction: int, rtol: float) -> bool:
+    """True when ``p`` crosses zero at ``r`` clearly against ``direction``."""
+    if len(c) == 2:
+        slope, scale = c[1], abs(c[1])
+    elif len(c) == 3:
+        slope, scale = c[1] + 2.0 * c[2] * r, abs(c[1]) + 2.0 * abs(c[2] * r)
+    else:
+        d = derivative(c)
+        slope, scale = polyval(d, r), sum(abs(dk) * abs(r) ** k for k, dk in enumerate(d))
+    return slope * direction < 0 and abs(slope) > rtol * scale

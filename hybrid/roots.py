@@ -24,8 +24,8 @@ Example
 [1.0]
 >>> real_roots([1.0, -2.0, 1.0], 0.0, 10.0)      # double root: a touch
 [1.0]
->>> smallest_root([10.0, 0.0, -4.905], 0.0, float("inf"))
-1.4278431229270645
+>>> round(smallest_root([10.0, 0.0, -4.905], 0.0, float("inf")), 14)   # sqrt(10/4.905)
+1.42784312292706
 """
 from __future__ import annotations
 

@@ -119,16 +119,13 @@ DEVIATIONS: tuple[Deviation, ...] = (
        "to the tooth space (x7); independent values contradict the guards (a contact at x4 "
        "that the chamfer geometry places elsewhere)."),
     _d("D14", "impact guards are contact positions only",
-       "every impact edge also requires the contact to close (normal velocity u > 0); the wraps "
-       "require the direction of the drift",
-       "without it an impact guard holds at states where the parts separate, and the checker "
-       "finds cycles that jump forever without time passing (livelocks)."),
-    _d("D15", "tan(αgr) in guards and invariants",
-       "written sin(αgr)/cos(αgr) (same value)",
-       "the checker rationalizes transcendental constants; one rational for tan and others for "
-       "sin, cos would break tan = sin/cos, and with it the exact identities of the impact "
-       "algebra."),
-    _d("D16", "ΔI3, 'the minimum impact impulse to synchronize the synchro ring and clutch gear', "
+       "every impact edge also requires the contact to close (normal velocity u > 0; restitution "
+       "impacts that have a plastic alternative u > u_stick), and to lie on the chamfer segment "
+       "(the wall ends at the tooth tip); the wraps require the direction of the drift",
+       "without it an impact guard holds at states where the parts separate or beyond the tooth "
+       "tip, a resting contact would 'impact' with zero impulse again and again, and the "
+       "checker finds cycles that jump forever without time passing (livelocks)."),
+    _d("D15", "ΔI3, 'the minimum impact impulse to synchronize the synchro ring and clutch gear', "
        "has no formula; the resets of g5-g10, g33, g34 are 'according to the impact model'",
        "the chamfer impulse's axial part presses the ring onto the cone, a friction impulse "
        "k_cone·ΔI with k_cone = μcone·rcone·sin αgr / sin αcone; ΔI3 = Jeq·|ωgr − ωsyn| / k_cone "
@@ -140,7 +137,7 @@ DEVIATIONS: tuple[Deviation, ...] = (
        "the chamfer contact at once).",
        ("g5", "g6", "g7", "g8", "g9", "g10", "g14", "g15", "g16", "g17", "g18", "g19", "g33",
         "g34", "g36", "g37")),
-    _d("D17", "flows not printed: ω̇syn where the invariant couples it to ωslv or ωgr, v̇syn, "
+    _d("D16", "flows not printed: ω̇syn where the invariant couples it to ωslv or ωgr, v̇syn, "
        "θ̇ = ω, ẋ = v, and all speeds in Σ6, Σ14, Σ15",
        "written to preserve each mode's invariants (both variants)",
        "Appendix B lists only the equations that differ between modes; the invariants fix the "

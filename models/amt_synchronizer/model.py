@@ -113,8 +113,7 @@ class _Context:
         self.Jall = s_.J_in + s_.J_syn + s_.J_out
         self.c = s_.r_gr * sp.cos(s_.alpha_gr)
         self.sa = sp.sin(s_.alpha_gr)
-        # tan(alpha_gr) as sin/cos, so identities survive exact rationalization (D15)
-        self.ta = sp.tan(s_.alpha_gr) if published else self.sa / sp.cos(s_.alpha_gr)
+        self.ta = sp.tan(s_.alpha_gr)
         # the printed chamfer guards use tan(theta_gr), a misprint of tan(alpha_gr) (D1)
         self.t_guard = sp.tan(s_.theta_gr) if published else self.ta
         # slot walls: printed guards use pi/N, invariants pi/(2N) (D2)
@@ -222,6 +221,7 @@ class _Context:
                       "contact force on the lower ring chamfer in Σ11, eq. (16)")
         N1m = self.aux("N1_mirror", -a1 * s.T_fg - a2 * s.T_fv + a3 * s.Fs, "N",
                        "contact force on the upper ring chamfer in Σ12 (mirror of (16))")
+        self.ring_forces = {"L": N1, "U": N1m}
         # (15) prints +cos(alpha)*r*N1 in the ring's equation; Newton's third law and (16)
         # need the opposite sign of the sleeve's (D4)
         ring_sign = 1 if self.published else -1
@@ -276,13 +276,30 @@ class _Context:
             return sp.true
         return poisson_impact(bodies, 0).normal_velocity > 0
 
-    def within_tooth_space(self, wall: str) -> sp.Basic:
-        """A chamfer is a segment: it ends at the tooth tip ``psi = ±pi/N`` (D11)."""
+    def within_tooth_space(self, wall: str, other=None) -> sp.Basic:
+        """A chamfer is a segment: it ends at the tooth tip ``theta_slv - other = ±pi/N``."""
         if self.published:
             return sp.true
         s = self.s
-        psi = s.theta_slv - s.theta_gr
-        return psi + pi / s.N >= 0 if wall == "L" else psi - pi / s.N <= 0
+        rel = s.theta_slv - (s.theta_gr if other is None else other)
+        return rel + pi / s.N >= 0 if wall == "L" else rel - pi / s.N <= 0
+
+    def ring_contact(self, wall: str) -> sp.Basic:
+        """Contact of the sleeve with ring chamfer ``wall`` (a segment, D14)."""
+        return self.ring_wall(wall) & self.within_tooth_space(wall, self.s.theta_syn)
+
+    def bouncing(self, bodies, force) -> sp.Basic:
+        """Restitution impact of a closing contact: faster than ``u_stick``, or a contact that
+        could not persist (force ≤ 0). Complement of :meth:`sticking` (D12, D14)."""
+        if self.published:
+            return sp.true
+        u = poisson_impact(bodies, 0).normal_velocity
+        return (u > 0) & ((u > self.s.u_stick) | (force <= 0))
+
+    def sticking(self, bodies, force) -> sp.Basic:
+        """Slow impact that starts persistent contact (D12)."""
+        u = poisson_impact(bodies, 0).normal_velocity
+        return (u > 0) & (u <= self.s.u_stick) & (force > 0)
 
     def ring_wall(self, wall: str, other=None, x0=None):
         """Guard of chamfer contact ``wall`` (L or U) between the sleeve and ring or gear."""
@@ -349,7 +366,7 @@ class _Context:
             # friction keeps acting through the torque T_syn of the flow (D16)
             nosync = {s.v_slv: post[s.v_slv], s.omega_slv: post[s.omega_slv],
                       s.omega_syn: ring_after}
-            contact = self.ring_wall(w) & self.approaching(bodies)
+            contact = self.ring_contact(w) & self.approaching(bodies)
             prio = 3 if w == walls[0] else 4
             low = dI1 <= dI3 if P else dI1 < dI3                                            # D3
             self.edge(g_sync1, mode, "S5", contact & (dI3 <= dI1), sync, prio, total,
@@ -401,21 +418,21 @@ class _Context:
         s, w = self.s, self.w_guard
         for eid, wall, prio in (("g23", "L", 5), ("g24", "U", 6)):
             reset, total = self.coupled_reset(wall, "S5")
-            closing = self.approaching(self.coupled_impact(wall))
-            self.edge(eid, "S5", "S5", self.ring_wall(wall) & closing, reset, prio, total,
+            closing = self.bouncing(self.coupled_impact(wall), self.ring_forces[wall])
+            self.edge(eid, "S5", "S5", self.ring_contact(wall) & closing, reset, prio, total,
                       f"chamfer {wall} impact, ring and gear stay synchronous (N*s)")
             if not self.published:
                 self._ring_plastic_edge(eid, wall)
         self.edge("g25", "S5", "S7", sp.Eq(s.theta_syn, s.theta_slv + w) & (s.omega_syn > s.omega_slv),
-                  {s.omega_syn: s.omega_slv}, 1, s.J_syn * sp.Abs(s.omega_syn - s.omega_slv),
+                  {s.omega_syn: s.omega_slv}, 2, s.J_syn * sp.Abs(s.omega_syn - s.omega_slv),
                   "lug boss hits the lower slot wall (angular impulse, N*m*s)")
         self.edge("g26", "S5", "S8", sp.Eq(s.theta_syn, s.theta_slv - w) & (s.omega_syn < s.omega_slv),
-                  {s.omega_syn: s.omega_slv}, 1, s.J_syn * sp.Abs(s.omega_syn - s.omega_slv),
+                  {s.omega_syn: s.omega_slv}, 2, s.J_syn * sp.Abs(s.omega_syn - s.omega_slv),
                   "lug boss hits the upper slot wall (angular impulse, N*m*s)")
         same = sp.Eq(s.omega_syn, s.omega_slv)
         self.edge("g27", "S5", "S6",
                   (sp.Eq(s.theta_syn, s.theta_slv - w) & same & (s.T_fg >= 0))
-                  | (sp.Eq(s.theta_syn, s.theta_slv + w) & same & (s.T_fg <= 0)), {}, 2,
+                  | (sp.Eq(s.theta_syn, s.theta_slv + w) & same & (s.T_fg <= 0)), {}, 1,
                   desc="synchronous with the sleeve exactly at a slot wall")
         self.edge("g28", "S5", "S13", sp.Eq(s.theta_syn, s.theta_slv) & (s.x_slv >= s.x5),
                   self.arrival_reset(), 0, s.J_syn * sp.Abs(s.omega_syn - s.omega_slv),
@@ -437,8 +454,7 @@ class _Context:
         slide = "S11" if wall == "L" else "S12"
         c = hit.compressed
         self.edge(f"{eid}s", "S5", slide,
-                  self.ring_wall(wall) & (hit.normal_velocity > 0)
-                  & (hit.normal_velocity <= s.u_stick),
+                  self.ring_contact(wall) & self.sticking(bodies, self.ring_forces[wall]),
                   {s.v_slv: c[s.v_slv], s.omega_slv: c[s.omega_slv],
                    s.omega_syn: c[s.omega_syn], s.omega_gr: c[s.omega_syn]},
                   3 if wall == "L" else 4, hit.compression,
@@ -490,9 +506,9 @@ class _Context:
             post = apply_impulse(bodies, total)
             reset = {s.v_slv: post[s.v_slv], s.omega_slv: post[s.omega_slv],
                      s.omega_syn: post[s.omega_slv], s.omega_gr: post[s.omega_gr]}
-            contact = self.ring_wall(wall, s.theta_gr, s.x6) & self.approaching(bodies) \
-                & self.within_tooth_space(wall)
-            self.edge(eid, "S13", "S13", contact, reset, prio, total,
+            contact = self.ring_wall(wall, s.theta_gr, s.x6) & self.within_tooth_space(wall)
+            force = self.contact_forces.get(wall, sp.Integer(1))
+            self.edge(eid, "S13", "S13", contact & self.bouncing(bodies, force), reset, prio, total,
                       f"impact on clutch-gear chamfer {wall}, eqs. (4)-(5) (N*s)")
             if not P:
                 self._plastic_edge(eid, wall, bodies, hit, contact, dI1)
@@ -531,7 +547,7 @@ class _Context:
         reset = {s.v_slv: compressed[s.v_slv], s.omega_slv: compressed[s.omega_slv],
                  s.omega_syn: compressed[s.omega_slv], s.omega_gr: compressed[s.omega_gr]}
         self.edge(f"{eid}s", "S13", slide,
-                  contact & (hit.normal_velocity <= s.u_stick) & (N > 0), reset,
+                  contact & self.sticking(bodies, N), reset,
                   1 if wall == "L" else 2, dI1,
                   f"slow impact on clutch-gear chamfer {wall}: plastic, contact persists (N*s)")
         suffix = "l" if wall == "L" else "u"

@@ -93,13 +93,17 @@ def plain_tank(p, n_events, t_end):
 BASELINES = {"bouncing_ball": plain_ball, "water_tank": plain_tank}
 
 
-def best(fn, repeat):
-    times = []
+def interleaved(tasks, repeat):
+    """Best time of each task over ``repeat`` rounds; the tasks alternate within a round,
+    so that a change of load on a shared machine affects them alike."""
+    seconds = {label: float("inf") for label in tasks}
+    outputs = {}
     for _ in range(repeat):
-        start = time.perf_counter()
-        out = fn()
-        times.append(time.perf_counter() - start)
-    return min(times), out
+        for label, fn in tasks.items():
+            start = time.perf_counter()
+            outputs[label] = fn()
+            seconds[label] = min(seconds[label], time.perf_counter() - start)
+    return seconds, outputs
 
 
 def bench_model(name, runs, repeat, numeric_runs):
@@ -116,30 +120,33 @@ def bench_model(name, runs, repeat, numeric_runs):
 
     def run(engine, chosen):
         return [simulate(H, parameters=p, engine=engine) for p in chosen]
-    t_exact, traces = best(lambda: run("exact", params), repeat)
-    t_num, numeric = best(lambda: run("numeric", params[:len(sub)]), repeat)
-    for a, b in zip(traces, numeric):
+
+    baseline = BASELINES.get(name)
+    traces = run("exact", params)
+    tasks = {"exact": lambda: run("exact", params),
+             "numeric": lambda: run("numeric", params[:len(sub)])}
+    if baseline is not None:
+        tasks["plain solve_ivp"] = lambda: [baseline(p, len(tr.events), 100.0)
+                                            for p, tr in zip(params, traces)]
+    seconds, outputs = interleaved(tasks, repeat)
+    for point, a, b in zip(points, traces, outputs["numeric"]):
         worst = max((abs(x.t - y.t) for x, y in zip(a.events, b.events)), default=0.0)
         if [e.edge for e in a.events] != [e.edge for e in b.events] or worst > 1e-9:
-            print(f"  warning: engines disagree at {a.parameters}", file=sys.stderr)
-    rows = [("exact", len(params), t_exact), ("numeric", len(sub), t_num)]
-    baseline = BASELINES.get(name)
-    if baseline is not None:
-        def plain():
-            return [baseline(p, len(tr.events), 100.0) for p, tr in zip(params, traces)]
-        t_plain, times = best(plain, repeat)
-        for tr, ts in zip(traces, times):
-            if len(ts) != len(tr.events) or any(abs(a - e.t) > 1e-9 for a, e in zip(ts, tr.events)):
-                print(f"  warning: plain loop differs at {tr.parameters}", file=sys.stderr)
-        rows.append(("plain solve_ivp", len(params), t_plain))
+            print(f"  warning: engines disagree at {point}", file=sys.stderr)
+    for tr, ts in zip(traces, outputs.get("plain solve_ivp", ())):
+        if len(ts) != len(tr.events) or any(abs(a - e.t) > 1e-9 for a, e in zip(ts, tr.events)):
+            print("  warning: plain loop differs", file=sys.stderr)
+    rows = [(label, len(sub) if label == "numeric" else len(params), seconds[label])
+            for label in tasks]
+    t_exact = seconds["exact"]
     events = sum(len(tr.events) for tr in traces) / len(traces)
     print(f"\n{name}: {len(params)} runs ({', '.join(texts)}), {events:.1f} events/run, "
           f"compile {compile_s:.2f} s")
     rate_exact = len(params) / t_exact
     print(f"  {'engine':<16} {'runs':>6} {'seconds':>9} {'runs/s':>10} {'exact is':>10}")
-    for label, count, seconds in rows:
-        rate = count / seconds
-        print(f"  {label:<16} {count:>6} {seconds:>9.3f} {rate:>10.1f} "
+    for label, count, secs in rows:
+        rate = count / secs
+        print(f"  {label:<16} {count:>6} {secs:>9.3f} {rate:>10.1f} "
               f"{rate_exact / rate:>9.1f}x")
     return rate_exact
 

@@ -21,7 +21,7 @@ import math
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from functools import cached_property
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 
@@ -81,9 +81,8 @@ class Event:
                 "pre": _state_json(self.pre), "post": _state_json(self.post)}
 
 
-@dataclass(frozen=True)
-class Segment:
-    """A piece of continuous evolution in one mode, from ``t0`` to ``t1``.
+class Segment(NamedTuple):
+    """A piece of continuous evolution in one mode, from ``t0`` to ``t1`` (immutable).
 
     ``evaluate(t)`` maps an array of times in ``[t0, t1]`` to the states, shape
     ``(len(t), n_variables)``. ``method`` is ``"exact"`` or ``"numeric"``.
@@ -93,7 +92,7 @@ class Segment:
     t0: float
     t1: float
     method: str
-    evaluate: Callable[[np.ndarray], np.ndarray] = field(repr=False, compare=False)
+    evaluate: Callable[[np.ndarray], np.ndarray]
 
     def sample(self, points: int = 50) -> tuple[np.ndarray, np.ndarray]:
         """``points`` equally spaced times (end points included) and the states there."""

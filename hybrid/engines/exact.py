@@ -37,8 +37,10 @@ __all__ = ["ExactEngine", "PolynomialPiece"]
 class PolynomialPiece:
     """Dense output of an exact segment: ``x_i(t) = sum_k c_ik (t - t0)^k``."""
 
+    __slots__ = ("coeffs", "layout", "t0")
+
     def __init__(self, coeffs: Sequence[float], layout, t0: float):
-        self.coeffs = tuple(coeffs)
+        self.coeffs = coeffs
         self.layout = layout
         self.t0 = t0
 

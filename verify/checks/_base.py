@@ -44,12 +44,6 @@ log = logging.getLogger("verify.checks")
 
 def prepare(H: HybridAutomaton, *, digits: int = DIGITS) -> HybridAutomaton:
     """The concrete automaton the checks use: exact parameters, rationalised constants."""
-    if H.analyses:  # concrete() drops the parameters that analyses' grids name
-        H = HybridAutomaton(
-            name=H.name, variables=H.variables, parameters=H.parameters,
-            auxiliaries=H.auxiliaries, modes=H.modes, edges=H.edges,
-            initial_mode=H.initial_mode, initial=H.initial, metrics=H.metrics,
-            description=H.description, variant=H.variant, source=H.source)
     C = H.concrete(exact=True)
     constants: dict = {}  # one rounding per constant, shared by all expressions
 

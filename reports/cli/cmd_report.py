@@ -1,0 +1,80 @@
+"""``hybrid report MODEL -o DIR``: the main job, every analysis of a model in one report.
+
+Runs the checks, the reachable mode sequences, the default simulation, the model's
+declared analyses and the cross-validation, and writes ``DIR/index.html``,
+``DIR/report.md`` (figures in ``DIR/figures``), ``DIR/report.json`` and
+``DIR/sweep.jsonl``. DIR is written as a whole at the end: a failed run leaves nothing
+(and an earlier report in DIR untouched). A step counter shows on a terminal.
+
+Exit status 0 when the report is written (whatever its verdict), 2 for unusable input.
+"""
+from __future__ import annotations
+
+import math
+
+from hybrid.engines import ENGINES
+from reports.graph_layout import ENGINES as LAYOUTS
+from verify.check import DEFAULT_TIMEOUT
+
+from .common import UsageError, print_json
+
+__all__ = ["HELP", "add_arguments", "run"]
+
+HELP = "write the full report of a model: index.html, report.md, report.json, sweep.jsonl"
+
+
+def add_arguments(parser) -> None:
+    parser.add_argument("model", help="NAME[:VARIANT], a .py file with build(), or a model file")
+    parser.add_argument("-o", "--out", required=True, metavar="DIR",
+                        help="report directory (created, or replaced if it holds a report)")
+    parser.add_argument("--workers", type=int, metavar="N",
+                        help="worker processes (default: CPU count; 1 = in this process)")
+    parser.add_argument("--json", action="store_true",
+                        help="print the summary and the files written as JSON")
+    parser.add_argument("--engine", choices=sorted(ENGINES), default="exact")
+    parser.add_argument("--timeout", type=float, default=DEFAULT_TIMEOUT, metavar="S",
+                        help=f"seconds per solver query of the checks (default {DEFAULT_TIMEOUT:g})")
+    parser.add_argument("--depth", type=int, metavar="K", help="reach: at most K transitions")
+    parser.add_argument("--loops", type=int, metavar="L", help="reach: cycle repeats per mode")
+    parser.add_argument("--t-end", type=float, default=100.0, metavar="T",
+                        help="horizon of every simulation (default 100)")
+    parser.add_argument("--max-events", type=int, default=10_000, metavar="N")
+    parser.add_argument("--layout", choices=LAYOUTS, default="auto",
+                        help="mode-graph layout: Graphviz dot when installed (auto), or the "
+                             "built-in layered layout")
+    progress = parser.add_mutually_exclusive_group()
+    progress.add_argument("--progress", dest="progress", action="store_true", default=None,
+                          help="show the step counter (default: on a terminal)")
+    progress.add_argument("--no-progress", dest="progress", action="store_false")
+
+
+def _check(args) -> None:
+    if args.workers is not None and args.workers < 1:
+        raise UsageError("--workers must be at least 1")
+    if not (math.isfinite(args.timeout) and args.timeout > 0):
+        raise UsageError(f"--timeout must be a positive number of seconds, got {args.timeout:g}")
+    for name in ("depth", "loops", "max_events"):
+        value = getattr(args, name)
+        if value is not None and value < 0:
+            raise UsageError(f"--{name.replace('_', '-')} must be at least 0")
+    if not (math.isfinite(args.t_end) and args.t_end >= 0):
+        raise UsageError(f"--t-end must be a finite number >= 0, got {args.t_end:g}")
+
+
+def run(args) -> int:
+    _check(args)
+    from reports.report import render_report
+    result = render_report(args.model, args.out, workers=args.workers, progress=args.progress,
+                           engine=args.engine, timeout=args.timeout, depth=args.depth,
+                           loops=args.loops, t_end=args.t_end, max_events=args.max_events,
+                           graph_engine=args.layout)
+    if args.json:
+        print_json({"out": result.out_dir, "files": list(result.files),
+                    "summary": result.summary})
+    else:
+        s = result.summary
+        total = sum(result.timings.values())
+        print(f"hybrid report {args.model}: {s['verdict']} "
+              f"({'; '.join(s['reasons']) or 'no findings'}); "
+              f"written to {result.out_dir}/index.html in {total:.1f} s")
+    return 0

@@ -1,0 +1,180 @@
+"""``report.md``: the report in GitHub-flavoured Markdown, figures as SVG files beside it.
+
+The sections follow ``index.html`` (summary, model, findings, sequences, default run,
+analyses, cross-check and coverage); figures are written to ``figures/NAME.svg`` and
+referenced relatively, so the report renders on a code-hosting site. The model tables
+come from :mod:`reports.markdown`.
+
+Example
+-------
+>>> print(verdict_line({"verdict": "fail", "reasons": ["2 check error(s)"]}))
+**Verdict: FAIL** — 2 check error(s)
+"""
+from __future__ import annotations
+
+from collections.abc import Mapping
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+from .markdown import (auxiliaries_table, edges_table, findings_table, modes_table,
+                       parameters_table, table)
+
+if TYPE_CHECKING:  # pragma: no cover
+    from .report import ReportData
+
+__all__ = ["write", "render", "verdict_line"]
+
+
+def verdict_line(summary: Mapping[str, Any]) -> str:
+    """The first line of the report: the verdict and its reasons."""
+    word = {"pass": "PASS", "warn": "PASS WITH WARNINGS", "fail": "FAIL"}[summary["verdict"]]
+    reasons = "; ".join(summary["reasons"]) or "no errors, warnings, contradictions or unknowns"
+    return f"**Verdict: {word}** — {reasons}"
+
+
+def _fmt(value: Any) -> str:
+    return f"{value:.6g}" if isinstance(value, float) else ("" if value is None else str(value))
+
+
+def _figure(figures, name: str) -> list[str]:
+    if name not in figures:
+        return []
+    return [f"![{figures[name][0]}](figures/{name}.svg)", "", f"*{figures[name][0]}*", ""]
+
+
+def _summary(doc) -> list[str]:
+    s = doc["summary"]
+    c, r, x, d = s["checks"], s["reach"], s["crosscheck"], s["default_run"]
+    rows = [["checks", f'{c["error"]} errors, {c["warning"]} warnings, {c["info"]} info '
+             f'({c["checks"]} checks, {c["queries"]} solver queries)']]
+    rows.append(["reachability", "not available" if r is None else
+                 f'{r["graph_paths"]} graph paths: {r["feasible"]} feasible, '
+                 f'{r["infeasible"]} infeasible, {r["unknown"]} unknown'])
+    rows.append(["cross-check", "not available" if x is None else
+                 f'{x["runs"]} runs: {x["contradictions"]} contradictions, '
+                 f'{x["engine_disagreements"]} engine disagreements, '
+                 f'{x["feasible_not_simulated"]} feasible sequences not simulated'])
+    metrics = ", ".join(f"{k} = {_fmt(v)}" for k, v in d["metrics"].items())
+    rows.append(["default run", f'{d["status"]} at t = {_fmt(d["t_end"])}, {d["events"]} '
+                 f"events" + (f"; {metrics}" if metrics else "")])
+    rows.append(["analyses", "; ".join(f'{a["name"]}: {a["runs"]} runs' for a in s["analyses"])
+                 or "the model declares none"])
+    out = [verdict_line(s), "", table(["", "result"], rows), ""]
+    out += [f"*{part}: {reason}*" for part, reason in s["unavailable"].items()]
+    return out
+
+
+def _model(data: "ReportData", figures) -> list[str]:
+    H = data.model
+    out = ["## The model", "", H.description, ""] + _figure(figures, "mode_graph")
+    out += ["### Parameters", "", parameters_table(H), ""] if H.parameters else []
+    out += ["### Auxiliary expressions", "", auxiliaries_table(H), ""] if H.auxiliaries else []
+    return out + ["### Modes", "", modes_table(H), "", "### Edges", "", edges_table(H), ""]
+
+
+def _witness(f: Mapping[str, Any]) -> str:
+    w = f.get("witness") or {}
+    return ", ".join(f"{k} = {v:.6g}" for k, v in (w.get("state_float") or {}).items())
+
+
+def _findings(data: "ReportData") -> list[str]:
+    out = ["## Findings of the checks", ""]
+    for name in data.checks.get("checks") or ():
+        found = [f for f in data.checks["findings"] if f["check"] == name]
+        grave = [f for f in found if f["severity"] != "info"]
+        infos = len(found) - len(grave)
+        out += [f"### {name}: " + (f"{len(grave)} errors/warnings, {infos} info" if found
+                                   else "ok"), ""]
+        if grave:
+            out += [findings_table(grave, extra={"witness": _witness}), ""]
+        if infos:
+            out += [f"{infos} info findings (listed in index.html and report.json).", ""]
+    return out
+
+
+def _reach(data: "ReportData", doc) -> list[str]:
+    out = ["## Reachable mode sequences", ""]
+    if data.reach is None:
+        return out + [f"*{data.unavailable.get('reach')}*", ""]
+    r = doc["summary"]["reach"]
+    out += [f'{r["graph_paths"]} graph paths: {r["feasible"]} feasible, {r["infeasible"]} '
+            f'infeasible, {r["unknown"]} unknown.', ""]
+    sim = doc["simulated_sequences"]
+    sources = ["default run"] + [it.analysis.name for it in data.analyses]
+    seqs = [s for s in data.reach.get("sequences") or []
+            if s["status"] == "feasible" or " ".join(s.get("edges") or ()) in sim]
+    rows = ([" → ".join(s.get("modes") or ()), " ".join(s.get("edges") or ()), s["status"]]
+            + [str(sim.get(" ".join(s.get("edges") or ()), {}).get(src, "")) for src in sources]
+            for s in seqs)
+    return out + ["Feasible or simulated sequences (all of them in report.json):", "",
+                  table(["modes", "edges", "status", *[f"runs: {s}" for s in sources]], rows),
+                  ""]
+
+
+def _default_run(data: "ReportData", figures) -> list[str]:
+    tr = data.default_run
+    out = ["## Default run", "", f"{tr.engine} engine: **{tr.status}** at t = {tr.t_end:.9g} "
+           f"({tr.message}); modes {' → '.join(tr.modes)}.", ""]
+    if tr.metrics:
+        out += [table(["metric", "value"], ([k, _fmt(v)] for k, v in tr.metrics.items())), ""]
+    out += _figure(figures, "trajectory")
+    if tr.events:
+        out += [table(["#", "t", "edge", "from → to", "impulse"],
+                      ([k, f"{e.t:.10g}", e.edge, f"{e.source} → {e.target}", _fmt(e.impulse)]
+                       for k, e in enumerate(tr.events, 1))), ""]
+    return out
+
+
+def _analyses(data: "ReportData", figures) -> list[str]:
+    out = ["## Declared analyses", ""]
+    if not data.analyses:
+        return out + [f"Model `{data.model.name}` declares no analyses; none were run.", ""]
+    for item in data.analyses:
+        a = item.analysis
+        grid = ", ".join(f"`{k} = {v}`" for k, v in a.grid.items())
+        out += [f"### {a.title}", "", f"{a.description}", "",
+                f"Grid {grid}: {len(item.indices)} runs; the case of each run is "
+                f"`{item.case}`.", ""] + _figure(figures, f"analysis-{a.name}")
+    return out
+
+
+def _crosscheck(data: "ReportData", doc, figures) -> list[str]:
+    out = ["## Cross-validation and coverage", ""]
+    x = doc["summary"]["crosscheck"]
+    if x is None:
+        out += [f"*{data.unavailable.get('crosscheck')}*", ""]
+    else:
+        out += [f'{x["runs"]} runs: {x["contradictions"]} contradictions, '
+                f'{x["engine_disagreements"]} engine disagreements, '
+                f'{x["simulated_sequences"]} distinct simulated sequences, '
+                f'{x["feasible_not_simulated"]} feasible sequences not simulated.', ""]
+    out += _figure(figures, "coverage")
+    never = [e for e, cell in data.coverage["edges"].items() if not any(cell.values())]
+    if never:
+        out += [f"Edges no run took: {', '.join(f'`{e}`' for e in never)}.", ""]
+    return out
+
+
+def render(data: "ReportData", document: Mapping[str, Any],
+           figures: Mapping[str, tuple[str, str]]) -> str:
+    """The Markdown text (figures referenced as ``figures/NAME.svg``)."""
+    H = data.model
+    name = H.name + (f":{H.variant}" if H.variant else "")
+    lines = [f"# {name}: verification report", ""] + _summary(document) + [""]
+    lines += _model(data, figures) + _findings(data) + _reach(data, document)
+    lines += _default_run(data, figures) + _analyses(data, figures)
+    lines += _crosscheck(data, document, figures)
+    lines += ["---", "", "Written by `hybrid report`; every number is in report.json, the raw "
+              "sweep results in sweep.jsonl.", ""]
+    return "\n".join(lines)
+
+
+def write(data: "ReportData", document: Mapping[str, Any],
+          figures: Mapping[str, tuple[str, str]], directory: Path) -> None:
+    """Write ``report.md`` and ``figures/*.svg`` into ``directory``."""
+    fig_dir = Path(directory) / "figures"
+    fig_dir.mkdir(exist_ok=True)
+    for name, (_, svg) in figures.items():
+        (fig_dir / f"{name}.svg").write_text(svg, encoding="utf-8")
+    (Path(directory) / "report.md").write_text(render(data, document, figures),
+                                               encoding="utf-8")

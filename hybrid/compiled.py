@@ -41,7 +41,8 @@ import sympy as sp
 
 from .automaton import HybridAutomaton
 from .closed_form import MAX_ORDER, lie_series
-from .guards import JET_ORDER, TRUTH_TABLE, Atom, AtomTable, Tree, lie_jet, polarities
+from .guards import (JET_ORDER, TRUTH_TABLE, Atom, AtomTable, Tree, compile_tree, lie_jet,
+                     polarities)
 
 __all__ = ["CompiledAutomaton", "CompiledMode", "CompiledEdge", "ExactForm",
            "compile_automaton", "compile_key"]
@@ -121,6 +122,16 @@ class CompiledMode:
     @property
     def jet_width(self) -> int:
         return 2 * self.jet_order + 3
+
+    @cached_property
+    def guard_fns(self) -> tuple[Callable, ...]:
+        """The guards as compiled functions of the atom truths (:func:`compile_tree`)."""
+        return tuple(compile_tree(g) for g in self.guards)
+
+    @cached_property
+    def invariant_fn(self) -> Callable:
+        """The invariant's inequality part as a compiled function of the atom truths."""
+        return compile_tree(self.invariant)
 
     @cached_property
     def truth_tables(self) -> tuple[tuple[int, tuple], ...]:

@@ -45,8 +45,9 @@ False
 """
 from __future__ import annotations
 
-from collections.abc import Iterable, Mapping, Sequence
+from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass
+from operator import itemgetter
 
 import sympy as sp
 from sympy.core.relational import Relational
@@ -55,7 +56,8 @@ from sympy.logic.boolalg import BooleanFalse, BooleanTrue
 from .errors import ModelError
 
 __all__ = [
-    "OPS", "Atom", "AtomTable", "Tree", "decompose", "evaluate", "atom_truth", "is_zero",
+    "OPS", "Atom", "AtomTable", "Tree", "decompose", "evaluate", "compile_tree", "atom_truth",
+    "is_zero",
     "classify_jet", "polarities", "term_scale", "lie_jet", "resolve_priority", "TRUTH_TABLE",
     "ZERO_RTOL", "TIME_TOL", "JET_ORDER",
 ]
@@ -209,6 +211,48 @@ def evaluate(tree: Tree, truth: Sequence[bool]) -> bool:
     if kind == "not":
         return not evaluate(tree[1], truth)
     return bool(tree[1])
+
+
+def compile_tree(tree: Tree) -> Callable[[Sequence[bool]], bool]:
+    """A function ``truth -> bool`` equivalent to ``evaluate(tree, truth)``, but faster.
+
+    Example
+    -------
+    >>> f = compile_tree(("or", (("atom", 0), ("not", ("atom", 1)))))
+    >>> f([False, True]), f([False, False])
+    (False, True)
+    """
+    kind = tree[0]
+    if kind == "atom":
+        return itemgetter(tree[1])
+    if kind == "const":
+        value = bool(tree[1])
+        return lambda truth: value
+    if kind == "not":
+        inner = compile_tree(tree[1])
+        return lambda truth: not inner(truth)
+    parts = tuple(compile_tree(t) for t in tree[1])
+    if len(parts) == 1:
+        return parts[0]
+    if len(parts) == 2:
+        a, b = parts
+        if kind == "and":
+            return lambda truth: a(truth) and b(truth)
+        return lambda truth: a(truth) or b(truth)
+    if kind == "and":
+        def conjunction(truth):
+            for part in parts:
+                if not part(truth):
+                    return False
+            return True
+        return conjunction
+
+    def disjunction(truth):
+        for part in parts:
+            if part(truth):
+                return True
+        return False
+    return disjunction
 
 
 def polarities(tree: Tree, sign: int = 1) -> dict[int, set[int]]:

@@ -128,8 +128,8 @@ def decide(mode: CompiledMode, x: Sequence[float], p: Sequence[float], tol: Tole
         enabled = tuple(e for e, g in zip(mode.edges, mode.guards) if evaluate(g, ()))
         return enabled, evaluate(mode.invariant, ())
     truth = _LazyTruth(mode, mode.jets(x, p), tol, forced)
-    enabled = tuple(e for e, g in zip(mode.edges, mode.guards) if evaluate(g, truth))
-    return enabled, evaluate(mode.invariant, truth)
+    enabled = tuple(e for e, g in zip(mode.edges, mode.guard_fns) if g(truth))
+    return enabled, mode.invariant_fn(truth)
 
 
 class _LazyTruth:

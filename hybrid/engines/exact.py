@@ -105,11 +105,15 @@ class ExactEngine(Engine):
             if n < 2:
                 continue
             c = ac[o:o + n]
-            roots = real_roots(c, lo, horizon)
-            if not roots:
+            if n == 2 or (n == 3 and c[2] == 0.0):  # linear: inline, the common case
+                if c[1] == 0.0:
+                    continue
+                r = -c[0] / c[1]
+                if lo < r <= horizon and c[1] * directions[j] >= 0:
+                    out.append((r, j))
                 continue
             direction = directions[j]
-            for r in roots:
+            for r in real_roots(c, lo, horizon):
                 if direction and _wrong_way(c, r, direction, rtol):
                     continue
                 out.append((r, j))

@@ -140,7 +140,7 @@ def plot_analysis(rows: Sequence[Mapping[str, Any]], *, x: str, metrics: Sequenc
     axes[-1].set_xlabel(x)
     handles = [axes[-1].scatter([], [], s=18, color=_colour(cases, v), label=_case_label(case, v))
                for v in cases]
-    fig.legend(handles=handles, loc="outside upper center", ncols=min(len(cases), 6),
+    fig.legend(handles=handles, loc="outside lower center", ncols=min(len(cases), 6),
                fontsize=8, frameon=False)
     if title:
         fig.suptitle(title, fontsize=10)

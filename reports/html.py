@@ -12,7 +12,7 @@ Example
 ...                  "f1-"))
 <svg width="10pt" viewBox="0 0 10 5" style="max-width:100%;height:auto"><clipPath id="f1-c"/><g clip-path="url(#f1-c)"/></svg>
 >>> conjuncts_html(__import__("sympy").Symbol("x") >= 0)
-'<code>x ≥ 0</code>'
+'<code class="x">x ≥ 0</code>'
 """
 from __future__ import annotations
 
@@ -42,9 +42,9 @@ border-top:2px solid var(--line)}h3{font-size:17px;margin:22px 0 8px}
 p.lead{color:var(--muted);margin:0 0 12px}
 nav{font-size:14px;margin:10px 0 18px}nav a{margin-right:14px;color:#1a4d8f;text-decoration:none}
 code,.mono{font-family:"DejaVu Sans Mono",Menlo,Consolas,monospace;font-size:13px}
-table{border-collapse:collapse;margin:8px 0 14px;font-size:13.5px;width:100%}
+table{border-collapse:collapse;margin:8px 0 14px;font-size:13.5px}table.wide{width:100%}
 th,td{border-bottom:1px solid var(--line);padding:4px 8px;text-align:left;vertical-align:top;
-overflow-wrap:anywhere}
+overflow-wrap:break-word}td code.x{overflow-wrap:anywhere}.nw{white-space:nowrap}
 th{background:#f3f5f9;font-weight:600}td.num,th.num{text-align:right;font-variant-numeric:tabular-nums}
 tr{break-inside:avoid}
 .verdict{border-radius:10px;padding:14px 18px;margin:14px 0}
@@ -92,7 +92,7 @@ def inline_svg(svg: str, prefix: str) -> str:
 def conjuncts_html(expr: sp.Basic) -> str:
     """A condition as code, one conjunct per line."""
     parts = expr.args if isinstance(expr, sp.And) else (expr,)
-    return "<br>".join(f"<code>{esc(pretty(p))}</code>" for p in parts)
+    return "<br>".join(f'<code class="x">{esc(pretty(p))}</code>' for p in parts)
 
 
 def _num(value: Any, digits: int = 6) -> str:
@@ -102,14 +102,17 @@ def _num(value: Any, digits: int = 6) -> str:
 
 
 def _table(header: Sequence[str], rows: Iterable[Sequence[str]], *,
-           numeric: Sequence[int] = ()) -> str:
-    """A table whose cells are HTML already; ``numeric`` columns right-aligned."""
+           numeric: Sequence[int] = (), nowrap: Sequence[int] = (), wide: bool = False) -> str:
+    """A table whose cells are HTML already; ``numeric`` columns right-aligned,
+    ``nowrap`` columns kept on one line, ``wide`` tables as wide as the page."""
     def cls(k: int) -> str:
-        return ' class="num"' if k in numeric else ""
+        names = (["num"] if k in numeric else []) + (["nw"] if k in nowrap else [])
+        return f' class="{" ".join(names)}"' if names else ""
     head = "".join(f"<th{cls(k)}>{esc(h)}</th>" for k, h in enumerate(header))
     body = "".join("<tr>" + "".join(f"<td{cls(k)}>{c}</td>" for k, c in enumerate(row))
                    + "</tr>" for row in rows)
-    return f"<table><thead><tr>{head}</tr></thead><tbody>{body}</tbody></table>"
+    return (f'<table{" class=\"wide\"" if wide else ""}><thead><tr>{head}</tr></thead>'
+            f"<tbody>{body}</tbody></table>")
 
 
 def _figure(figures: Mapping[str, tuple[str, str]], name: str) -> str:
@@ -161,7 +164,8 @@ def _summary(doc: Mapping[str, Any]) -> str:
 
 # -- the model ------------------------------------------------------------------------------
 def _flows(H, mode) -> str:
-    lines = [f"<code>d{esc(pretty(v.symbol))}/dt = {esc(pretty(mode.flow[v.symbol]))}</code>"
+    lines = [f'<code class="x">d{esc(pretty(v.symbol))}/dt = {esc(pretty(mode.flow[v.symbol]))}'
+             "</code>"
              for v in H.variables if mode.flow[v.symbol] != 0]
     zero = [pretty(v.symbol) for v in H.variables if mode.flow[v.symbol] == 0]
     if zero:
@@ -183,30 +187,31 @@ def _model(data: "ReportData", figures) -> str:
         ["name", "unit", "initial value", "description"],
         ([f"<code>{esc(v.name)}</code>", esc(v.unit),
           f"<code>{esc(pretty(H.initial[v.symbol]))}</code>", esc(v.description)]
-         for v in H.variables)))
+         for v in H.variables), nowrap=(0,), wide=True))
     if H.parameters:
         out.append("<h3>Parameters</h3>" + _table(
             ["name", "value", "unit", "description", "source"],
             ([f"<code>{esc(p.name)}</code>", _num(p.value, 8), esc(p.unit), esc(p.description),
-              esc(p.source)] for p in H.parameters), numeric=(1,)))
+              esc(p.source)] for p in H.parameters), numeric=(1,), nowrap=(0, 1), wide=True))
     if H.auxiliaries:
         out.append("<h3>Auxiliary expressions</h3>" + _table(
             ["name", "definition", "unit", "description"],
-            ([f"<code>{esc(a.name)}</code>", f"<code>{esc(pretty(a.expr))}</code>",
-              esc(a.unit), esc(a.description)] for a in H.auxiliaries)))
+            ([f"<code>{esc(a.name)}</code>", f'<code class="x">{esc(pretty(a.expr))}</code>',
+              esc(a.unit), esc(a.description)] for a in H.auxiliaries), nowrap=(0, 2), wide=True))
     out.append("<h3>Modes</h3>" + _table(
         ["id", "label", "flow", "invariant", ""],
         ([f"<code>{esc(m.id)}</code>", esc(m.label), _flows(H, m), conjuncts_html(m.invariant),
           "terminal" if m.terminal else ("initial" if m.id == H.initial_mode else "")]
-         for m in H.modes)))
+         for m in H.modes), nowrap=(0, 1), wide=True))
     out.append("<h3>Edges</h3>" + _table(
         ["id", "from → to", "guard", "reset", "priority", "impulse", "description"],
         ([f"<code>{esc(e.id)}</code>", f"{esc(e.source)} → {esc(e.target)}",
           conjuncts_html(e.guard),
-          "<br>".join(f"<code>{esc(pretty(x))}′ := {esc(pretty(r))}</code>"
+          "<br>".join(f'<code class="x">{esc(pretty(x))}′ := {esc(pretty(r))}</code>'
                       for x, r in e.reset.items()) or "—",
-          esc(e.priority), "" if e.impulse is None else f"<code>{esc(pretty(e.impulse))}</code>",
-          esc(e.description)] for e in H.edges)))
+          esc(e.priority),
+          "" if e.impulse is None else f'<code class="x">{esc(pretty(e.impulse))}</code>',
+          esc(e.description)] for e in H.edges), nowrap=(0, 1), wide=True))
     return "".join(out) + "</section>"
 
 
@@ -251,11 +256,12 @@ def _findings(data: "ReportData") -> str:
                            if (n := sum(1 for f in found if f["severity"] == s)))
         out.append(f'<h3 id="check-{esc(name)}">{esc(name)}: {esc(counts or "ok")}</h3>')
         if grave:
-            out.append(_table(header, _finding_rows(grave)))
+            out.append(_table(header, _finding_rows(grave), nowrap=(0, 1, 2), wide=True))
         if infos:
             out.append(f"<details><summary>{len(infos)} info finding"
                        f"{'s' if len(infos) != 1 else ''}</summary>"
-                       f"{_table(header, _finding_rows(infos))}</details>")
+                       f"{_table(header, _finding_rows(infos), nowrap=(0, 1, 2), wide=True)}"
+                       "</details>")
     return "".join(out) + "</section>"
 
 

@@ -488,6 +488,7 @@ def render_report(model: HybridAutomaton | str, out_dir: str | os.PathLike, *,
                             t_end=t_end, max_events=max_events, graph_engine=graph_engine)
     out_dir = Path(out_dir)
     _prepare(out_dir).rmdir()  # the destination is usable: fail before any work
+    begin = time.perf_counter()
     data = collect(model, options=options, workers=workers, progress=progress)
     tmp = _prepare(out_dir)
     try:
@@ -495,6 +496,7 @@ def render_report(model: HybridAutomaton | str, out_dir: str | os.PathLike, *,
         files = write_files(data, tmp)
         data.timings["rendering"] = time.perf_counter() - start
         _swap(tmp, out_dir)
+        data.timings["total"] = time.perf_counter() - begin
     except BaseException:
         shutil.rmtree(tmp, ignore_errors=True)
         raise

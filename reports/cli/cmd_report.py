@@ -73,7 +73,7 @@ def run(args) -> int:
                     "summary": result.summary})
     else:
         s = result.summary
-        total = sum(result.timings.values())
+        total = result.timings["total"]
         print(f"hybrid report {args.model}: {s['verdict']} "
               f"({'; '.join(s['reasons']) or 'no findings'}); "
               f"written to {result.out_dir}/index.html in {total:.1f} s")

@@ -111,8 +111,8 @@ def _table(header: Sequence[str], rows: Iterable[Sequence[str]], *,
     head = "".join(f"<th{cls(k)}>{esc(h)}</th>" for k, h in enumerate(header))
     body = "".join("<tr>" + "".join(f"<td{cls(k)}>{c}</td>" for k, c in enumerate(row))
                    + "</tr>" for row in rows)
-    return (f'<table{" class=\"wide\"" if wide else ""}><thead><tr>{head}</tr></thead>'
-            f"<tbody>{body}</tbody></table>")
+    attrs = ' class="wide"' if wide else ""
+    return f"<table{attrs}><thead><tr>{head}</tr></thead><tbody>{body}</tbody></table>"
 
 
 def _figure(figures: Mapping[str, tuple[str, str]], name: str) -> str:

@@ -18,7 +18,6 @@ Timings are the best of ``--repeat`` passes (the machine may be shared).
 from __future__ import annotations
 
 import argparse
-import math
 import os
 import sys
 import tempfile

@@ -106,7 +106,8 @@ def _split(text: str, what: str) -> tuple[str, str]:
     name, sep, rest = text.partition("=")
     name = name.strip()
     if not sep or not name or not rest.strip():
-        raise OptionError(f"{what} {text!r}: expected NAME={'START:STOP:COUNT' if what == 'grid axis' else 'VALUE'}")
+        form = "START:STOP:COUNT" if what == "grid axis" else "VALUE"
+        raise OptionError(f"{what} {text!r}: expected NAME={form}")
     return name, rest
 
 

@@ -10,7 +10,7 @@ from pathlib import Path
 import pytest
 
 from hybrid.errors import ModelError, OptionError, ParseError
-from hybrid.grid import Grid, apply_assignments, parse_axis, parse_grid
+from hybrid.grid import apply_assignments, parse_axis, parse_grid
 from hybrid.registry import load_model
 from hybrid.sweep import SweepResult, dask_executor, read_results, sweep
 

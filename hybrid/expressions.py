@@ -19,7 +19,9 @@ Grammar (lowest precedence first)::
     atom       := NUMBER | NAME | FUNC '(' expr (',' expr)* ')' | '(' expr ')' | 'true' | 'false'
 
 Functions: ``sin cos tan exp sqrt Abs Min Max Implies``; constant ``pi``. Decimal literals
-become sympy Floats, integer literals Integers, so ``1/3`` is the exact Rational.
+become sympy Floats of double precision (53 bits), integer literals Integers, so ``1/3`` is
+the exact Rational. Every constant must be a finite real number within the range of a
+double: ``1/0``, ``sqrt(-1)``, ``tan(pi/2)`` and ``1e400`` are refused where they occur.
 
 :func:`to_text` prints any expression the parser can produce back in this grammar, so
 ``parse_expr(to_text(e), names) == e``.
@@ -53,6 +55,10 @@ MAX_DEPTH = 60
 """Deepest nesting of parentheses and operators accepted."""
 MAX_EXPONENT = 64
 """Largest numeric exponent accepted (keeps ``2**10**9`` from exhausting memory)."""
+MAX_INT_BITS = 1024
+"""Largest integer or fraction (numerator, denominator) a computed constant may reach, in
+bits: the range of a double (keeps ``((9**64)**64)**64`` from exhausting memory)."""
+_NON_FINITE = (sp.zoo, sp.nan, sp.oo, sp.S.NegativeInfinity)
 
 FUNCTIONS: Mapping[str, tuple[object, int | None]] = {
     "sin": (sp.sin, 1),
@@ -190,7 +196,10 @@ class _Parser:
             right = self.sum()
             for side in (left, right):
                 self._arith(side, pos)
-            parts.append(self._RELATIONS[op](left, right))
+            try:
+                parts.append(self._RELATIONS[op](left, right))
+            except (TypeError, ValueError) as exc:  # sympy refuses e.g. non-real operands
+                raise ParseError(f"invalid comparison ({exc})", self.text, pos) from None
             left = right
         if not parts:
             return left
@@ -208,11 +217,15 @@ class _Parser:
     def product(self):
         pos = self.peek()[2]
         expr = self.unary()
-        while (op := self.accept("*", "/")) is not None:
+        while True:
+            op_pos = self.peek()[2]
+            if (op := self.accept("*", "/")) is None:
+                return expr
             rhs = self.unary()
             self._arith(expr, pos), self._arith(rhs, pos)
-            expr = expr * rhs if op == "*" else expr / rhs
-        return expr
+            if op == "/" and isinstance(rhs, sp.Number) and rhs.is_zero:
+                raise ParseError("division by zero", self.text, op_pos)
+            expr = self._size(expr * rhs if op == "*" else expr / rhs, pos)
 
     def unary(self):
         pos = self.peek()[2]
@@ -231,20 +244,27 @@ class _Parser:
             base, exponent = self._arith(base, pos), self._arith(exponent, pos)
             if exponent.is_number and not (abs(exponent) <= MAX_EXPONENT):
                 raise ParseError(f"exponent larger than {MAX_EXPONENT}", self.text, pos)
-            return sp.Pow(base, exponent)
+            if exponent.is_number and _bits(_coefficient(base)) * abs(exponent) > MAX_INT_BITS:
+                raise ParseError(f"power larger than 2**{MAX_INT_BITS}", self.text, pos)
+            return self._value(sp.Pow(base, exponent), pos)
         return base
 
     def atom(self):
         kind, value, pos = self.take()
         if kind == "number":
+            if re.fullmatch(r"\d+", value):
+                if len(value) > 310 or int(value).bit_length() > MAX_INT_BITS:
+                    raise ParseError(f"integer literal larger than 2**{MAX_INT_BITS}",
+                                     self.text, pos)
+                return sp.Integer(int(value))
             if len(value) > 40:
                 raise ParseError("number literal too long", self.text, pos)
-            if re.fullmatch(r"\d+", value):
-                return sp.Integer(int(value))
             number = float(value)
-            if number != 0 and not 1e-300 < abs(number) < 1e300:
+            mantissa = re.split("[eE]", value)[0]
+            if (number != 0 and not 1e-300 < abs(number) < 1e300) or \
+                    (number == 0 and mantissa.strip("0.") != ""):
                 raise ParseError("number outside the range of a double", self.text, pos)
-            return sp.Float(value)
+            return sp.Float(value, precision=53)  # a double, like the builder's floats
         if kind == "op" and value == "(":
             with self.nested():
                 expr = self.or_expr()
@@ -287,7 +307,12 @@ class _Parser:
                              f"got {len(args)}", self.text, pos)
         if name == "Implies":
             return func(*[self._boolean(a, pos) for a in args])
-        return func(*[self._arith(a, pos) for a in args])
+        args = [self._arith(a, pos) for a in args]
+        try:
+            result = func(*args)
+        except (TypeError, ValueError) as exc:  # e.g. Min of incomparable numbers
+            raise ParseError(f"invalid arguments to {name} ({exc})", self.text, pos) from None
+        return self._value(result, pos)
 
     # -- type discipline --------------------------------------------------------------
     def _boolean(self, expr, pos):
@@ -299,6 +324,34 @@ class _Parser:
         if is_condition(expr):
             raise ParseError("a condition cannot be used as a number", self.text, pos)
         return expr
+
+    def _size(self, expr, pos):
+        """Refuse a computed constant outside the range of a double."""
+        coeff = _coefficient(expr)
+        if _bits(coeff) > MAX_INT_BITS or (isinstance(coeff, sp.Float) and not coeff.is_zero
+                                           and not 1e-300 < abs(coeff) < 1e300):
+            raise ParseError("number outside the range of a double", self.text, pos)
+        return expr
+
+    def _value(self, expr, pos):
+        """Refuse results with no finite real value (``0**-1``, ``tan(pi/2)``, ``sqrt(-1)``)."""
+        if expr.has(*_NON_FINITE):
+            raise ParseError("no finite value (division by zero?)", self.text, pos)
+        if expr.is_number and expr.is_extended_real is False:
+            raise ParseError("not a real number", self.text, pos)
+        return self._size(expr, pos)
+
+
+def _coefficient(expr) -> sp.Basic:
+    """The numeric factor of a product, or the number itself."""
+    return expr.as_coeff_Mul()[0] if isinstance(expr, sp.Mul) else expr
+
+
+def _bits(number) -> int:
+    """Bits of the larger of numerator and denominator of a Rational; 0 otherwise."""
+    if isinstance(number, sp.Rational):
+        return max(abs(number.p).bit_length(), number.q.bit_length())
+    return 0
 
 
 def parse_expr(text: str, names: Mapping[str, sp.Basic], *,
@@ -382,6 +435,34 @@ def _sorted_args(expr):
     return sorted(expr.args, key=sp.default_sort_key)
 
 
+def _print_product(coeff, rest) -> str:
+    """Print ``coeff * rest`` (``coeff`` a positive number, ``rest`` free of numbers).
+
+    sympy distributes a number over a sum it multiplies alone, so "2*(1 + pi)/pi" and
+    "(1 + pi)/2/pi" would parse into other trees than the one printed: the number is
+    applied to the whole rest instead ("2*((1 + pi)/pi)", "(1 + pi)/pi/2").
+    """
+    num, den = [], []
+    for f in (rest.as_ordered_factors() if isinstance(rest, sp.Mul) else [rest]):
+        if isinstance(f, sp.Pow) and f.exp.is_Rational and f.exp.is_negative:
+            den.append(sp.Pow(f.base, -f.exp))
+        elif f != 1:
+            num.append(f)
+    p, q = (sp.Integer(coeff.p), coeff.q) if isinstance(coeff, sp.Rational) else (coeff, 1)
+    num_text = "*".join(_wrap(_print(f), _PREC_POW) for f in num)
+    den_text = "*".join(_wrap(_print(f), _PREC_POW) for f in den)
+    if len(den) > 1:
+        den_text = f"({den_text})"
+    p_text = _print(p)[0]
+    if not num:
+        text = f"{p_text}/{den_text}" if den else p_text
+    else:
+        text = f"{num_text}/{den_text}" if den else num_text
+        if p != 1:
+            text = f"{p_text}*({text})" if isinstance(num[0], sp.Add) else f"{p_text}*{text}"
+    return text + (f"/{q}" if q != 1 else "")
+
+
 def _print(e) -> tuple[str, int]:  # noqa: C901 - one case per node type
     if isinstance(e, BooleanTrue):
         return "true", _PREC_ATOM
@@ -429,24 +510,10 @@ def _print(e) -> tuple[str, int]:  # noqa: C901 - one case per node type
         if coeff.is_number and coeff.is_negative:
             if coeff == -1:
                 return f"-{_wrap(_print(rest), _PREC_POW)}", _PREC_NEG
-            return f"-{_wrap(_print(-e), _PREC_MUL)}", _PREC_NEG
-        num, den = [], []
-        for f in e.as_ordered_factors():
-            if isinstance(f, sp.Pow) and f.exp.is_Rational and f.exp.is_negative:
-                den.append(sp.Pow(f.base, -f.exp))
-            elif isinstance(f, sp.Rational) and not isinstance(f, sp.Integer):
-                if f.p != 1:
-                    num.append(sp.Integer(f.p))
-                den.append(sp.Integer(f.q))
-            else:
-                num.append(f)
-        num_text = "*".join(_wrap(_print(f), _PREC_POW) for f in num) if num else "1"
-        if not den:
-            return num_text, _PREC_MUL
-        den_text = "*".join(_wrap(_print(f), _PREC_POW) for f in den)
-        if len(den) > 1:
-            den_text = f"({den_text})"
-        return f"{num_text}/{den_text}", _PREC_MUL
+            text = _wrap(_print(-e), _PREC_MUL)
+            # "-(1 + pi)/pi" would negate the sum alone, which sympy then distributes
+            return (f"-({text})" if text.startswith("(") else f"-{text}"), _PREC_NEG
+        return _print_product(coeff, rest), _PREC_MUL
     if isinstance(e, sp.Pow):
         if e.exp == sp.Rational(1, 2):
             return f"sqrt({_print(e.base)[0]})", _PREC_ATOM

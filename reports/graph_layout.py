@@ -6,7 +6,8 @@ layout is Graphviz ``dot`` when the ``dot`` program is installed, else a built-i
 Sugiyama-style layered layout on networkx: cycles broken by reversing the arrows that point
 backward in the declaration order (initial mode first, each mode sifted to where it
 reverses the fewest), longest-path layers, dummy nodes on long edges, barycentre ordering
-to reduce crossings. Graphviz is given the same orientation (``dir=back``). Both give a :class:`GraphLayout` that :func:`mode_graph_svg` draws.
+to reduce crossings. Graphviz is given the same orientation (``dir=back``). Both give a
+:class:`GraphLayout` that :func:`mode_graph_svg` draws.
 Every text is escaped, and the same model always gives the same SVG.
 
 Example

@@ -7,10 +7,8 @@ sympy's one-line Unicode (``ω_slv - ω_gr < -ε_ω``), conjunctions one conjunc
 
 Example
 -------
->>> print(inline_svg('<?xml version="1.0"?>\\n<svg width="10pt" height="5pt" '
-...                  'viewBox="0 0 10 5"><clipPath id="c"/><g clip-path="url(#c)"/></svg>',
-...                  "f1-"))
-<svg width="10pt" viewBox="0 0 10 5" style="max-width:100%;height:auto"><clipPath id="f1-c"/><g clip-path="url(#f1-c)"/></svg>
+>>> inline_svg('<?xml version="1.0"?><svg width="9pt" height="5pt"><g id="a"/></svg>', "f-")
+'<svg width="9pt" style="max-width:100%;height:auto"><g id="f-a"/></svg>'
 >>> conjuncts_html(__import__("sympy").Symbol("x") >= 0)
 '<code class="x">x ≥ 0</code>'
 """
@@ -45,7 +43,8 @@ code,.mono{font-family:"DejaVu Sans Mono",Menlo,Consolas,monospace;font-size:13p
 table{border-collapse:collapse;margin:8px 0 14px;font-size:13.5px}table.wide{width:100%}
 th,td{border-bottom:1px solid var(--line);padding:4px 8px;text-align:left;vertical-align:top;
 overflow-wrap:break-word}td code.x{overflow-wrap:anywhere}.nw{white-space:nowrap}
-th{background:#f3f5f9;font-weight:600}td.num,th.num{text-align:right;font-variant-numeric:tabular-nums}
+th{background:#f3f5f9;font-weight:600}
+td.num,th.num{text-align:right;font-variant-numeric:tabular-nums}
 tr{break-inside:avoid}
 .verdict{border-radius:10px;padding:14px 18px;margin:14px 0}
 .verdict .word{font-size:22px;font-weight:700;letter-spacing:.04em}
@@ -54,7 +53,8 @@ tr{break-inside:avoid}
 .verdict ul{margin:6px 0 0;color:var(--fg)}
 .cards{display:grid;grid-template-columns:repeat(auto-fit,minmax(210px,1fr));gap:12px;margin:12px 0}
 .card{border:1px solid var(--line);border-radius:8px;padding:10px 14px}
-.card h3{margin:0 0 6px;font-size:14px;text-transform:uppercase;letter-spacing:.05em;color:var(--muted)}
+.card h3{margin:0 0 6px;font-size:14px;text-transform:uppercase;letter-spacing:.05em;
+color:var(--muted)}
 .card .big{font-size:20px;font-weight:650}.card p{margin:2px 0;font-size:13.5px}
 .sev{display:inline-block;border-radius:4px;padding:0 6px;font-size:12px;font-weight:650}
 .sev.error{background:var(--bg-fail);color:var(--fail)}.sev.warning{background:var(--bg-warn);
@@ -64,7 +64,8 @@ figure{margin:12px 0 18px;break-inside:avoid}figure svg{display:block;max-width:
 figcaption{font-size:13px;color:var(--muted);margin-top:4px}
 details{margin:6px 0}summary{cursor:pointer;color:#1a4d8f}
 .note{color:var(--muted);font-size:13.5px}
-footer{margin-top:40px;color:var(--muted);font-size:12.5px;border-top:1px solid var(--line);padding-top:8px}
+footer{margin-top:40px;color:var(--muted);font-size:12.5px;border-top:1px solid var(--line);
+padding-top:8px}
 @media print{body{max-width:none;padding:0;font-size:11pt}nav{display:none}
 h2{break-after:avoid}figure{break-inside:avoid}a{color:inherit;text-decoration:none}}
 """
@@ -233,6 +234,10 @@ def _witness(w: Mapping[str, Any] | None) -> str:
             f"<details><summary>exact values</summary>{exact}</details></details>")
 
 
+_SHOWN = 12
+"""Errors and warnings of one check shown before the rest is folded."""
+
+
 def _finding_rows(findings) -> list[list[str]]:
     return [[f'<span class="sev {esc(f["severity"])}">{esc(f["severity"])}</span>',
              esc(f.get("kind")), f'<code>{esc(f.get("mode"))}</code>' if f.get("mode") else "",
@@ -256,7 +261,12 @@ def _findings(data: "ReportData") -> str:
                            if (n := sum(1 for f in found if f["severity"] == s)))
         out.append(f'<h3 id="check-{esc(name)}">{esc(name)}: {esc(counts or "ok")}</h3>')
         if grave:
-            out.append(_table(header, _finding_rows(grave), nowrap=(0, 1, 2), wide=True))
+            out.append(_table(header, _finding_rows(grave[:_SHOWN]), nowrap=(0, 1, 2),
+                              wide=True))
+        if len(grave) > _SHOWN:
+            more = _table(header, _finding_rows(grave[_SHOWN:]), nowrap=(0, 1, 2), wide=True)
+            out.append(f"<details><summary>{len(grave) - _SHOWN} more errors and warnings of "
+                       f"{esc(name)}</summary>{more}</details>")
         if infos:
             out.append(f"<details><summary>{len(infos)} info finding"
                        f"{'s' if len(infos) != 1 else ''}</summary>"
@@ -298,18 +308,18 @@ def _reach(data: "ReportData", doc: Mapping[str, Any]) -> str:
     rest = [s for s in seqs if s not in shown]
     out.append(_table(header, (row(s) for s in shown), numeric=numeric))
     if rest:
+        folded = _table(header, (row(s) for s in rest), numeric=numeric)
         out.append(f"<details><summary>{len(rest)} further sequences (infeasible or unknown, "
-                   f"not simulated)</summary>{_table(header, (row(s) for s in rest), numeric=numeric)}"
-                   "</details>")
+                   f"not simulated)</summary>{folded}</details>")
     known = {_seq_key(s) for s in seqs}
     extra = {k: v for k, v in sim.items() if k not in known}
     if extra:
+        rows = ([f"<code>{esc(k)}</code>"] + [str(v.get(s, "")) for s in sources]
+                for k, v in sorted(extra.items()))
         out.append("<p>Simulated paths that are not among the graph paths enumerated "
                    "(longer than the depth bound, more loops, or not ending in a terminal "
-                   "mode):</p>" + _table(
-                       ["edges", *[f"runs: {s}" for s in sources]],
-                       ([f"<code>{esc(k)}</code>"] + [str(v.get(s, "")) for s in sources]
-                        for k, v in sorted(extra.items())), numeric=tuple(range(1, 1 + len(sources)))))
+                   "mode):</p>" + _table(["edges", *[f"runs: {s}" for s in sources]], rows,
+                                         numeric=tuple(range(1, 1 + len(sources)))))
     return "".join(out) + "</section>"
 
 

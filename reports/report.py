@@ -418,7 +418,8 @@ def report_figures(data: ReportData) -> dict[str, tuple[str, str]]:
                                          engine=data.options.graph_engine))}
     tr = data.default_run
     out["trajectory"] = (f"Default run ({tr.engine} engine): every state variable, the modes "
-                         "shaded and labelled, events dotted", svg(plot_trace(tr, points_per_segment=60)))
+                         "shaded and labelled, events dotted",
+                         svg(plot_trace(tr, points_per_segment=60)))
     for item in data.analyses:
         a = item.analysis
         fig = plot_analysis(data.analysis_rows(item), x=a.x, metrics=a.metrics, group=a.group,

@@ -144,7 +144,8 @@ def test_fig14_colours_each_point_by_its_case():
     same = {}
     for i, c in zip([i for i in range(9) if i != 4], colours):
         same.setdefault(1 + i % 3, set()).add(c)
-    assert all(len(v) == 1 for v in same.values()) and len({next(iter(v)) for v in same.values()}) == 3
+    assert all(len(v) == 1 for v in same.values())
+    assert len({next(iter(v)) for v in same.values()}) == 3
     assert "1 of 9 runs have no t" in top.get_title(loc="right")
     assert [tuple(p) for p in strip.collections[0].get_offsets()] == \
         [(i / 10, i % 3) for i in range(9)]
@@ -300,3 +301,53 @@ def test_cli_bad_input_is_one_line_and_exit_2(tmp_path, capsys, monkeypatch, arg
     err = capsys.readouterr().err
     assert message in err and len(err.strip().splitlines()) == 1
     assert list(tmp_path.iterdir()) == []
+
+
+# -- the synchronizer: the main job ---------------------------------------------------------
+@pytest.fixture(scope="module")
+def sync_report(tmp_path_factory):
+    out = tmp_path_factory.mktemp("sync") / "report"
+    result = render_report("amt_synchronizer", out, progress=False)
+    return out, result
+
+
+def test_synchronizer_report_simulates_each_shared_grid_point_once(sync_report):
+    out, _ = sync_report
+    doc = json.loads((out / "report.json").read_text())
+    runs = [json.loads(x) for x in (out / "sweep.jsonl").read_text().splitlines()]
+    assert len(runs) == 2100  # force_sweep's 21 x 100 points; dtheta_sweep's 100 among them
+    keys = [(r["point"]["Fs"], r["point"]["dtheta0"]) for r in runs]
+    assert len(set(keys)) == 2100
+    by_name = {a["name"]: a for a in doc["analyses"]}
+    d, f = by_name["dtheta_sweep"]["runs"], by_name["force_sweep"]["runs"]
+    assert len(d) == 100 and sorted(f) == list(range(2100)) and set(d) <= set(f)
+    assert {runs[i]["point"]["Fs"] for i in d} == {100}
+    H = load_model("amt_synchronizer")
+    N = H.parameter("N").value
+    assert [runs[i]["point"]["dtheta0"] for i in d] == \
+        pytest.approx([-math.pi / N + k * 2 * math.pi / N / 99 for k in range(100)])
+    assert by_name["dtheta_sweep"]["case"] == "clutch_case"
+    assert by_name["force_sweep"]["case"] == "I_max_source"
+
+
+def test_synchronizer_report_shows_every_section_and_the_default_run(sync_report):
+    out, result = sync_report
+    page = (out / "index.html").read_text()
+    for fig in ("mode_graph", "trajectory", "analysis-dtheta_sweep", "analysis-force_sweep",
+                "coverage"):
+        assert f'<figure id="fig-{fig}">' in page
+    H = load_model("amt_synchronizer")
+    tr = __import__("hybrid").simulate(H)
+    assert result.summary["default_run"]["metrics"] == canonical(tr.metrics)
+    assert result.summary["default_run"]["events"] == len(tr.events)
+    for e in tr.events:  # the event table lists every event with its impulse
+        assert f"<code>{e.edge}</code>" in page
+    assert result.timings["total"] < 120
+
+
+@pytest.mark.slow
+def test_synchronizer_report_json_is_byte_identical_across_runs(sync_report, tmp_path):
+    out, _ = sync_report
+    render_report("amt_synchronizer", tmp_path / "again", progress=False)
+    assert (tmp_path / "again" / "report.json").read_bytes() == \
+        (out / "report.json").read_bytes()

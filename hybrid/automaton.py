@@ -23,10 +23,12 @@ Example
 """
 from __future__ import annotations
 
+import math
 from collections.abc import Callable, Iterable, Mapping
 from dataclasses import dataclass, field, replace
 from functools import cached_property
-from numbers import Real
+from numbers import Integral, Real
+from numbers import Rational as NumbersRational
 from types import MappingProxyType
 from typing import Any
 
@@ -168,7 +170,27 @@ class Analysis:
 
 
 def _is_number(value: Any) -> bool:
-    return isinstance(value, Real) and not isinstance(value, bool)
+    """A finite real number (numpy scalars included), not a bool."""
+    return isinstance(value, Real) and not isinstance(value, bool) and math.isfinite(value)
+
+
+def _plain_number(value: Any) -> Any:
+    """numpy scalars as Python int/float (JSON and sympy take those); others unchanged."""
+    if isinstance(value, Integral) and not isinstance(value, bool):
+        return int(value)
+    if isinstance(value, float):
+        return float(value)
+    return value
+
+
+def _sympy_number(value: Number, *, exact: bool) -> sp.Number:
+    """A parameter value as a sympy number; ``exact`` floats become the Rational of their
+    shortest decimal text (``0.8`` -> 4/5)."""
+    if isinstance(value, Integral):
+        return sp.Integer(int(value))
+    if isinstance(value, NumbersRational):  # fractions.Fraction: exact in both modes
+        return sp.Rational(value.numerator, value.denominator)
+    return sp.Rational(repr(float(value))) if exact else sp.Float(float(value))
 
 
 class HybridAutomaton:
@@ -339,18 +361,10 @@ class HybridAutomaton:
             if name not in values:
                 self.parameter(name)  # raises with the known names
             if not _is_number(value):
-                raise ModelError(f"parameter {name!r}: value must be a number, got {value!r}")
+                raise ModelError(f"parameter {name!r}: value must be a finite number, "
+                                 f"got {value!r}")
             values[name] = value
-        out = {}
-        for p in self.parameters:
-            value = values[p.name]
-            if exact:
-                out[p.symbol] = sp.Rational(repr(value)) if isinstance(value, float) \
-                    else sp.Integer(value)
-            else:
-                out[p.symbol] = sp.Float(value) if isinstance(value, float) \
-                    else sp.Integer(value)
-        return out
+        return {p.symbol: _sympy_number(values[p.name], exact=exact) for p in self.parameters}
 
     def with_parameters(self, overrides: Mapping[str, Number] | None = None,
                         **more: Number) -> "HybridAutomaton":
@@ -360,8 +374,8 @@ class HybridAutomaton:
         """
         changes = dict(overrides or {}, **more)
         self.parameter_substitution(changes)  # validates names and values
-        params = tuple(replace(p, value=changes[p.name]) if p.name in changes else p
-                       for p in self.parameters)
+        params = tuple(replace(p, value=_plain_number(changes[p.name])) if p.name in changes
+                       else p for p in self.parameters)
         return self._copy(parameters=params)
 
     def concrete(self, overrides: Mapping[str, Number] | None = None, *,
@@ -473,8 +487,8 @@ def _validate(H: HybridAutomaton) -> list[Problem]:  # noqa: C901 - a flat list 
             add(Problem(f"variable '{v.name}'", f"lower bound {lo} above upper bound {hi}"))
     for p in H.parameters:
         if not _is_number(p.value):
-            add(Problem(f"parameter '{p.name}'", f"value must be a number, got {p.value!r}",
-                        p.name))
+            add(Problem(f"parameter '{p.name}'",
+                        f"value must be a finite number, got {p.value!r}", p.name))
     state = {v.symbol for v in H.variables}
     known = state | {p.symbol for p in H.parameters} | {a.symbol for a in H.auxiliaries}
     known_by_name = {s.name: s for s in known}

@@ -22,6 +22,7 @@ from typing import Any
 import sympy as sp
 
 from .automaton import Analysis, Auxiliary, Edge, HybridAutomaton, Mode, Parameter, Variable
+from .automaton import _plain_number
 from .errors import ModelError
 
 __all__ = ["ModelBuilder"]
@@ -74,7 +75,8 @@ class ModelBuilder:
                   description: str = "", *, source: str = "") -> sp.Symbol:
         """Declare a parameter with its default value (and where it comes from)."""
         sym = sp.Symbol(name, real=True)
-        self._parameters.append(Parameter(name, sym, value, unit, description, source))
+        self._parameters.append(Parameter(name, sym, _plain_number(value), unit, description,
+                                          source))
         return sym
 
     def auxiliary(self, name: str, expr: sp.Expr, unit: str = "",

@@ -282,3 +282,19 @@ def test_a_brief_dip_through_a_guard_inside_one_solver_step_is_found(engine, x0)
     tr = simulate(b.build(), engine=engine)
     assert tr.status == "terminal"
     assert tr.events[0].t == pytest.approx(1 - math.sqrt(1 - x0), rel=1e-9)
+
+
+def test_engines_agree_on_the_synchronizer():
+    # both engines: same edges, event times within 1e-9 s (constant accelerations, so the
+    # numeric engine integrates exactly; this guards the event location against missed
+    # crossing pairs and entry-instant noise)
+    H = load_model("amt_synchronizer")
+    n = H.parameter_values["N"]
+    for fs, k in [(100.0, 0), (130.0, 60), (130.0, 72), (250.0, 33), (300.0, 99)]:
+        params = {"Fs": fs, "dtheta0": -math.pi / n + 2 * math.pi / n * k / 99}
+        a = simulate(H, parameters=params)
+        b = simulate(H, parameters=params, engine="numeric")
+        assert a.status == b.status and a.modes == b.modes, params
+        assert [e.edge for e in a.events] == [e.edge for e in b.events], params
+        assert max(abs(x.t - y.t) for x, y in zip(a.events, b.events)) <= 1e-9
+        assert a.numeric_modes == ()

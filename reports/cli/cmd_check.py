@@ -13,7 +13,7 @@ from verify.check import DEFAULT_TIMEOUT, check, report_structure_error
 from verify.checks import CHECKS
 from verify.findings import SEVERITIES, CheckReport, Finding
 
-from .common import UsageError, load, print_json
+from .common import UsageError, add_init_argument, load, print_json
 
 __all__ = ["HELP", "add_arguments", "run", "format_report"]
 
@@ -22,6 +22,7 @@ HELP = "check a model formally (z3): determinism, coverage, resets, flows, graph
 
 def add_arguments(parser) -> None:
     parser.add_argument("model", help="NAME[:VARIANT], a .py file with build(), or a model file")
+    add_init_argument(parser)
     parser.add_argument("--json", action="store_true", help="print JSON (keys ok, findings)")
     parser.add_argument("--timeout", type=float, default=DEFAULT_TIMEOUT, metavar="S",
                         help=f"seconds per solver query (default {DEFAULT_TIMEOUT:g})")
@@ -124,7 +125,7 @@ def run(args) -> int:
         if name not in CHECKS:
             raise UsageError(f"unknown check {name!r} (checks: {', '.join(CHECKS)})")
     try:
-        H = load(args.model)
+        H = load(args.model, init=args.init)
     except StructureError as exc:
         report = report_structure_error(exc)
     else:

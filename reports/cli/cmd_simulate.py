@@ -10,13 +10,14 @@ from hybrid.grid import apply_assignments, evaluate_value
 from hybrid.simulate import simulate
 from hybrid.trace import Trace
 
-from .common import UsageError, load, print_json, write_atomic
+from .common import UsageError, add_init_argument, load, print_json, write_atomic
 
 HELP = "simulate a model and print its events, status and metrics"
 
 
 def add_arguments(parser) -> None:
     parser.add_argument("model", help="NAME[:VARIANT], a .py file with build(), or a model file")
+    add_init_argument(parser)
     parser.add_argument("--set", action="append", default=[], metavar="NAME=VALUE",
                         help="parameter value, an expression of the parameters (repeatable)")
     parser.add_argument("--engine", choices=sorted(ENGINES), default="exact")
@@ -85,7 +86,7 @@ def format_trace(trace: Trace) -> str:
 
 def run(args) -> int:
     fmt = plot_format(args.plot)
-    H = load(args.model)
+    H = load(args.model, init=args.init)
     values = apply_assignments(H, args.set)
     initial = initial_values(H, args.initial, values)
     trace = simulate(H, parameters=values, t_end=args.t_end, engine=args.engine,

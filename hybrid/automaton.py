@@ -24,6 +24,7 @@ Example
 from __future__ import annotations
 
 import math
+import re
 from collections.abc import Callable, Iterable, Mapping
 from dataclasses import dataclass, field, replace
 from functools import cached_property
@@ -36,7 +37,7 @@ import networkx as nx
 import sympy as sp
 
 from .errors import ModelError, Problem, StructureError
-from .expressions import is_condition
+from .expressions import CONSTANTS, FUNCTIONS, KEYWORDS, NAME_PATTERN, is_condition
 
 __all__ = [
     "Variable",
@@ -467,12 +468,26 @@ def _validate(H: HybridAutomaton) -> list[Problem]:  # noqa: C901 - a flat list 
                 add(Problem(f"{kind} '{i}'", f"duplicate {kind} id", i))
             seen.add(i)
 
+    def check_symbol_name(kind: str, name: Any) -> bool:
+        """Names that expressions use must be writable in the model grammar (JSON)."""
+        if not check_name(kind, name):
+            return False
+        if not re.fullmatch(NAME_PATTERN, name):
+            add(Problem(f"{kind} '{name}'", "name must start with an ASCII letter and use "
+                        "only ASCII letters, digits and _", name))
+            return False
+        if name in KEYWORDS or name in FUNCTIONS or name in CONSTANTS:
+            add(Problem(f"{kind} '{name}'", "name is reserved by the expression grammar",
+                        name))
+            return False
+        return True
+
     # names and symbols
     names: dict[str, str] = {}
     for kind, items in (("variable", H.variables), ("parameter", H.parameters),
                         ("auxiliary", H.auxiliaries)):
         for item in items:
-            if not check_name(kind, item.name):
+            if not check_symbol_name(kind, item.name):
                 continue
             if item.name in names:
                 add(Problem(f"{kind} '{item.name}'",

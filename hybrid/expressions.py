@@ -47,7 +47,8 @@ from sympy.logic.boolalg import BooleanAtom, BooleanFalse, BooleanFunction, Bool
 
 from .errors import ParseError
 
-__all__ = ["parse_expr", "to_text", "is_condition", "FUNCTIONS", "CONSTANTS", "MAX_TEXT", "MAX_DEPTH"]
+__all__ = ["parse_expr", "to_text", "is_condition", "FUNCTIONS", "CONSTANTS", "KEYWORDS",
+           "NAME_PATTERN", "MAX_TEXT", "MAX_DEPTH"]
 
 MAX_TEXT = 20_000
 """Longest expression text accepted, in characters."""
@@ -73,11 +74,13 @@ FUNCTIONS: Mapping[str, tuple[object, int | None]] = {
 }
 CONSTANTS: Mapping[str, sp.Basic] = {"pi": sp.pi}
 KEYWORDS = {"and", "or", "not", "true", "false"}
+NAME_PATTERN = r"[A-Za-z][A-Za-z0-9_]*"
+"""What a name (variable, parameter, auxiliary) looks like in expression text."""
 
 _TOKEN = re.compile(r"""
     (?P<ws>\s+)
   | (?P<number>(?:\d+\.\d*|\.\d+|\d+)(?:[eE][+-]?\d+)?)
-  | (?P<name>[A-Za-z][A-Za-z0-9_]*)
+  | (?P<name>""" + NAME_PATTERN + r""")
   | (?P<op>\*\*|==|!=|<=|>=|[-+*/^()<>,&|~])
 """, re.VERBOSE)
 
@@ -435,6 +438,18 @@ def _sorted_args(expr):
     return sorted(expr.args, key=sp.default_sort_key)
 
 
+def _leading_group(text: str) -> bool:
+    """True when ``text`` starts with a parenthesised group that is not a power's base."""
+    if not text.startswith("("):
+        return False
+    depth = 0
+    for i, ch in enumerate(text):
+        depth += {"(": 1, ")": -1}.get(ch, 0)
+        if depth == 0:
+            return not text.startswith("**", i + 1)
+    return True
+
+
 def _print_product(coeff, rest) -> str:
     """Print ``coeff * rest`` (``coeff`` a positive number, ``rest`` free of numbers).
 
@@ -508,11 +523,9 @@ def _print(e) -> tuple[str, int]:  # noqa: C901 - one case per node type
     if isinstance(e, sp.Mul):
         coeff, rest = e.as_coeff_Mul()
         if coeff.is_number and coeff.is_negative:
-            if coeff == -1:
-                return f"-{_wrap(_print(rest), _PREC_POW)}", _PREC_NEG
             text = _wrap(_print(-e), _PREC_MUL)
-            # "-(1 + pi)/pi" would negate the sum alone, which sympy then distributes
-            return (f"-({text})" if text.startswith("(") else f"-{text}"), _PREC_NEG
+            # "-(1 + pi)*x" would negate the sum alone, which sympy then distributes
+            return (f"-({text})" if _leading_group(text) else f"-{text}"), _PREC_NEG
         return _print_product(coeff, rest), _PREC_MUL
     if isinstance(e, sp.Pow):
         if e.exp == sp.Rational(1, 2):

@@ -176,6 +176,22 @@ def test_bad_priority_and_non_identifier_ids():
     assert any(m.startswith("mode 'bad id'") and "identifier" in m for m in messages)
 
 
+@pytest.mark.parametrize("name, message", [
+    ("sin", "reserved by the expression grammar"),
+    ("pi", "reserved by the expression grammar"),
+    ("true", "reserved by the expression grammar"),
+    ("_x", "must start with an ASCII letter"),
+    ("ω", "must start with an ASCII letter"),
+    ("2x", "must be an identifier"),
+])
+def test_symbol_names_must_be_writable_in_model_text(name, message):
+    # regression: such names were accepted but the JSON file could not be read back
+    b, s = ball_builder()
+    b.parameter(name, 1.0)
+    [p] = _problems(b)
+    assert p.where == f"parameter {name!r}" and message in p.message
+
+
 def test_all_problems_are_collected_in_one_structure_error():
     b = ModelBuilder("broken")
     x, y = b.variable("x"), b.variable("y")

@@ -172,6 +172,26 @@ def test_to_text_prints_in_the_model_grammar(expr, text):
     assert parse_expr(text, NAMES) == expr
 
 
+@pytest.mark.parametrize("expr", [
+    sp.Rational(1, 2) * (1 / (1 + sp.pi)),     # printed "1/(2*(1 + pi))": 1/(2 + 2*pi)
+    2 * ((1 + sp.pi) / sp.pi),                # printed "2*(1 + pi)/pi": (2 + 2*pi)/pi
+    ((1 + sp.pi) / sp.pi) / 2,                # printed "(1 + pi)/2/pi": (1/2 + pi/2)/pi
+    -((1 + X) * Y),                           # "-(1 + x)*y" negates the sum alone
+    -((1 + X) * (1 + Y)) / 2,
+    3 * ((X + 1) * (Y + 1)) / 4,
+], ids=["half-over-sum", "two-sum-over-pi", "sum-over-two-pi", "minus-sum-times-y",
+        "minus-half-product", "three-quarter-product"])
+def test_to_text_keeps_numbers_off_sums(expr):
+    # regression: sympy distributes a number over a sum it multiplies alone, so these
+    # printed as text that parsed into a different tree
+    assert parse_expr(to_text(expr), NAMES) == expr, to_text(expr)
+
+
+def test_to_text_does_not_bracket_a_plain_negative_product():
+    assert to_text(-K * X) == "-k_1*x"
+    assert to_text(-(X + 1)**2) == "-(x + 1)**2"
+
+
 def test_to_text_accepts_python_numbers():
     assert [to_text(v) for v in (True, 3, 0.5)] == ["true", "3", "0.5"]
 

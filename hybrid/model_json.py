@@ -17,6 +17,7 @@ True
 from __future__ import annotations
 
 import json
+import math
 import os
 import tempfile
 from collections.abc import Mapping
@@ -29,8 +30,8 @@ from .automaton import Analysis, Auxiliary, Edge, HybridAutomaton, Mode, Paramet
 from .errors import ModelError, ParseError, StructureError
 from .expressions import parse_expr, to_text
 
-__all__ = ["load", "loads", "dump", "dumps", "to_dict", "FORMAT", "VERSION", "MAX_BYTES",
-           "MAX_NESTING"]
+__all__ = ["load", "loads", "dump", "dumps", "to_dict", "from_dict", "FORMAT", "VERSION",
+           "MAX_BYTES", "MAX_NESTING"]
 
 FORMAT = "hybrid-automaton"
 VERSION = 1
@@ -143,6 +144,8 @@ class _Reader:
             return None
         if isinstance(value, bool) or not isinstance(value, (int, float)):
             self.fail(where, f"expected a number, got {json.dumps(value)[:40]}")
+        if isinstance(value, int) and value.bit_length() > 1023:
+            self.fail(where, "number outside the range of a double")
         return value
 
     def expr(self, text: Any, where: str, names: Mapping[str, sp.Basic], *, boolean: bool):
@@ -179,7 +182,8 @@ def loads(text: str, *, source: str = "<string>") -> HybridAutomaton:
         raise ModelError(f"{source}: file larger than {MAX_BYTES // (1024 * 1024)} MiB")
     _check_nesting(text, source)
     try:
-        data = json.loads(text, parse_constant=_refuse_constant)
+        data = json.loads(text, parse_constant=_refuse_constant, parse_float=_finite_float,
+                          object_pairs_hook=_unique_keys)
     except json.JSONDecodeError as exc:
         raise ModelError(f"{source}: not valid JSON: {exc.msg} at line {exc.lineno} "
                          f"column {exc.colno}") from None
@@ -190,6 +194,22 @@ def loads(text: str, *, source: str = "<string>") -> HybridAutomaton:
 
 def _refuse_constant(name: str):
     raise ValueError(f"non-finite number {name} is not allowed")
+
+
+def _finite_float(text: str) -> float:
+    value = float(text)
+    if not math.isfinite(value):
+        raise ValueError(f"number {text[:40]} is outside the range of a double")
+    return value
+
+
+def _unique_keys(pairs: list[tuple[str, Any]]) -> dict[str, Any]:
+    out: dict[str, Any] = {}
+    for key, value in pairs:
+        if key in out:
+            raise ValueError(f"duplicate key {key!r} in one object")
+        out[key] = value
+    return out
 
 
 def load(path: str | os.PathLike) -> HybridAutomaton:
@@ -206,6 +226,8 @@ def load(path: str | os.PathLike) -> HybridAutomaton:
         raise ModelError(f"{path}: not UTF-8 text") from None
     except IsADirectoryError:
         raise ModelError(f"{path}: is a directory") from None
+    except OSError as exc:
+        raise ModelError(f"{path}: cannot be read ({exc.strerror or exc})") from None
     return loads(text, source=str(path))
 
 
@@ -336,6 +358,6 @@ def from_dict(data: Any, *, source: str = "<dict>") -> HybridAutomaton:  # noqa:
             initial_mode=r.string(init["mode"], "initial.mode"),
             initial=emap(init["state"], "initial.state"), analyses=analyses)
     except StructureError as exc:
-        raise ModelError(f"{source}: {exc.problems[0]}"
-                         + (f" (and {len(exc.problems) - 1} more problems)"
-                            if len(exc.problems) > 1 else "")) from None
+        # still a StructureError (``hybrid check`` reports each problem), naming the file
+        exc.args = (f"{source}: {exc}",)
+        raise exc from None

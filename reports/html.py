@@ -324,11 +324,17 @@ def _reach(data: "ReportData", doc: Mapping[str, Any]) -> str:
 
 
 def _reach_witness(seq: Mapping[str, Any]) -> str:
+    """A sequence's witness: free parameters and dwell times in the summary line, the
+    initial state and every jump (pre- and post-state) inside."""
     w = seq.get("witness")
     if not w:
-        return ""
-    text = esc(_compact(w))
-    return f'<details><summary>witness</summary><pre class="mono">{text}</pre></details>'
+        return esc(seq.get("reason") or "")
+    head = ", ".join(f"{esc(k)} = {_num(v)}" for k, v in (w.get("parameters") or {}).items())
+    dwell = w.get("dwell_times")
+    if dwell:
+        head += ("; " if head else "") + "dwell " + ", ".join(_num(t, 4) for t in dwell)
+    return (f"<details><summary>{head or 'witness'}</summary>"
+            f'<pre class="mono">{esc(_compact(w))}</pre></details>')
 
 
 def _compact(value: Any, indent: int = 0) -> str:
@@ -460,7 +466,8 @@ def _footer(data: "ReportData") -> str:
         v = version("hybrid-verify")
     except PackageNotFoundError:
         v = "unknown"
-    settings = ", ".join(f"{k} = {esc(v)}" for k, v in data.options.to_dict().items())
+    settings = ", ".join(f"{k} = {esc('default' if v is None else v)}"
+                         for k, v in data.options.to_dict().items())
     times = ", ".join(f"{esc(k)} {t:.1f} s" for k, t in data.timings.items())
     return (f"<footer>hybrid-verify {esc(v)} · hybrid report · settings: {settings}"
             + (f" · times: {times}" if times else "") + "</footer>")

@@ -44,6 +44,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+import sympy as sp
+
 from hybrid.automaton import Analysis, HybridAutomaton
 from hybrid.errors import HybridError, OptionError
 from hybrid.grid import grid_from_mapping
@@ -227,7 +229,8 @@ def _free_parameters(H: HybridAutomaton) -> tuple:
             if lo < hi:
                 r = ranges.setdefault(axis.name, [lo, hi])
                 r[0], r[1] = min(r[0], lo), max(r[1], hi)
-    return tuple(FreeParameter(name, lo, hi) for name, (lo, hi) in ranges.items())
+    return tuple(FreeParameter(name, sp.Rational(repr(float(lo))), sp.Rational(repr(float(hi))))
+                 for name, (lo, hi) in ranges.items())
 
 
 # -- collecting -----------------------------------------------------------------------------

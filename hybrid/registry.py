@@ -25,6 +25,7 @@ from __future__ import annotations
 import importlib
 import importlib.util
 import inspect
+import logging
 import sys
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -33,11 +34,12 @@ from pathlib import Path
 from types import ModuleType
 
 from .automaton import HybridAutomaton
-from .errors import ModelError, ModelNotFound
+from .errors import HybridError, ModelError, ModelNotFound
 
 __all__ = ["load_model", "available_models", "ModelInfo", "FILE_LOADERS", "GROUP"]
 
 GROUP = "hybrid.models"
+log = logging.getLogger(__name__)
 
 FILE_LOADERS: dict[str, str] = {
     ".json": "hybrid.model_json:load",
@@ -65,13 +67,28 @@ def _import(target: str) -> ModuleType:
         return importlib.import_module(target.split(":")[0])
     except ImportError as exc:
         raise ModelNotFound(f"model module {target!r} cannot be imported: {exc}") from None
+    except Exception as exc:  # noqa: BLE001 - any failure of a model module is the model's
+        raise ModelError(f"model module {target!r} cannot be imported: "
+                         f"{_describe(exc)}") from exc
+
+
+def _describe(exc: BaseException) -> str:
+    """One line for an exception raised by a model's own code."""
+    if isinstance(exc, SyntaxError):
+        return f"line {exc.lineno}: {exc.msg}"
+    return f"{type(exc).__name__}: {exc}".splitlines()[0]
 
 
 def available_models() -> dict[str, ModelInfo]:
     """Every model registered in the ``hybrid.models`` entry-point group, by name."""
     out = {}
     for name, target in sorted(_registered().items()):
-        module = _import(target)
+        try:
+            module = _import(target)
+        except HybridError as exc:  # one broken package must not hide the other models
+            log.warning("model %r: %s", name, exc)
+            out[name] = ModelInfo(name, target, (), f"(unusable: {exc})")
+            continue
         doc = (module.__doc__ or "").strip().splitlines()
         out[name] = ModelInfo(name, target, tuple(getattr(module, "VARIANTS", ("default",))),
                               doc[0] if doc else "")
@@ -85,7 +102,12 @@ def _build(module: ModuleType, variant: str | None, where: str) -> HybridAutomat
     variants = tuple(getattr(module, "VARIANTS", ("default",)))
     if variant is not None and variant not in variants:
         raise ModelNotFound(f"{where}: no variant {variant!r} (variants: {', '.join(variants)})")
-    H = build(variant) if variant is not None else build()
+    try:
+        H = build(variant) if variant is not None else build()
+    except HybridError:
+        raise
+    except Exception as exc:  # noqa: BLE001 - a bug in the model's code, named in one line
+        raise ModelError(f"{where}: build() raised {_describe(exc)}") from exc
     if not isinstance(H, HybridAutomaton):
         raise ModelError(f"{where}: build() returned {type(H).__name__}, not a HybridAutomaton")
     return H
@@ -101,7 +123,11 @@ def _load_file(path: Path, variant: str | None, init: str | None = None) -> Hybr
             raise ModelNotFound(f"{path}: cannot be imported")
         module = importlib.util.module_from_spec(spec)
         sys.modules[spec.name] = module
-        spec.loader.exec_module(module)
+        try:
+            spec.loader.exec_module(module)
+        except Exception as exc:  # noqa: BLE001 - the file's own code failed
+            sys.modules.pop(spec.name, None)
+            raise ModelError(f"{path}: cannot be imported: {_describe(exc)}") from exc
         return _build(module, variant, str(path))
     if suffix not in FILE_LOADERS:
         raise ModelNotFound(f"{path}: unknown model file type {suffix!r} "

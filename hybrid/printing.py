@@ -15,6 +15,7 @@ from __future__ import annotations
 import sympy as sp
 
 from .automaton import Edge, HybridAutomaton, Mode
+from .errors import OptionError
 
 __all__ = ["pretty", "latex", "format_mode", "format_edge", "format_automaton"]
 
@@ -39,11 +40,26 @@ def _sym(x: sp.Symbol) -> str:
     return pretty(x)
 
 
+_LATEX_SPECIAL = {"\\": r"\textbackslash{}", "_": r"\_", "{": r"\{", "}": r"\}", "&": r"\&",
+                  "%": r"\%", "$": r"\$", "#": r"\#", "^": r"\^{}", "~": r"\~{}"}
+
+
+def _latex_text(text: str) -> str:
+    r"""Upright text in math mode, LaTeX specials escaped: ``\text{turn\_on}``."""
+    return r"\text{" + "".join(_LATEX_SPECIAL.get(ch, ch) for ch in text) + "}"
+
+
+def _check_style(style: str) -> None:
+    if style not in ("unicode", "latex"):
+        raise OptionError(f"style must be 'unicode' or 'latex', got {style!r}")
+
+
 def format_mode(mode: Mode, *, style: str = "unicode") -> str:
     """A mode's label, flow and invariant, one item per line (``style``: unicode/latex)."""
+    _check_style(style)
     if style == "latex":
         flows = ", ".join(rf"\dot{{{sp.latex(x)}}} = {sp.latex(f)}" for x, f in mode.flow.items())
-        return (rf"\text{{{mode.id}}}\ ({mode.label}):\quad {flows};\quad "
+        return (rf"{_latex_text(mode.id)}\ ({_latex_text(mode.label)}):\quad {flows};\quad "
                 rf"\text{{inv: }} {sp.latex(mode.invariant)}")
     lines = [f"{mode.id} ({mode.label})" + ("  [terminal]" if mode.terminal else "")]
     for x, f in mode.flow.items():
@@ -54,10 +70,12 @@ def format_mode(mode: Mode, *, style: str = "unicode") -> str:
 
 def format_edge(edge: Edge, *, style: str = "unicode") -> str:
     """An edge's ends, guard, reset and impulse, one item per line."""
+    _check_style(style)
     if style == "latex":
         resets = ", ".join(rf"{sp.latex(x)}' := {sp.latex(r)}" for x, r in edge.reset.items())
-        return (rf"\text{{{edge.id}}}:\ {edge.source} \to {edge.target};\quad "
-                rf"{sp.latex(edge.guard)}" + (rf";\quad {resets}" if resets else ""))
+        return (rf"{_latex_text(edge.id)}:\ {_latex_text(edge.source)} \to "
+                rf"{_latex_text(edge.target)};\quad {sp.latex(edge.guard)}"
+                + (rf";\quad {resets}" if resets else ""))
     lines = [f"{edge.id}: {edge.source} → {edge.target}"
              + (f"  [priority {edge.priority}]" if edge.priority is not None else "")]
     lines.append(f"  guard: {pretty(edge.guard)}")

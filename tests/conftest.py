@@ -2,12 +2,14 @@
 from __future__ import annotations
 
 import os
+import sys
 from pathlib import Path
 
 import pytest
 from hypothesis import HealthCheck, settings
 
 from hybrid.builder import ModelBuilder
+from hybrid.registry import GROUP
 
 DATA = Path(__file__).parent / "data"
 
@@ -40,3 +42,40 @@ def ball_builder(name: str = "ball") -> tuple[ModelBuilder, dict]:
 def ball():
     """The built bouncing ball of :func:`ball_builder`."""
     return ball_builder()[0].build()
+
+
+THIRD_PARTY = '''\
+"""Gear: a third-party model found through the entry-point group."""
+from hybrid import ModelBuilder
+
+VARIANTS = ("slow", "fast")
+
+
+def build(variant=None):
+    rate = {"slow": 1.0, "fast": 10.0}[variant or "slow"]
+    b = ModelBuilder("gear", variant=variant)
+    x = b.variable("x")
+    k = b.parameter("k", rate)
+    b.mode("turn", flow={x: k})
+    b.initial("turn", {x: 0})
+    return b.build()
+'''
+
+
+@pytest.fixture
+def third_party(tmp_path, monkeypatch):
+    """An installed-looking package: a module and a dist-info with entry_points.txt."""
+    site = tmp_path / "site"
+    (site / "gearpkg").mkdir(parents=True)
+    (site / "gearpkg" / "__init__.py").write_text("")
+    (site / "gearpkg" / "gear.py").write_text(THIRD_PARTY)
+    (site / "gearpkg" / "broken.py").write_text("import no_such_module_xyz\n")
+    dist = site / "gearpkg-1.0.dist-info"
+    dist.mkdir()
+    (dist / "METADATA").write_text("Metadata-Version: 2.1\nName: gearpkg\nVersion: 1.0\n")
+    (dist / "entry_points.txt").write_text(
+        f"[{GROUP}]\ngear = gearpkg.gear\nbroken_gear = gearpkg.broken\n")
+    monkeypatch.syspath_prepend(str(site))
+    yield site
+    for name in [m for m in sys.modules if m.startswith("gearpkg")]:
+        del sys.modules[name]

@@ -58,6 +58,15 @@ def test_list_json(capsys):
     assert data["thermostat"]["summary"].startswith("Thermostat:")
 
 
+def test_list_shows_third_party_models_and_marks_broken_ones(capsys, third_party):
+    status, out, _ = run(capsys, "list")
+    lines = {line.split()[0]: line for line in out.splitlines()}
+    assert status == 0
+    assert lines["gear"].endswith("  [slow, fast]")
+    assert "(unusable: " in lines["broken_gear"] and not lines["broken_gear"].endswith("]")
+    assert {"bouncing_ball", "thermostat", "water_tank"} <= set(lines)
+
+
 # -- hybrid show -------------------------------------------------------------------------
 def test_show_json_has_the_contract_keys(capsys):
     status, out, err = run(capsys, "show", "bouncing_ball", "--format", "json")
@@ -108,12 +117,28 @@ def test_show_dot_renders_with_graphviz(capsys, name):
     assert svg.count('class="edge"') == len(H.edges)
 
 
-def test_show_a_json_file(capsys):
+def test_show_a_json_file_with_parameter_sources(capsys):
     status, out, _ = run(capsys, "show", str(DATA / "json" / "heater.json"), "--format",
                          "json")
     data = json.loads(out)
     assert status == 0 and data["name"] == "heater"
-    assert data["parameters"]["P"]["unit"] == "degC/s"
+    assert data["parameters"]["P"] == {"value": 2.5, "unit": "degC/s",
+                                       "description": "heating power",
+                                       "source": "data sheet, table 3"}
+    assert "source" not in data["parameters"]["a"]
+
+
+@pytest.mark.skipif(shutil.which("dot") is None, reason="graphviz `dot` is not installed")
+def test_dot_quotes_labels_with_quotes_and_newlines(tmp_path, capsys):
+    path = tmp_path / "odd.json"
+    data = json.loads(dumps(load_model("bouncing_ball")))
+    data["modes"][0]["label"] = 'say "hi"\\ now'
+    path.write_text(json.dumps(data))
+    status, out, _ = run(capsys, "show", str(path), "--format", "dot")
+    assert status == 0
+    svg = subprocess.run(["dot", "-Tsvg"], input=out, capture_output=True, text=True,
+                         check=True, timeout=60).stdout
+    assert "say &quot;hi&quot;" in svg
 
 
 # -- bad input: one line on stderr naming the problem, exit 2, no traceback ---------------
@@ -167,6 +192,17 @@ def test_the_real_command_shows_a_model():
     result = hybrid("show", "bouncing_ball", "--format", "json")
     assert result.returncode == 0, result.stderr
     assert json.loads(result.stdout)["parameters"]["e"]["unit"] == "1"
+
+
+def test_an_os_error_is_one_line_and_exit_2(capsys, monkeypatch):
+    import reports.cli.cmd_show as cmd_show
+
+    def fail(args):
+        raise PermissionError(13, "Permission denied", "out.json")
+    monkeypatch.setattr(cmd_show, "run", fail)
+    status, out, err = run(capsys, "show", "bouncing_ball")
+    assert (status, out) == (2, "")
+    assert err == "hybrid show: error: out.json: Permission denied\n"
 
 
 @pytest.mark.parametrize("args", [["show"], ["show", "bouncing_ball", "--format", "svg"],

@@ -1,60 +1,22 @@
 """Model references: NAME[:VARIANT], .py files, model files, and entry-point discovery."""
 from __future__ import annotations
 
-import sys
 import textwrap
 from pathlib import Path
 
 import pytest
 
-from conftest import DATA
+from conftest import DATA, THIRD_PARTY
 from hybrid.automaton import HybridAutomaton
 from hybrid.errors import HybridError, ModelError, ModelNotFound, StructureError
 from hybrid.model_json import dump
-from hybrid.registry import GROUP, available_models, load_model
+from hybrid.registry import available_models, load_model
 
 BUILT_IN = {"bouncing_ball", "thermostat", "water_tank"}
-
-THIRD_PARTY = '''\
-"""Gear: a third-party model found through the entry-point group."""
-from hybrid import ModelBuilder
-
-VARIANTS = ("slow", "fast")
-
-
-def build(variant=None):
-    rate = {"slow": 1.0, "fast": 10.0}[variant or "slow"]
-    b = ModelBuilder("gear", variant=variant)
-    x = b.variable("x")
-    k = b.parameter("k", rate)
-    b.mode("turn", flow={x: k})
-    b.initial("turn", {x: 0})
-    return b.build()
-'''
-
 
 def _write(path: Path, text: str) -> Path:
     path.write_text(textwrap.dedent(text), encoding="utf-8")
     return path
-
-
-@pytest.fixture
-def third_party(tmp_path, monkeypatch):
-    """An installed-looking package: a module and a dist-info with entry_points.txt."""
-    site = tmp_path / "site"
-    (site / "gearpkg").mkdir(parents=True)
-    (site / "gearpkg" / "__init__.py").write_text("")
-    (site / "gearpkg" / "gear.py").write_text(THIRD_PARTY)
-    (site / "gearpkg" / "broken.py").write_text("import no_such_module_xyz\n")
-    dist = site / "gearpkg-1.0.dist-info"
-    dist.mkdir()
-    (dist / "METADATA").write_text("Metadata-Version: 2.1\nName: gearpkg\nVersion: 1.0\n")
-    (dist / "entry_points.txt").write_text(
-        f"[{GROUP}]\ngear = gearpkg.gear\nbroken_gear = gearpkg.broken\n")
-    monkeypatch.syspath_prepend(str(site))
-    yield site
-    for name in [m for m in sys.modules if m.startswith("gearpkg")]:
-        del sys.modules[name]
 
 
 # -- registered models -------------------------------------------------------------------

@@ -20,6 +20,7 @@ def run(args) -> int:
         return 0
     width = max((len(n) for n in models), default=0)
     for name, info in models.items():
-        variants = "" if info.variants == ("default",) else f"  [{', '.join(info.variants)}]"
+        variants = "" if info.variants in ((), ("default",)) else \
+            f"  [{', '.join(info.variants)}]"
         print(f"{name:<{width}}  {info.summary}{variants}")
     return 0

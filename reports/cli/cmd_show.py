@@ -22,8 +22,9 @@ def add_arguments(parser) -> None:
 def describe(H: HybridAutomaton) -> dict:
     """The ``show --format json`` document: parameters keyed by name (DESIGN.md)."""
     data = to_dict(H)
-    data["parameters"] = {p.name: {"value": p.value, "unit": p.unit,
-                                   "description": p.description} for p in H.parameters}
+    data["parameters"] = {p.name: {"value": p.value, "unit": p.unit, "description": p.description,
+                                   **({"source": p.source} if p.source else {})}
+                          for p in H.parameters}
     data["graph"] = {"modes": len(H.modes), "edges": len(H.edges),
                      "self_loops": sum(1 for e in H.edges if e.is_self_loop)}
     return data

@@ -168,7 +168,7 @@ def load_model(reference: str, *, init: str | None = None) -> HybridAutomaton:
     base, _, variant = reference.partition(":")
     variant = variant or None
     path = Path(base)
-    if path.suffix.lower() in {".py", *FILE_LOADERS} or "/" in base or path.exists():
+    if path.suffix.lower() in {".py", *FILE_LOADERS} or "/" in base or path.is_file():
         if init is not None and path.suffix.lower() == ".py":
             raise ModelError(f"{path}: .py models take no initial-condition option")
         return _load_file(path, variant, init)

@@ -38,6 +38,13 @@ def test_name_and_variant():
     assert load_model("bouncing_ball:default") == load_model("bouncing_ball")
 
 
+def test_a_directory_named_like_a_model_does_not_shadow_it(tmp_path, monkeypatch):
+    # regression: any existing path was taken as a model file, even a directory
+    (tmp_path / "thermostat").mkdir()
+    monkeypatch.chdir(tmp_path)
+    assert load_model("thermostat").name == "thermostat"
+
+
 def test_unknown_variant_lists_the_variants():
     with pytest.raises(ModelNotFound, match=r"model 'thermostat': no variant 'cold' "
                                             r"\(variants: default\)"):

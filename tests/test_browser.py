@@ -8,8 +8,9 @@ the test's temporary directory, and to ``$HYBRID_REPORT_SCREENSHOT`` when that i
     HYBRID_REPORT_SCREENSHOT=docs/report-screenshot.png python -m pytest tests/test_browser.py
 
 Needs Debian's ``chromium`` and ``chromium-driver`` (``apt-get install -y chromium
-chromium-driver``); skipped with that reason when they are missing. The WebDriver client
-is a few lines of ``urllib``: no selenium.
+chromium-driver``); skipped with that reason when they are missing, failed instead when
+``HYBRID_REQUIRE_BROWSER`` is set (CI). The WebDriver client is a few lines of
+``urllib``: no selenium.
 """
 from __future__ import annotations
 
@@ -31,9 +32,7 @@ from reports.report import render_report
 CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
 DRIVER = shutil.which("chromedriver")
 
-pytestmark = pytest.mark.skipif(
-    CHROMIUM is None or DRIVER is None,
-    reason="headless Chromium tests need Debian's chromium and chromium-driver "
+MISSING = ("headless Chromium tests need Debian's chromium and chromium-driver "
            "(apt-get install -y chromium chromium-driver)")
 
 FLAGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
@@ -95,6 +94,10 @@ def _free_port() -> int:
 
 @pytest.fixture(scope="module")
 def browser(tmp_path_factory):
+    if CHROMIUM is None or DRIVER is None:
+        if os.environ.get("HYBRID_REQUIRE_BROWSER"):  # CI: a missing browser is a failure
+            pytest.fail(MISSING)
+        pytest.skip(MISSING)
     port = _free_port()
     proc = subprocess.Popen([DRIVER, f"--port={port}"], stdout=subprocess.DEVNULL,
                             stderr=subprocess.DEVNULL)

@@ -99,3 +99,21 @@ def test_sweep_with_out_and_plot_over_two_axes(tmp_path, capsys):
     code, text, _ = run(capsys, "sweep", "bouncing_ball", "--grid", "e=0.5:0.8:4",
                         "--grid", "h0=1:10:3", "--out", str(out), "--resume")
     assert code == 0 and "0 computed, 12 resumed" in text
+
+
+def test_plot_vars_selects_the_drawn_variables_and_refuses_unknown_ones(tmp_path):
+    import subprocess
+    import sys
+    out = tmp_path / "fig.svg"
+    ok = subprocess.run([sys.executable, "-m", "reports.cli", "simulate", "bouncing_ball",
+                         "--t-end", "2", "--plot", str(out), "--vars", "h"],
+                        capture_output=True, text=True)
+    assert ok.returncode == 0, ok.stderr
+    svg = out.read_text()
+    assert "h [m]" in svg and "v [m/s]" not in svg
+    bad = tmp_path / "bad.svg"
+    proc = subprocess.run([sys.executable, "-m", "reports.cli", "simulate", "bouncing_ball",
+                           "--plot", str(bad), "--vars", "h,nope"], capture_output=True, text=True)
+    assert proc.returncode == 2
+    assert "unknown variable 'nope'" in proc.stderr and "Traceback" not in proc.stderr
+    assert not bad.exists()

@@ -29,6 +29,9 @@ def add_arguments(parser) -> None:
     parser.add_argument("--mode", help="initial mode (default: the model's)")
     parser.add_argument("--json", action="store_true", help="print the trace as JSON")
     parser.add_argument("--plot", metavar="FILE", help="draw the trajectories (.svg or .png)")
+    parser.add_argument("--vars", metavar="NAME,...",
+                        help="variables to draw with --plot (default: all), e.g. the paper's "
+                        "Fig. 12: v_slv,x_slv,omega_syn,omega_gr,omega_slv")
 
 
 def plot_format(path: str | None) -> str | None:
@@ -87,13 +90,18 @@ def format_trace(trace: Trace) -> str:
 def run(args) -> int:
     fmt = plot_format(args.plot)
     H = load(args.model, init=args.init)
+    variables = None
+    if args.vars:
+        variables = [v.strip() for v in args.vars.split(",") if v.strip()]
+        for name in variables:
+            H.variable(name)  # unknown name: ModelError naming the known ones (exit 2)
     values = apply_assignments(H, args.set)
     initial = initial_values(H, args.initial, values)
     trace = simulate(H, parameters=values, t_end=args.t_end, engine=args.engine,
                      max_events=args.max_events, initial=initial or None, mode=args.mode)
     if fmt is not None:
         from reports.figures import figure_bytes, plot_trace
-        write_atomic(args.plot, figure_bytes(plot_trace(trace), fmt))
+        write_atomic(args.plot, figure_bytes(plot_trace(trace, variables=variables), fmt))
     if args.json:
         print_json(trace.to_json())
     else:

@@ -251,31 +251,42 @@ _numbers = st.one_of(
     st.floats(-1e6, 1e6, allow_nan=False, allow_infinity=False).map(sp.Float),
     st.just(sp.pi),
 )
-_leaves = st.one_of(_numbers, st.sampled_from([X, Y, Z, K]))
+_symbols = st.sampled_from([X, Y, Z, K])
+_leaves = st.one_of(_numbers, _symbols)
 _BINARY = [operator.add, operator.sub, operator.mul, operator.truediv, sp.Min, sp.Max]
 _UNARY = [sp.sin, sp.cos, sp.tan, sp.exp, sp.sqrt, sp.Abs, operator.neg]
 
 
-def _arith_node(children):
+def _arith_of(depth: int):
+    """Arithmetic trees of exactly ``depth`` operator levels above the leaves (an explicit
+    depth: st.recursive gave single leaves three times in four)."""
+    if depth == 0:
+        return _leaves
+    sub = st.one_of(_arith_of(depth - 1), _symbols, _leaves)
     return st.one_of(
-        st.builds(_apply, st.sampled_from(_BINARY), children, children),
-        st.builds(_apply, st.just(operator.pow), children, st.integers(-3, 4)),
-        st.builds(_apply, st.sampled_from(_UNARY), children),
+        # a symbol on one side keeps sympy from folding the node into a single number
+        st.builds(_apply, st.sampled_from(_BINARY), st.one_of(_arith_of(depth - 1), _symbols),
+                  sub),
+        st.builds(_apply, st.just(operator.pow), _arith_of(depth - 1), st.integers(-3, 4)),
+        st.builds(_apply, st.sampled_from(_UNARY), _arith_of(depth - 1)),
     )
 
 
-_arith = st.recursive(_leaves, _arith_node, max_leaves=8)
+_arith = st.integers(1, 3).flatmap(_arith_of)
 _relation = st.builds(_apply, st.sampled_from([sp.Eq, sp.Ne, sp.Lt, sp.Le, sp.Gt, sp.Ge]),
-                      _arith, _arith)
+                      st.integers(0, 2).flatmap(_arith_of), st.integers(0, 2).flatmap(_arith_of))
 
 
-def _bool_node(children):
-    return st.one_of(st.builds(_apply, st.sampled_from([sp.And, sp.Or]), children, children),
-                     st.builds(_apply, st.just(sp.Not), children))
+def _condition_of(depth: int):
+    if depth == 0:
+        return st.one_of(_relation, st.sampled_from([sp.true, sp.false]))
+    return st.one_of(
+        st.builds(_apply, st.sampled_from([sp.And, sp.Or]), _condition_of(depth - 1),
+                  _condition_of(depth - 1)),
+        st.builds(_apply, st.just(sp.Not), _condition_of(depth - 1)))
 
 
-_condition = st.recursive(st.one_of(_relation, st.sampled_from([sp.true, sp.false])),
-                          _bool_node, max_leaves=5)
+_condition = st.integers(0, 2).flatmap(_condition_of)
 _expressions = st.one_of(_arith, _condition).filter(_well_formed)
 
 

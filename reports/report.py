@@ -79,11 +79,14 @@ class ReportOptions:
     t_end: float = 100.0
     max_events: int = 10_000
     graph_engine: str = "auto"
+    variables: tuple[str, ...] | None = None
+    """The variables the trajectory figure draws (default: all)."""
 
     def to_dict(self) -> dict[str, Any]:
         return {"engine": self.engine, "check_timeout": self.timeout, "reach_depth": self.depth,
                 "reach_loops": self.loops, "t_end": self.t_end,
-                "max_events": self.max_events}
+                "max_events": self.max_events,
+                "trajectory_variables": None if self.variables is None else list(self.variables)}
 
 
 @dataclass(frozen=True)
@@ -346,6 +349,8 @@ def _check_options(H: HybridAutomaton, options: ReportOptions, workers: Any) -> 
         if value is not None and (isinstance(value, bool) or not isinstance(value, int)
                                   or value < 0):
             raise OptionError(f"reach {name} must be an integer >= 0, got {value!r}")
+    for name in options.variables or ():
+        H.variable(name)  # raises, naming the known variables
     from .graph_layout import ENGINES
     if options.graph_engine not in ENGINES:
         raise OptionError(f"unknown graph layout engine {options.graph_engine!r} "
@@ -422,7 +427,8 @@ def report_figures(data: ReportData) -> dict[str, tuple[str, str]]:
     tr = data.default_run
     out["trajectory"] = (f"Default run ({tr.engine} engine): every state variable, the modes "
                          "shaded and labelled, events dotted",
-                         svg(plot_trace(tr, points_per_segment=60)))
+                         svg(plot_trace(tr, variables=data.options.variables,
+                                        points_per_segment=60)))
     for item in data.analyses:
         a = item.analysis
         fig = plot_analysis(data.analysis_rows(item), x=a.x, metrics=a.metrics, group=a.group,
@@ -453,7 +459,8 @@ def render_report(model: HybridAutomaton | str, out_dir: str | os.PathLike, *,
                   engine: str = "exact", timeout: float = DEFAULT_TIMEOUT,
                   depth: int | None = None, loops: int | None = None,
                   t_end: float = 100.0, max_events: int = 10_000,
-                  graph_engine: str = "auto") -> ReportResult:
+                  graph_engine: str = "auto",
+                  variables: Sequence[str] | None = None) -> ReportResult:
     """Run the checks, reachability, default run, analyses and cross-check; write the report.
 
     Parameters
@@ -476,6 +483,9 @@ def render_report(model: HybridAutomaton | str, out_dir: str | os.PathLike, *,
         Horizon and event budget of every simulation.
     graph_engine : {"auto", "dot", "layered"}
         Layout of the mode graph (:func:`reports.graph_layout.layout_modes`).
+    variables : sequence of str, optional
+        The variables of the trajectory figure (default: all; the paper's Fig. 12 draws
+        ``v_slv, x_slv, omega_syn, omega_gr, omega_slv``).
 
     Returns
     -------
@@ -489,7 +499,8 @@ def render_report(model: HybridAutomaton | str, out_dir: str | os.PathLike, *,
         Bad options, or an ``out_dir`` that is not a directory of an earlier report.
     """
     options = ReportOptions(engine=engine, timeout=timeout, depth=depth, loops=loops,
-                            t_end=t_end, max_events=max_events, graph_engine=graph_engine)
+                            t_end=t_end, max_events=max_events, graph_engine=graph_engine,
+                            variables=None if variables is None else tuple(variables))
     out_dir = Path(out_dir)
     _prepare(out_dir).rmdir()  # the destination is usable: fail before any work
     begin = time.perf_counter()

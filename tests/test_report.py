@@ -294,6 +294,7 @@ def test_cli_writes_the_report_and_prints_the_summary(tmp_path, capsys):
     (["report", "nope", "-o", "X"], "unknown model 'nope'"),
     (["report", "thermostat", "-o", "X", "--workers", "0"], "--workers must be at least 1"),
     (["report", "thermostat", "-o", "no/such/dir"], "does not exist"),
+    (["report", "thermostat", "-o", "X", "--vars", "x,y"], "unknown variable 'y'"),
 ])
 def test_cli_bad_input_is_one_line_and_exit_2(tmp_path, capsys, monkeypatch, argv, message):
     monkeypatch.chdir(tmp_path)

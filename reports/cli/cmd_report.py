@@ -43,6 +43,9 @@ def add_arguments(parser) -> None:
     parser.add_argument("--layout", choices=LAYOUTS, default="auto",
                         help="mode-graph layout: Graphviz dot when installed (auto), or the "
                              "built-in layered layout")
+    parser.add_argument("--vars", metavar="NAME,...",
+                        help="variables of the trajectory figure (default: all), e.g. the "
+                             "paper's Fig. 12: v_slv,x_slv,omega_syn,omega_gr,omega_slv")
     progress = parser.add_mutually_exclusive_group()
     progress.add_argument("--progress", dest="progress", action="store_true", default=None,
                           help="show the step counter (default: on a terminal)")
@@ -64,11 +67,16 @@ def _check(args) -> None:
 
 def run(args) -> int:
     _check(args)
+    variables = None
+    if args.vars is not None:
+        variables = [v.strip() for v in args.vars.split(",") if v.strip()]
+        if not variables:
+            raise UsageError("--vars needs at least one variable name")
     from reports.report import render_report
     result = render_report(args.model, args.out, workers=args.workers, progress=args.progress,
                            engine=args.engine, timeout=args.timeout, depth=args.depth,
                            loops=args.loops, t_end=args.t_end, max_events=args.max_events,
-                           graph_engine=args.layout)
+                           graph_engine=args.layout, variables=variables)
     if args.json:
         print_json({"out": result.out_dir, "files": list(result.files),
                     "summary": result.summary})

@@ -1,0 +1,109 @@
+"""``hybrid crosscheck MODEL --grid ...``: simulation and symbolic analysis checked together.
+
+Without ``--grid`` the model's first declared analysis gives the grid. Exit status 0 when
+there is no contradiction and no engine disagreement, 1 when there is one, 2 for unusable
+input. ``--json`` prints :meth:`verify.crosscheck.CrosscheckResult.to_dict`.
+"""
+from __future__ import annotations
+
+import time
+
+from hybrid.grid import apply_assignments, grid_from_mapping, parse_grid
+from verify.crosscheck import DENSE_SAMPLES, CrosscheckResult, crosscheck
+
+from .cmd_reach import add_reach_arguments, reach_options
+from .common import UsageError, load, print_json
+
+__all__ = ["HELP", "add_arguments", "run", "format_result"]
+
+HELP = "cross-validate simulation and reachability over a sweep (jumps, sequences, engines)"
+
+
+def add_arguments(parser) -> None:
+    parser.add_argument("model", help="NAME[:VARIANT], a .py file with build(), or a model file")
+    parser.add_argument("--grid", action="append", default=[], metavar="NAME=START:STOP:COUNT",
+                        help="a swept parameter (repeatable; default: the model's first "
+                             "declared analysis)")
+    parser.add_argument("--set", action="append", default=[], metavar="NAME=VALUE",
+                        help="parameter value common to all runs (repeatable)")
+    parser.add_argument("--workers", type=int, metavar="N",
+                        help="worker processes (default: CPU count; 1 = in this process)")
+    parser.add_argument("--compare", type=int, metavar="N",
+                        help="runs the numeric engine reruns, evenly spread (default: all)")
+    parser.add_argument("--dense", type=int, default=DENSE_SAMPLES, metavar="N",
+                        help=f"invariant samples per dwell (default {DENSE_SAMPLES})")
+    parser.add_argument("--t-end", type=float, default=100.0, metavar="T")
+    add_reach_arguments(parser)
+    parser.add_argument("--json", action="store_true", help="print JSON")
+    progress = parser.add_mutually_exclusive_group()
+    progress.add_argument("--progress", dest="progress", action="store_true", default=None,
+                          help="show progress bars (default: on a terminal)")
+    progress.add_argument("--no-progress", dest="progress", action="store_false")
+
+
+def _grid(H, args, values):
+    if args.grid:
+        return parse_grid(H, args.grid, values)
+    if not H.analyses:
+        raise UsageError(f"model '{H.name}' declares no analysis: give --grid "
+                         "NAME=START:STOP:COUNT")
+    return grid_from_mapping(H, H.analyses[0].grid, values)
+
+
+def format_result(r: CrosscheckResult, *, seconds: float | None = None) -> str:
+    """The readable summary of a cross-check."""
+    name = r.model + (f":{r.variant}" if r.variant else "")
+    took = f" in {seconds:.1f} s" if seconds is not None else ""
+    statuses = ", ".join(f"{n} {s}" for s, n in r.statuses.items())
+    lines = [f"hybrid crosscheck {name}: {'ok' if r.ok else 'FAILED'} ({r.runs} runs{took}: "
+             f"{statuses})",
+             f"contradictions: {len(r.contradictions)}"]
+    for c in r.contradictions[:10]:
+        lines.append(f"    {c['kind']}: run {c['run']} {c['point']}: {c['message']}")
+    lines.append(f"engine disagreements: {len(r.engine_disagreements)} of "
+                 f"{r.engines_compared} runs compared")
+    for d in r.engine_disagreements[:10]:
+        lines.append(f"    run {d['run']} {d['point']}: {d['reason']}")
+    counts = r.reach.counts
+    lines.append(f"reach: {counts['graph']} graph paths, {counts['feasible']} feasible, "
+                 f"{counts['infeasible']} infeasible, {counts['unknown']} unknown")
+    lines.append(f"simulated sequences: {len(r.simulated_sequences)} "
+                 f"({r.beyond_bounds} runs beyond the reach bounds)")
+    for s in r.simulated_sequences:
+        lines.append(f"    {s['runs']:>6} runs  {s['status']:<10} {' -> '.join(s['modes'])}")
+    lines.append(f"witnesses replayed: {len(r.confirmed_witnesses)} confirmed, "
+                 f"{len(r.feasible_not_simulated)} not followed by the simulator")
+    for w in r.feasible_not_simulated:
+        lines.append(f"    {' '.join(w['edges'])}: {w['reason']}")
+    p = r.coverage.percent()
+    lines.append(f"coverage: modes {p['modes']}%, edges {p['edges']}%, conditions "
+                 f"{p['conditions']}%, decisions {p['decisions']}%")
+    for e in r.coverage.unexercised:
+        x = r.coverage.explanations.get(e, {})
+        lines.append(f"    {e:<10} {x.get('kind', '')}: {x.get('message', '')}")
+    return "\n".join(lines)
+
+
+def run(args) -> int:
+    if args.workers is not None and args.workers < 1:
+        raise UsageError("--workers must be at least 1")
+    if args.compare is not None and args.compare < 0:
+        raise UsageError("--compare must be at least 0")
+    if args.dense < 0:
+        raise UsageError("--dense must be at least 0")
+    options = reach_options(args)
+    H = load(args.model)
+    values = apply_assignments(H, args.set)
+    grid = _grid(H, args, values)
+    base = {k: v for k, v in values.items()
+            if k not in grid.names and v != H.parameter_values[k]}
+    start = time.perf_counter()
+    result = crosscheck(H, grid=grid, base=base, compare=args.compare, workers=args.workers,
+                        progress=args.progress, dense=args.dense, t_end=args.t_end,
+                        reach_options=options)
+    seconds = time.perf_counter() - start
+    if args.json:
+        print_json(result.to_dict())
+    else:
+        print(format_result(result, seconds=seconds))
+    return 0 if result.ok else 1

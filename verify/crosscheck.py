@@ -1,0 +1,438 @@
+"""``crosscheck()``: the simulator and the symbolic analysis checked against each other.
+
+Over a sweep (:func:`hybrid.sweep.sweep`, its default executor, the grid syntax of
+:mod:`hybrid.grid`) with the exact engine:
+
+* every jump satisfies its edge's guard at the pre-state, and the post-state the target
+  mode's invariant; every invariant holds at ``dense`` interior samples of every dwell
+  (the closed form evaluated from the event states; modes without one are skipped). An
+  atom counts as satisfied within its zero band (:func:`verify.bmc.band_expr`: ``rtol``
+  times the scale of its terms plus ``time_tol`` times its rate), so equalities are
+  judged relative to the size of the terms they compare;
+* every run's transitions form a walk of the mode graph and no prefix of it is one that
+  reachability (:func:`verify.reach.reach`) proved impossible;
+* every ``feasible`` witness of the reachability is replayed in the simulator: confirmed,
+  or listed in ``feasible_not_simulated`` with the edge the simulator fired instead;
+* the numeric engine reruns ``compare`` of the runs (all by default): same status, same
+  edges, event times within ``time_tolerance`` seconds;
+* coverage (:mod:`verify.coverage`) of modes, edges and guard conditions; every edge no
+  run fired is explained (a replayed witness, a proof that no path reaches it, a guard
+  that cannot hold in its mode, or undecided).
+
+Any violation is a ``contradiction`` (``kind``: ``guard``, ``target_invariant``,
+``flow_invariant``, ``not_a_path``, ``infeasible_sequence``) with the run's index and
+parameters; ``ok`` is False when there is a contradiction or an engine disagreement.
+
+Reachability runs with the swept parameters free over the grid's ranges, and its witness
+search also starts from one run of every simulated sequence (unless ``reach`` is given).
+
+Example
+-------
+>>> from hybrid.registry import load_model
+>>> r = crosscheck(load_model("water_tank"), grid=["w=0.6:0.7:2"], workers=1,
+...                reach_options={"depth": 3, "targets": ("fill1",)})
+>>> r.ok, r.runs, len(r.contradictions), r.engines_compared
+(True, 2, 0, 2)
+"""
+from __future__ import annotations
+
+import logging
+import math
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+import sympy as sp
+
+from hybrid.automaton import HybridAutomaton
+from hybrid.closed_form import closed_form
+from hybrid.errors import HybridError, ModelError, OptionError
+from hybrid.grid import Grid, parse_grid
+from hybrid.simulate import simulate
+from hybrid.sweep import sweep
+
+from .bmc import RTOL, TIME_TOL, FreeParameter
+from .coverage import Coverage, FloatConditions, coverage
+from .paths import split_self_loops, walk_error
+from .reach import ReachResult, reach as run_reach
+
+__all__ = ["crosscheck", "CrosscheckResult", "TIME_TOLERANCE", "DENSE_SAMPLES"]
+
+log = logging.getLogger(__name__)
+
+TIME_TOLERANCE = 1e-9
+"""Largest difference of event times between the engines, in seconds."""
+DENSE_SAMPLES = 4
+"""Interior samples per dwell at which the mode's invariant is checked."""
+
+
+@dataclass(frozen=True)
+class CrosscheckResult:
+    """What :func:`crosscheck` found (see the module docstring).
+
+    ``simulated_sequences`` has one entry per distinct path of transitions the runs took:
+    ``modes``, ``edges``, ``runs`` (how many), ``status`` (the reachability verdict),
+    ``example`` (the swept values of its first run).
+    """
+
+    model: str
+    variant: str | None
+    settings: Mapping[str, Any]
+    runs: int
+    statuses: Mapping[str, int]
+    contradictions: tuple[Mapping[str, Any], ...]
+    engine_disagreements: tuple[Mapping[str, Any], ...]
+    engines_compared: int
+    simulated_sequences: tuple[Mapping[str, Any], ...]
+    confirmed_witnesses: tuple[Mapping[str, Any], ...]
+    feasible_not_simulated: tuple[Mapping[str, Any], ...]
+    beyond_bounds: int
+    coverage: Coverage
+    reach: ReachResult = field(repr=False)
+
+    @property
+    def ok(self) -> bool:
+        """No contradiction and no engine disagreement."""
+        return not self.contradictions and not self.engine_disagreements
+
+    def to_dict(self) -> dict[str, Any]:
+        return {"model": self.model, "variant": self.variant, "ok": self.ok,
+                "settings": dict(self.settings), "runs": self.runs,
+                "statuses": dict(self.statuses),
+                "contradictions": [dict(c) for c in self.contradictions],
+                "engine_disagreements": [dict(d) for d in self.engine_disagreements],
+                "engines_compared": self.engines_compared,
+                "simulated_sequences": [dict(s) for s in self.simulated_sequences],
+                "confirmed_witnesses": [dict(w) for w in self.confirmed_witnesses],
+                "feasible_not_simulated": [dict(w) for w in self.feasible_not_simulated],
+                "beyond_bounds": self.beyond_bounds, "coverage": self.coverage.to_dict(),
+                "reach": {"counts": self.reach.counts, "settings": dict(self.reach.settings),
+                          "approximations": list(self.reach.approximations)}}
+
+
+# -- jumps and dwells ---------------------------------------------------------------------
+class _RunChecker:
+    """Checks the jumps and dwells of runs against the model's conditions."""
+
+    def __init__(self, H: HybridAutomaton, conditions: FloatConditions, dense: int):
+        self.H, self.conditions, self.dense = H, conditions, dense
+        self._flows: dict[str, Any] = {}
+
+    def flow(self, mode_id: str):
+        """Float closed form ``(state, params, tau) -> state`` of a mode, or None."""
+        if mode_id not in self._flows:
+            H = self.H
+            flow = {x: H.expand(f) for x, f in H.mode(mode_id).flow.items()}
+            try:
+                cf = closed_form(flow, where=f"mode '{mode_id}'")
+            except ModelError:
+                self._flows[mode_id] = None
+            else:
+                params = tuple(p.symbol for p in H.parameters)
+                self._flows[mode_id] = sp.lambdify(
+                    (H.state_symbols, params, cf.tau),
+                    [cf.solution[x] for x in H.state_symbols], modules="math")
+        return self._flows[mode_id]
+
+    def check(self, index: int, run: Mapping[str, Any], point: Mapping[str, Any]) -> list:
+        H, C = self.H, self.conditions
+        params = run["parameters"]
+        out = []
+        state, mode, t = run.get("initial"), run.get("initial_mode", H.initial_mode), 0.0
+        for k, ev in enumerate(run.get("events", ())):
+            where = {"run": index, "point": dict(point), "event": k + 1, "edge": ev["edge"],
+                     "t": ev["t"]}
+            if state is not None and None not in state.values():
+                out += self._dwell(where, mode, state, params, ev["t"] - t)
+            if not C.holds(H.edge(ev["edge"]).guard, ev["source"], ev["pre"], params):
+                out.append({"kind": "guard", **where, "state": ev["pre"],
+                            "message": f"the guard of '{ev['edge']}' does not hold at the "
+                                       "pre-state"})
+            if not C.holds(H.mode(ev["target"]).invariant, ev["target"], ev["post"], params):
+                out.append({"kind": "target_invariant", **where, "state": ev["post"],
+                            "message": f"the post-state of '{ev['edge']}' is outside the "
+                                       f"invariant of '{ev['target']}'"})
+            state, mode, t = ev["post"], ev["target"], ev["t"]
+        return out
+
+    def _dwell(self, where, mode_id, state, params, dwell) -> list:
+        fn = self.flow(mode_id)
+        if fn is None or not dwell > 0:
+            return []
+        H = self.H
+        x = [float(state[v.name]) for v in H.variables]
+        p = [float(params[q.name]) for q in H.parameters]
+        inv = H.mode(mode_id).invariant
+        for j in range(1, self.dense + 1):
+            tau = dwell * j / (self.dense + 1)
+            y = dict(zip((v.name for v in H.variables), fn(x, p, tau)))
+            if not self.conditions.holds(inv, mode_id, y, params):
+                return [{"kind": "flow_invariant", **where, "mode": mode_id,
+                         "t": where["t"] - dwell + tau, "state": y,
+                         "message": f"the invariant of '{mode_id}' fails along the flow"}]
+        return []
+
+
+# -- the driver ---------------------------------------------------------------------------
+def _grid(H: HybridAutomaton, grid, base) -> Grid:
+    if isinstance(grid, Grid):
+        return grid
+    if not grid:
+        raise OptionError("crosscheck needs a grid (NAME=START:STOP:COUNT)")
+    values = dict(H.parameter_values, **(base or {}))
+    return parse_grid(H, list(grid), values)
+
+
+def _free(grid: Grid) -> tuple[FreeParameter, ...]:
+    return tuple(FreeParameter(a.name, sp.Rational(repr(float(min(a.values)))),
+                               sp.Rational(repr(float(max(a.values))))) for a in grid.axes)
+
+
+def crosscheck(H: HybridAutomaton, *, grid: Grid | Sequence[str],
+               engines: Sequence[str] = ("exact", "numeric"), reach: ReachResult | None = None,
+               base: Mapping[str, Any] | None = None, compare: int | None = None,
+               workers: int | None = None, progress: bool | None = None,
+               dense: int = DENSE_SAMPLES, time_tolerance: float = TIME_TOLERANCE,
+               rtol: float = RTOL, time_tol: float = TIME_TOL, t_end: float = 100.0,
+               reach_options: Mapping[str, Any] | None = None) -> CrosscheckResult:
+    """Cross-validate simulation and symbolic analysis of ``H`` over a sweep.
+
+    Parameters
+    ----------
+    H : HybridAutomaton
+    grid : Grid or sequence of ``NAME=START:STOP:COUNT`` texts
+        The sweep (:func:`hybrid.grid.parse_grid`).
+    engines : sequence of str
+        The first engine runs the whole sweep; the second (if any) reruns ``compare``
+        runs for the engine comparison.
+    reach : ReachResult, optional
+        A reachability result to use instead of computing one.
+    base : mapping, optional
+        Parameter values common to every run (``--set``).
+    compare : int, optional
+        How many runs (evenly spread) the second engine reruns; all by default.
+    workers, progress :
+        As for :func:`hybrid.sweep.sweep`.
+    dense : int
+        Interior samples per dwell for the invariant check.
+    time_tolerance : float
+        Largest event-time difference between the engines.
+    rtol, time_tol : float
+        The zero band of the condition checks.
+    t_end : float
+        Horizon of every run.
+    reach_options : mapping, optional
+        Keyword options of :func:`verify.reach.reach`.
+
+    Returns
+    -------
+    CrosscheckResult
+
+    Raises
+    ------
+    OptionError
+        An empty grid, a bad count or tolerance.
+    ModelError
+        Unknown parameter names.
+    """
+    engines = tuple(engines)
+    if not engines or len(engines) > 2:
+        raise OptionError(f"engines must name one or two engines, got {engines!r}")
+    if compare is not None and (isinstance(compare, bool) or not isinstance(compare, int)
+                                or compare < 0):
+        raise OptionError(f"compare must be an integer >= 0, got {compare!r}")
+    if not (isinstance(dense, int) and dense >= 0):
+        raise OptionError(f"dense must be an integer >= 0, got {dense!r}")
+    G = _grid(H, grid, base)
+    base = {k: v for k, v in (base or {}).items() if k not in G.names}
+    result = sweep(H, G, base=base, workers=workers, engine=engines[0], t_end=t_end,
+                   progress=progress)
+    runs = result.runs
+    sequences = _sequences(H, runs)
+    if reach is None:
+        model = H.with_parameters(base) if base else H
+        points = [s["example"] for s in sequences.values()]
+        reach = run_reach(model, free=_free(G), points=points, **dict(reach_options or {}))
+    conditions = FloatConditions(H, rtol=rtol, time_tol=time_tol)
+    checker = _RunChecker(H, conditions, dense)
+    contradictions, beyond = [], 0
+    for row in runs:
+        found, out = _check_run(H, reach, checker, row)
+        contradictions += found
+        beyond += out
+    for s in sequences.values():
+        s["status"] = reach.verdict(s["edges"])[0]
+    confirmed, not_simulated = _replay(H, reach, base, t_end)
+    disagreements, compared = (), 0
+    if len(engines) == 2:
+        disagreements, compared = _compare(H, G, runs, base, engines[1], compare, workers,
+                                           progress, t_end, time_tolerance)
+    cov = coverage(H, runs, conditions=conditions)
+    cov = _explain(H, cov, reach, confirmed, not_simulated)
+    settings = {"engines": list(engines), "grid": {a.name: [min(a.values), max(a.values),
+                                                           len(a.values)] for a in G.axes},
+                "base": dict(base), "rtol": rtol, "time_tol": time_tol, "dense": dense,
+                "time_tolerance": time_tolerance, "t_end": t_end,
+                "compare": compared}
+    return CrosscheckResult(
+        H.name, H.variant, settings, len(runs), result.statuses(), tuple(contradictions),
+        tuple(disagreements), compared, tuple(sequences.values()), tuple(confirmed),
+        tuple(not_simulated), beyond, cov, reach)
+
+
+def _sequences(H: HybridAutomaton, runs) -> dict[tuple, dict]:
+    out: dict[tuple, dict] = {}
+    for row in runs:
+        edges = [e["edge"] for e in row.get("events", ())]
+        try:
+            path, _ = split_self_loops(H.graph, edges)
+        except ModelError:
+            continue
+        entry = out.get(path)
+        if entry is None:
+            out[path] = {"modes": list(row.get("modes", ())), "edges": list(path), "runs": 1,
+                         "status": "", "example": dict(row.get("point", {}))}
+        else:
+            entry["runs"] += 1
+    return out
+
+
+def _check_run(H, reach: ReachResult, checker: _RunChecker, row) -> tuple[list, int]:
+    index, point = row.get("index"), row.get("point", {})
+    found = checker.check(index, row, point)
+    edges = [e["edge"] for e in row.get("events", ())]
+    bad = walk_error(H.graph, row.get("initial_mode") or H.initial_mode, edges)
+    if bad is not None:
+        found.append({"kind": "not_a_path", "run": index, "point": dict(point),
+                      "event": bad[0] + 1, "message": bad[1]})
+        return found, 0
+    path, counts = split_self_loops(H.graph, edges)
+    status, step, _ = reach.verdict(path)
+    if status == "infeasible":
+        found.append({"kind": "infeasible_sequence", "run": index, "point": dict(point),
+                      "edges": list(path), "step": step, "edge": path[step - 1],
+                      "message": f"the run takes '{path[step - 1]}' at step {step}, a "
+                                 f"prefix that reachability proved impossible"})
+    settings = reach.settings
+    out = reach.sequence(path) is None or max(counts, default=0) > settings["self_loops"]
+    return found, int(out and status != "infeasible")
+
+
+def _replay(H, reach: ReachResult, base, t_end) -> tuple[list, list]:
+    confirmed, missed = [], []
+    for s in reach.sequences:
+        w = s.witness
+        if s.status != "feasible" or w is None:
+            continue
+        params = dict(base or {}, **{k: float(v) for k, v in w.parameters.items()})
+        try:
+            trace = simulate(H, parameters=params, initial={k: float(v) for k, v in
+                                                              w.initial.items()},
+                             mode=w.initial_mode, t_end=t_end)
+        except HybridError as exc:
+            missed.append({"edges": list(s.edges), "parameters": params,
+                           "reason": f"the simulator refused the witness: {exc}"})
+            continue
+        fired = [e.edge for e in trace.events]
+        path, _ = split_self_loops(H.graph, fired)
+        entry = {"edges": list(s.edges), "modes": list(s.modes), "parameters": params,
+                 "witness_edges": list(w.edges), "simulated_edges": fired}
+        if path == s.edges:
+            confirmed.append(entry)
+            continue
+        k = next((i for i, (a, b) in enumerate(zip(path, s.edges)) if a != b),
+                 min(len(path), len(s.edges)))
+        first = path[k] if k < len(path) else None
+        entry.update({"step": k + 1, "expected": s.edges[k] if k < len(s.edges) else None,
+                      "fired": first, "status": trace.status,
+                      "reason": f"the simulator fired '{first}' where the witness took "
+                                f"'{s.edges[k] if k < len(s.edges) else None}'"
+                      if first else f"the run ended ({trace.status}) before step {k + 1}"})
+        missed.append(entry)
+    return confirmed, missed
+
+
+def _compare(H, G, runs, base, engine, compare, workers, progress, t_end, tol):
+    n = len(runs)
+    count = n if compare is None else min(compare, n)
+    if count == 0:
+        return (), 0
+    picked = sorted({round(k * (n - 1) / max(count - 1, 1)) for k in range(count)}) \
+        if count < n else list(range(n))
+    points = [runs[i]["point"] for i in picked]
+    other = sweep(H, points, base=base, workers=workers, engine=engine, t_end=t_end,
+                  progress=progress).runs
+    out = []
+    for i, b in zip(picked, other):
+        reason = _disagreement(runs[i], b, tol)
+        if reason:
+            out.append({"run": runs[i]["index"], "point": dict(runs[i]["point"]),
+                        "reason": reason})
+    return tuple(out), len(picked)
+
+
+def _disagreement(a, b, tol) -> str:
+    if a["status"] != b["status"]:
+        return f"status {a['status']} vs {b['status']}"
+    ea, eb = a.get("events", ()), b.get("events", ())
+    edges_a, edges_b = [e["edge"] for e in ea], [e["edge"] for e in eb]
+    if edges_a != edges_b:
+        k = next((i for i, (x, y) in enumerate(zip(edges_a, edges_b)) if x != y),
+                 min(len(edges_a), len(edges_b)))
+        return (f"event {k + 1}: {edges_a[k] if k < len(edges_a) else 'end'} vs "
+                f"{edges_b[k] if k < len(edges_b) else 'end'}")
+    for k, (x, y) in enumerate(zip(ea, eb)):
+        if x["t"] is None or y["t"] is None or not math.isclose(x["t"], y["t"], rel_tol=0,
+                                                                abs_tol=tol):
+            return f"event {k + 1} ({x['edge']}): t = {x['t']!r} vs {y['t']!r}"
+    return ""
+
+
+def _explain(H, cov: Coverage, reach: ReachResult, confirmed, missed) -> Coverage:
+    from dataclasses import replace
+
+    from .checks import CheckContext
+    from .findings import Verdict
+
+    witnessed: dict[str, dict] = {}
+    for entry, ok in [(c, True) for c in confirmed] + [(m, False) for m in missed]:
+        for e in entry["witness_edges"]:
+            witnessed.setdefault(e, {"kind": "witness", "confirmed": ok,
+                                     "sequence": entry["edges"],
+                                     "parameters": entry["parameters"]})
+    ends: dict[str, list] = {}
+    for prefix, v in reach.verdicts.items():
+        ends.setdefault(prefix[-1], []).append(v.status)
+    ctx = None
+    out = {}
+    for e in cov.unexercised:
+        if e in witnessed:
+            w = witnessed[e]
+            out[e] = {**w, "message": "fired by a witness of the reachability, "
+                      + ("confirmed by the simulator" if w["confirmed"] else
+                         "which the simulator does not follow")}
+            continue
+        statuses = ends.get(e, [])
+        if statuses and all(s == "infeasible" for s in statuses) and \
+                _all_refuted(reach, e):
+            out[e] = {"kind": "unreachable", "message": "every path to it within the bounds "
+                      "has a prefix proved impossible from the initial set"}
+            continue
+        if ctx is None:
+            ctx = CheckContext(H, timeout=float(reach.settings["timeout"]))
+        edge = H.edge(e)
+        verdict, _, _, _ = ctx.search([ctx.domain(edge.source), ctx.fires(e)])
+        if verdict is Verdict.HOLDS:
+            out[e] = {"kind": "dead", "message": f"its guard cannot hold in the domain of "
+                      f"'{edge.source}'"}
+        else:
+            out[e] = {"kind": "undecided", "message": "no run, witness or proof reaches it "
+                      "within the bounds"}
+    return replace(cov, explanations=out)
+
+
+def _all_refuted(reach: ReachResult, edge: str) -> bool:
+    """Every enumerated path through ``edge`` has a refuted prefix (and one exists)."""
+    through = [s for s in reach.sequences if edge in s.edges]
+    return bool(through) and all(s.status == "infeasible" and s.step <= s.edges.index(edge) + 1
+                                 for s in through)

@@ -1,43 +1,52 @@
-"""Bounded model checking of mode sequences in z3, along a prefix tree of paths.
+"""Bounded model checking of mode sequences in z3: witness runs and proofs.
 
-Each path of transitions (:mod:`verify.paths`) is unrolled into steps; paths that share a
-prefix share its constraints: the prefix tree is explored depth first on one incremental
-z3 solver (``push`` before a node's constraints, ``pop`` after its subtree), so a shared
-prefix is solved once, and an infeasible prefix settles every path below it.
+The paths of transitions (:mod:`verify.paths`) form a prefix tree. Each prefix is decided
+against one z3 encoding of the automaton's steps (:class:`Encoding`), in two ways:
 
-What one step encodes
----------------------
-A *visit* of mode ``q`` entered in state ``X`` is up to ``self_loops`` self-loop slots
-followed by the transition of the path. Each slot and the transition is a *dwell*:
+* **witness runs** (:meth:`BoundedModelChecker.run`): from a point of the initial set, a
+  float scan of the closed form proposes the next event (the first instant at which some
+  edge's guard holds robustly, the best-ranked edge there) and z3 certifies it, pinning
+  the dwell time to a rational at which the encoding admits that edge; the post-state is
+  then exact and the next step starts from it. A run follows one path, self-loops
+  included; every prefix it passes is ``feasible`` and the leaf it reaches carries the
+  witness (free parameters, initial state, each jump's time, dwell, pre- and post-state);
+* **proofs** (:meth:`BoundedModelChecker.refute`): a prefix of at most ``proof_depth``
+  transitions, unrolled from the initial set (free parameters as bounded reals), with the
+  steps' constraints pushed on a stack shared by prefixes (:class:`_Solver`); unsat
+  means *no* run of the encoding takes it: ``infeasible``, and so is every path below.
 
-* a dwell time ``tau >= 0`` and the state ``Y`` at its end (the pre-state of the jump);
-* the flow: ``Y = Phi_q(X, tau)``, the closed form of :func:`hybrid.closed_form.closed_form`
-  when the flow is polynomial in time (**exact**); otherwise only the variables whose flow
-  is zero are kept and the rest of ``Y`` is free (**over-approximation**: only the
-  invariant constrains it, the result lists such modes in ``approximations``);
-* the variables' declared bounds and the mode's invariant at ``X`` and at ``Y`` (and at the
-  sample points below); an inequality invariant is **checked at these points only**, not
-  along the whole dwell;
-* the jump: the edge's guard *fires* at ``Y`` in the simulator's just-after sense
-  (:func:`verify.checks._semantics.just_after`: equalities pointwise, inequalities by the
-  first non-zero Lie derivative) and no edge of better priority fires there
-  (``CheckContext.taken``); the next entry state is the reset of ``Y``;
-* urgency, as necessary conditions only: when ``tau > 0`` no edge of ``q`` fires at the
-  entry state ``X``, nor at ``samples`` equally spaced interior instants
-  ``Phi_q(X, j*tau/(samples+1))``. Between those points an edge might have fired earlier
-  in a real run: urgency is **over-approximated**, so ``feasible`` means "not excluded"
-  and the witness is replayed in the simulator by the cross-check
-  (:mod:`verify.crosscheck`); ``infeasible`` is a proof for the encoded semantics.
+What one dwell encodes
+----------------------
+Entry state ``X``, dwell time ``tau >= 0``, exit state ``Y`` (the jump's pre-state):
 
-A self-loop slot either fires one of the mode's self-loops (a z3 integer selects which)
-or is skipped (``tau = 0``, state unchanged); skipped slots come last. A visit thus covers
-every order of at most ``self_loops`` self-loop firings.
+* the flow ``Y = Phi_q(X, tau)``: the closed form (:func:`hybrid.closed_form.closed_form`)
+  when the flow is polynomial in time (**exact**); otherwise only variables with zero flow
+  keep their value and the invariant alone constrains the rest (**over-approximation**,
+  listed in ``approximations``);
+* the declared bounds and the invariant at ``X``, ``Y`` and ``samples`` interior instants
+  (inequality invariants are **checked at these points only**);
+* urgency, as necessary conditions only (**over-approximation**): when ``tau > 0`` no edge
+  must fire at ``X`` or at the samples; an edge whose guard is one atom does not cross from
+  robustly false to robustly true between consecutive points; and the dwell ends where an
+  atom of the taken guard is at zero (a guard that becomes true does so where one of its
+  atoms changes truth);
+* the jump: the edge's guard may hold at ``Y`` and no edge of better priority must hold
+  there; the next entry is the reset of ``Y`` (all right-hand sides at ``Y``).
 
-Parameters are the model's values (exact Rationals) except the *free* ones
-(:class:`FreeParameter`), which become bounded z3 reals constant along the run: they are
-carried as extra state variables with zero flow. Every query has a time-out; a time-out or
-z3 ``unknown`` is the status ``unknown``, never a pass. The solver's random seed is fixed,
-so an exploration without time-outs is the same run to run.
+"May" and "must" are decided with a zero band around every atom
+(:mod:`verify.relaxed`), wide enough to contain both the exact semantics and the
+simulator's tolerant one: an infeasibility proof therefore holds for the automaton and
+for the simulator, and a run that contradicts one is a bug in one of the two. Witness
+runs end dwells where the guard holds *robustly* (beyond the simulator's own band) so
+that the simulator's just-after rule cannot decide differently at the same state. In
+proofs a mode with self-loops may leave any state of its domain to the transition (any
+number of self-loops, **over-approximation**).
+
+Parameters are exact Rationals except the *free* ones (:class:`FreeParameter`): bounded
+z3 reals, carried as state variables with zero flow. Each check poses the whole stack to
+a fresh solver (z3's incremental mode is much weaker on nonlinear arithmetic) with a
+time-out; a time-out is ``unknown``, never a pass. The seed is fixed: runs without
+time-outs are the same run to run.
 
 Example
 -------
@@ -66,15 +75,16 @@ import z3
 from hybrid.automaton import HybridAutomaton, Variable
 from hybrid.closed_form import TAU, closed_form
 from hybrid.errors import ModelError
-from hybrid.guards import AtomTable, decompose, term_scale
+from hybrid.guards import AtomTable, decompose
 from hybrid.roots import derivative, polyval, real_roots
 
 from .checks import prepare
 from .paths import self_loops as loops_of
+from .relaxed import RTOL, TIGHT, TIME_TOL, band_expr, float_truth, holds, relax
 from .smt import DIGITS, SEED, Encoder, UnsupportedExpression, rationalize
 
 __all__ = ["FreeParameter", "Jump", "Witness", "NodeVerdict", "BoundedModelChecker",
-           "Encoding", "relax", "band_expr", "DEFAULT_PROOF_DEPTH",
+           "Encoding", "DEFAULT_PROOF_DEPTH",
            "free_model", "DEFAULT_SELF_LOOPS", "DEFAULT_SAMPLES", "DEFAULT_TIMEOUT"]
 
 log = logging.getLogger(__name__)
@@ -87,12 +97,6 @@ DEFAULT_TIMEOUT = 2.0
 """Seconds per solver query."""
 DEFAULT_PROOF_DEPTH = 3
 """Longest prefix (in transitions) whose feasibility is decided from the initial set."""
-RTOL = 1e-6
-"""Relative half-width of the band around an atom's zero (times its term scale)."""
-TIME_TOL = 1e-9
-"""Time resolution of the band (times the atom's rate along the flow), model time units."""
-TIGHT = 1e-3
-"""How much narrower the band of the taken guard is in the witness search."""
 PIN_WIDTHS = (1e-12, 1e-10, 1e-8, 1e-6)
 """Relative widths around a proposed event time in which z3 looks for a dwell time."""
 
@@ -280,8 +284,8 @@ class Encoding:
 
         ``boundary`` (edge): some atom of the guard is in its zero band (where a guard
         that was false becomes true, some atom changes truth: its function is at zero);
-        ``domain`` (mode): bounds and invariant may hold; ``must_fire`` / ``may_fire``
-        (mode): some edge of the mode must / may fire; ``taken`` (edge): the edge may fire
+        ``domain`` (mode): bounds and invariant may hold; ``must_fire`` (mode): some
+        edge of the mode must fire; ``taken`` (edge): the edge may fire
         and no edge of better priority must fire; ``taken_robust``: the same with the
         edge's guard holding robustly (:func:`relax` with ``robust=True``, a band
         :data:`TIGHT` times narrower), which only narrows the encoding.
@@ -304,9 +308,8 @@ class Encoding:
                     side += [*s1, *s2]
                     near.append(z3.And(F <= band, F >= -band))
                 term = z3.Or(near) if near else z3.BoolVal(False, self.ctx)
-            elif kind in ("must_fire", "may_fire"):
-                k = 1 if kind == "must_fire" else 0
-                terms = [self._relaxed(e.guard, name, side)[k]
+            elif kind == "must_fire":
+                terms = [self._relaxed(e.guard, name, side)[1]
                          for e in self.model.out_edges(name)]
                 term = z3.Or(terms) if terms else z3.BoolVal(False, self.ctx)
             else:
@@ -342,12 +345,11 @@ class Encoding:
         return [z3.substitute(self.enc.encode(edge.reset[s])[0], *pairs)
                 if s in edge.reset else y for s, y in zip(self.state, Y)]
 
-    def dwell(self, mode_id: str, X, *, samples: int, strict: bool, edge: str | None = None
+    def dwell(self, mode_id: str, X, *, samples: int, edge: str | None = None
               ) -> tuple[_Dwell, list[z3.BoolRef]]:
         """One dwell in ``mode_id`` from ``X``: flow, domain, urgency at entry and samples.
 
-        Urgency excludes states where some edge *must* fire; with ``strict`` where some
-        edge *may* fire, which only narrows the encoding. An edge whose guard is one atom
+        Urgency excludes states where some edge *must* fire. An edge whose guard is one atom
         must not cross from robustly false to robustly true between the entry, the samples
         and the exit (it would have fired at the crossing), except ``edge`` on the last
         stretch.
@@ -356,7 +358,7 @@ class Encoding:
         self._steps += 1
         tau = z3.Real(f"tau@{k}", self.ctx)
         Y = self.vector(f"^{k}")
-        fire = "may_fire" if strict else "must_fire"
+        fire = "must_fire"
         cons = [tau >= 0, self.at("domain", mode_id, X), self.at("domain", mode_id, Y)]
         along = self.along(mode_id, X, tau)
         if along is None:
@@ -619,7 +621,7 @@ class BoundedModelChecker:
                 if loops_of(self.model.graph, mode):
                     X, c = E.havoc(mode, X)
                     cons += c
-                d, c = E.dwell(mode, X, samples=self.samples, strict=False, edge=edge_id)
+                d, c = E.dwell(mode, X, samples=self.samples, edge=edge_id)
                 cons += c + E.jump(d, (edge_id,))
                 X, mode = d.post, self.model.edge(edge_id).target
         except UnsupportedExpression as exc:
@@ -684,7 +686,7 @@ class BoundedModelChecker:
         t, edge_id = found
         E, ctx = self.encoding, self.encoding.ctx
         X = [_real(v, ctx) for v in entry]
-        d, cons = E.dwell(mode_id, X, samples=self.samples, strict=False)
+        d, cons = E.dwell(mode_id, X, samples=self.samples, edge=edge_id)
         self._search.push()
         try:
             self._search.add(cons + E.jump(d, (edge_id,), robust=True))
@@ -855,36 +857,15 @@ class _Scan:
             y = self.state_at(x, t)
             values = self._values(list(y))
             bands = self._bands(list(y))
-            truth = [_float_robust(a.op, values[a.function], bands[a.function])
+            truth = [float_truth(a.op, values[a.function], bands[a.function])
                      for a in self.table.atoms]
             for e, tree in zip(self.edges, self.trees):
-                if _holds(tree, truth):
+                if holds(tree, truth):
                     return float(t), e.id
         return None
 
 
-def _float_robust(op: str, f: float, band: float) -> tuple[bool, bool]:
-    """``(holds, fails)`` robustly of ``f op 0`` in floats, as :func:`_robust`."""
-    inside = abs(f) <= band
-    if op in ("==", "!="):
-        return (inside, not inside) if op == "==" else (not inside, inside)
-    if op in (">", ">="):
-        return f > band, f < -band
-    return f < -band, f > band
 
-
-def _holds(tree: tuple, truth: list, fails: bool = False) -> bool:
-    """Whether a decomposed condition robustly holds (or, with ``fails``, fails)."""
-    kind = tree[0]
-    if kind == "atom":
-        return truth[tree[1]][1 if fails else 0]
-    if kind == "not":
-        return _holds(tree[1], truth, not fails)
-    if kind in ("and", "or"):
-        every = (kind == "and") != fails
-        parts = (_holds(t, truth, fails) for t in tree[1])
-        return all(parts) if every else any(parts)
-    return bool(tree[1]) != fails
 
 
 def _rank(edge) -> tuple:
@@ -901,121 +882,6 @@ def _bounds(v: Variable) -> list[sp.Basic]:
         out.append(v.symbol <= sp.Rational(repr(hi)) if isinstance(hi, float) else
                    v.symbol <= sp.Rational(hi))
     return out
-
-
-def _atom(op: str, f: z3.ArithRef, band: z3.ArithRef) -> tuple[z3.BoolRef, z3.BoolRef]:
-    """``(may, must)`` of the atom ``f op 0`` with the zero band ``|f| <= band``."""
-    if op == "==":
-        return z3.And(f <= band, f >= -band), f == 0
-    if op == "!=":
-        return z3.BoolVal(True, f.ctx), z3.Or(f > band, f < -band)
-    if op in (">", ">="):
-        return f >= -band, f > band
-    return f <= band, f < -band
-
-
-def band_expr(f: sp.Expr, flow: Mapping[sp.Symbol, sp.Expr], *, rtol: float = RTOL,
-              time_tol: float = TIME_TOL) -> sp.Expr:
-    """The zero band ``rtol * S(f) + time_tol * |L f|`` of an atom function ``f``.
-
-    ``S`` is the sum of the absolute values of the terms of ``f``
-    (:func:`hybrid.guards.term_scale`) and ``L f`` its rate along ``flow``: the
-    simulator's at-zero test (:mod:`hybrid.guards`) with a thousand times its tolerances
-    by default.
-
-    Example
-    -------
-    >>> import sympy as sp
-    >>> x, v = sp.symbols("x v", real=True)
-    >>> band_expr(x - 1, {x: v, v: sp.Integer(0)}, rtol=0.5, time_tol=0.25)
-    0.25*Abs(v) + 0.5*Abs(x) + 0.5
-    """
-    rate = sp.expand(sum(sp.diff(f, x) * g for x, g in flow.items()))
-    return sp.Float(rtol) * term_scale(f) + sp.Float(time_tol) * sp.Abs(rate)
-
-
-def relax(enc: Encoder, condition: sp.Basic, state: Sequence[sp.Symbol],
-          flow: Mapping[sp.Symbol, sp.Expr] | None = None, *, rtol: float = RTOL,
-          time_tol: float = TIME_TOL, side: list | None = None, robust: bool = False
-          ) -> tuple[z3.BoolRef, z3.BoolRef]:
-    """A condition as two z3 terms: where it *may* hold and where it *must* hold.
-
-    Each atom ``f op 0`` of the condition (:func:`hybrid.guards.decompose`) gets the zero
-    band ``|f| <= band`` of :func:`band_expr` (rates along ``flow``; none without it).
-    Outside the band the exact semantics and the simulator both decide the atom by the
-    sign of ``f``; inside it, either truth value may occur (the just-after rule consults
-    derivatives there). ``may`` is thus a superset and ``must`` a subset of the states
-    where the condition holds, in the exact semantics and in the simulator's; ``not``
-    swaps the two. An equality must hold only exactly at zero.
-
-    With ``robust=True`` the pair is instead ``(holds, fails)`` *robustly*: an equality
-    holds in its band and fails outside it, an inequality holds or fails only beyond its
-    band, on its side. Both are subsets of the exact truth and falsity; the witness
-    search ends a dwell where the guard holds robustly, so that the simulator's
-    just-after rule cannot decide otherwise at the same state.
-
-    Example
-    -------
-    >>> import sympy as sp, z3
-    >>> x = sp.Symbol("x", real=True)
-    >>> enc = Encoder([x])
-    >>> may, must = relax(enc, x >= 1, [x], rtol=0.1)
-    >>> [z3.simplify(z3.substitute(t, (enc.vars[x], z3.RealVal("0.95", enc.ctx))))
-    ...  for t in (may, must)]
-    [True, False]
-    """
-    side = [] if side is None else side
-    tree, table = decompose(condition, state)
-    flow = flow or {}
-    terms = []
-    for a in table.atoms:
-        f = table.functions[a.function]
-        F, s1 = enc.encode(f)
-        band, s2 = enc.encode(rationalize(band_expr(f, flow, rtol=rtol, time_tol=time_tol)))
-        side += [*s1, *s2]
-        terms.append((_robust if robust else _atom)(a.op, F, band))
-    return (_combine_robust if robust else _combine)(tree, terms, enc.ctx)
-
-
-def _robust(op: str, f: z3.ArithRef, band: z3.ArithRef) -> tuple[z3.BoolRef, z3.BoolRef]:
-    """``(holds, fails)`` robustly of the atom ``f op 0`` (see :func:`relax`)."""
-    inside = z3.And(f <= band, f >= -band)
-    if op in ("==", "!="):
-        return (inside, z3.Not(inside)) if op == "==" else (z3.Not(inside), inside)
-    if op in (">", ">="):
-        return f > band, f < -band
-    return f < -band, f > band
-
-
-def _combine_robust(tree: tuple, atoms: list, ctx: z3.Context
-                    ) -> tuple[z3.BoolRef, z3.BoolRef]:
-    kind = tree[0]
-    if kind == "atom":
-        return atoms[tree[1]]
-    if kind == "not":
-        holds, fails = _combine_robust(tree[1], atoms, ctx)
-        return fails, holds
-    if kind in ("and", "or"):
-        parts = [_combine_robust(t, atoms, ctx) for t in tree[1]]
-        first, second = (z3.And, z3.Or) if kind == "and" else (z3.Or, z3.And)
-        return first([p[0] for p in parts]), second([p[1] for p in parts])
-    value = z3.BoolVal(bool(tree[1]), ctx)
-    return value, z3.Not(value)
-
-
-def _combine(tree: tuple, atoms: list, ctx: z3.Context) -> tuple[z3.BoolRef, z3.BoolRef]:
-    kind = tree[0]
-    if kind == "atom":
-        return atoms[tree[1]]
-    if kind == "not":
-        may, must = _combine(tree[1], atoms, ctx)
-        return z3.Not(must), z3.Not(may)
-    if kind in ("and", "or"):
-        parts = [_combine(t, atoms, ctx) for t in tree[1]]
-        op = z3.And if kind == "and" else z3.Or
-        return op([p[0] for p in parts]), op([p[1] for p in parts])
-    value = z3.BoolVal(bool(tree[1]), ctx)
-    return value, value
 
 
 def _real(value: sp.Rational, ctx: z3.Context) -> z3.ArithRef:

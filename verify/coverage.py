@@ -12,7 +12,7 @@ and ``pre``, ``parameters``):
   often false; a condition is covered when both occurred. The guard as a whole
   (the decision) is counted the same way.
 
-An atom is evaluated with the tolerance of :func:`verify.bmc.band_expr`: within its zero
+An atom is evaluated with the tolerance of :func:`verify.relaxed.band_expr`: within its zero
 band an atom counts as at zero (``==``, ``<=``, ``>=`` true; ``<``, ``>``, ``!=`` false).
 
 Example
@@ -40,7 +40,7 @@ from hybrid.automaton import HybridAutomaton
 from hybrid.expressions import to_text
 from hybrid.guards import AtomTable, evaluate
 
-from .bmc import RTOL, TIME_TOL, band_expr
+from .relaxed import RTOL, TIME_TOL, band_expr
 
 __all__ = ["Coverage", "ConditionCoverage", "FloatConditions", "coverage"]
 
@@ -49,7 +49,7 @@ class FloatConditions:
     """Conditions of a model evaluated on float states with a tolerance (cached per use).
 
     ``holds(condition, mode, state, parameters)``: the condition's truth where an atom in
-    its zero band (:func:`verify.bmc.band_expr` with the mode's flow) counts as at zero.
+    its zero band (:func:`verify.relaxed.band_expr` with the mode's flow) counts as at zero.
     States and parameters are name -> float mappings.
     """
 

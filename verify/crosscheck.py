@@ -6,7 +6,7 @@ Over a sweep (:func:`hybrid.sweep.sweep`, its default executor, the grid syntax 
 * every jump satisfies its edge's guard at the pre-state, and the post-state the target
   mode's invariant; every invariant holds at ``dense`` interior samples of every dwell
   (the closed form evaluated from the event states; modes without one are skipped). An
-  atom counts as satisfied within its zero band (:func:`verify.bmc.band_expr`: ``rtol``
+  atom counts as satisfied within its zero band (:func:`verify.relaxed.band_expr`: ``rtol``
   times the scale of its terms plus ``time_tol`` times its rate), so equalities are
   judged relative to the size of the terms they compare;
 * every run's transitions form a walk of the mode graph and no prefix of it is one that
@@ -51,7 +51,8 @@ from hybrid.grid import Grid, parse_grid
 from hybrid.simulate import simulate
 from hybrid.sweep import sweep
 
-from .bmc import RTOL, TIME_TOL, FreeParameter
+from .bmc import FreeParameter
+from .relaxed import RTOL, TIME_TOL
 from .coverage import Coverage, FloatConditions, coverage
 from .paths import split_self_loops, walk_error
 from .reach import ReachResult, reach as run_reach

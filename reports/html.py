@@ -141,8 +141,9 @@ def _summary(doc: Mapping[str, Any]) -> str:
     x = s["crosscheck"]
     cards.append(("Cross-check", "not available" if x is None else
                   f'{x["contradictions"]} contradictions', "" if x is None else
-                  f'{x["engine_disagreements"]} engine disagreements over {x["runs"]} runs; '
-                  f'{x["feasible_not_simulated"]} feasible sequences not simulated'))
+                  f'{x["runs"]} runs; {x["engine_disagreements"]} engine disagreements on '
+                  f'{x["engines_compared"]} rerun; {x["confirmed_witnesses"]} witnesses '
+                  f'confirmed, {x["feasible_not_simulated"]} not simulated'))
     d = s["default_run"]
     metrics = ", ".join(f"{esc(k)} = {_num(v)}" for k, v in d["metrics"].items())
     cards.append(("Default run", esc(d["status"]),
@@ -284,16 +285,40 @@ def _reach(data: "ReportData", doc: Mapping[str, Any]) -> str:
     out = ['<section id="reach"><h2>Reachable mode sequences</h2>']
     if data.reach is None:
         return "".join(out) + f'<p class="note">{esc(data.unavailable.get("reach"))}</p></section>'
-    counts = doc["summary"]["reach"]
+    counts, reach = doc["summary"]["reach"], data.reach
+    free = (reach.get("settings") or {}).get("free") or {}
+    widened = "; ".join(f"{esc(k)} ∈ [{_num(lo)}, {_num(hi)}]" for k, (lo, hi) in free.items()
+                        if lo < hi)
+    if not any(m.terminal for m in data.model.modes):
+        out.append(f'<p class="lead">Model <code>{esc(data.model.name)}</code> has no terminal '
+                   "mode: no sequence ends, so there are no sequences to enumerate (a run ends "
+                   "at its horizon, its event budget or as Zeno).</p>")
     out.append(f'<p class="lead">{counts["graph_paths"]} graph paths from '
                f'<code>{esc(data.model.initial_mode)}</code> to a terminal mode: '
                f'<b>{counts["feasible"]} feasible</b>, {counts["infeasible"]} infeasible, '
-               f'{counts["unknown"]} unknown. Self-loops are not spelled out in a sequence. '
-               "Runs: how many simulated runs of each source followed the sequence.</p>")
+               f'{counts["unknown"]} unknown ({reach.get("queries", 0)} solver queries'
+               + (f"; initial set widened to {widened}" if widened else "") + "). "
+               "Self-loops are not spelled out in a sequence. Runs: how many simulated runs "
+               "of each source followed the sequence.</p>")
     sim = doc["simulated_sequences"]
     sources = ["default run"] + [it.analysis.name for it in data.analyses]
-    seqs = data.reach.get("sequences") or []
+    seqs = reach.get("sequences") or []
+    shown = [q for q in seqs if q["status"] == "feasible" or _seq_key(q) in sim]
+    if shown:
+        out.append("<h3>Feasible and simulated sequences</h3>"
+                   + _sequence_table(shown, sim, sources))
+    out.append(_refuted(reach, seqs))
+    out.append(_unknown(seqs, sim, sources))
+    out.append(_unenumerated(seqs, sim, sources))
+    out.append(_witness_runs(reach))
+    notes = "".join(f"<li>{esc(n)}</li>" for n in reach.get("approximations") or ())
+    if notes:
+        out.append("<details><summary>What the encoding over-approximates</summary>"
+                   f"<ul>{notes}</ul></details>")
+    return "".join(out) + "</section>"
 
+
+def _sequence_table(seqs, sim, sources) -> str:
     def row(seq) -> list[str]:
         got = sim.get(_seq_key(seq), {})
         step = seq.get("step")
@@ -302,25 +327,72 @@ def _reach(data: "ReportData", doc: Mapping[str, Any]) -> str:
                  f'<code>{esc(_seq_key(seq))}</code>',
                  f'<span class="st-{esc(seq["status"])}">{status}</span>']
                 + [str(got.get(s, "")) for s in sources] + [_reach_witness(seq)])
-    header = ["modes", "edges", "status", *[f"runs: {s}" for s in sources], "witness"]
-    numeric = tuple(range(3, 3 + len(sources)))
-    shown = [s for s in seqs if s["status"] == "feasible" or _seq_key(s) in sim]
-    rest = [s for s in seqs if s not in shown]
-    out.append(_table(header, (row(s) for s in shown), numeric=numeric))
-    if rest:
-        folded = _table(header, (row(s) for s in rest), numeric=numeric)
-        out.append(f"<details><summary>{len(rest)} further sequences (infeasible or unknown, "
-                   f"not simulated)</summary>{folded}</details>")
-    known = {_seq_key(s) for s in seqs}
+    header = ["modes", "edges", "status", *[f"runs: {s}" for s in sources], "witness or reason"]
+    return _table(header, (row(q) for q in seqs), numeric=tuple(range(3, 3 + len(sources))),
+                  wide=True)
+
+
+def _refuted(reach, seqs) -> str:
+    prefixes = reach.get("refuted_prefixes") or []
+    if not prefixes:
+        return ""
+    below = {tuple(p): 0 for p in prefixes}
+    for q in seqs:
+        edges = tuple(q.get("edges") or ())
+        for p in below:
+            if edges[:len(p)] == p:
+                below[p] += 1
+    rows = ([f"<code>{esc(' '.join(p))}</code>", str(n)] for p, n in below.items())
+    return ("<h3>Refuted prefixes</h3><p>No run from the initial set takes these prefixes "
+            "(a proof in exact arithmetic); every graph path that starts with one is "
+            "infeasible.</p>" + _table(["prefix", "graph paths below it"], rows, numeric=(1,)))
+
+
+_EXAMPLES = 50
+"""Unknown sequences listed per reason."""
+
+
+def _unknown(seqs, sim, sources) -> str:
+    groups: dict[str, list] = {}
+    for q in seqs:
+        if q["status"] == "unknown" and _seq_key(q) not in sim:
+            groups.setdefault(q.get("reason") or "no reason given", []).append(q)
+    if not groups:
+        return ""
+    out = ["<h3>Sequences of unknown feasibility</h3>"]
+    for reason, items in sorted(groups.items(), key=lambda kv: -len(kv[1])):
+        shown = items[:_EXAMPLES]
+        more = (f" (the first {len(shown)} listed; all in report.json)"
+                if len(items) > len(shown) else "")
+        out.append(f"<details><summary>{len(items)} sequences: {esc(reason)}{more}</summary>"
+                   f"{_sequence_table(shown, sim, sources)}</details>")
+    return "".join(out)
+
+
+def _unenumerated(seqs, sim, sources) -> str:
+    known = {_seq_key(q) for q in seqs}
     extra = {k: v for k, v in sim.items() if k not in known}
-    if extra:
-        rows = ([f"<code>{esc(k)}</code>"] + [str(v.get(s, "")) for s in sources]
-                for k, v in sorted(extra.items()))
-        out.append("<p>Simulated paths that are not among the graph paths enumerated "
-                   "(longer than the depth bound, more loops, or not ending in a terminal "
-                   "mode):</p>" + _table(["edges", *[f"runs: {s}" for s in sources]], rows,
-                                         numeric=tuple(range(1, 1 + len(sources)))))
-    return "".join(out) + "</section>"
+    if not extra:
+        return ""
+    rows = ([f"<code>{esc(k)}</code>" if k else "(no transition: self-loops only)"]
+            + [str(v.get(s, "")) for s in sources] for k, v in sorted(extra.items()))
+    return ("<h3>Simulated paths outside the enumeration</h3><p>Longer than the depth bound, "
+            "with more loops, or not ending in a terminal mode (self-loops left out):</p>"
+            + _table(["edges", *[f"runs: {s}" for s in sources]], rows,
+                     numeric=tuple(range(1, 1 + len(sources)))))
+
+
+def _witness_runs(reach) -> str:
+    runs = reach.get("witness_runs") or []
+    if not runs:
+        return ""
+    rows = ([esc(", ".join(f"{k} = {_num(v)}" for k, v in (r.get("point") or {}).items())
+                 or "defaults"),
+             f"<code>{esc(' '.join(r.get('reached') or ()))}</code>", esc(r.get("reason"))]
+            for r in runs)
+    return (f"<details><summary>{len(runs)} witness runs (where the search for witnesses "
+            f"started)</summary>{_table(['start', 'path reached', 'note'], rows, wide=True)}"
+            "</details>")
 
 
 def _reach_witness(seq: Mapping[str, Any]) -> str:
@@ -330,9 +402,9 @@ def _reach_witness(seq: Mapping[str, Any]) -> str:
     if not w:
         return esc(seq.get("reason") or "")
     head = ", ".join(f"{esc(k)} = {_num(v)}" for k, v in (w.get("parameters") or {}).items())
-    dwell = w.get("dwell_times")
-    if dwell:
-        head += ("; " if head else "") + "dwell " + ", ".join(_num(t, 4) for t in dwell)
+    jumps = w.get("jumps") or []
+    if jumps:
+        head += ("; " if head else "") + f"{len(jumps)} jumps to t = {_num(jumps[-1].get('t'))}"
     return (f"<details><summary>{head or 'witness'}</summary>"
             f'<pre class="mono">{esc(_compact(w))}</pre></details>')
 
@@ -419,27 +491,105 @@ def _crosscheck(data: "ReportData", doc, figures) -> str:
     if x is None:
         out.append(f'<p class="note">{esc(data.unavailable.get("crosscheck"))}</p>')
     else:
-        c = doc["summary"]["crosscheck"]
-        out.append(f'<p class="lead">{c["runs"]} runs checked: <b>{c["contradictions"]} '
-                   f"contradictions</b> (a simulated sequence that reachability proved "
-                   f'infeasible), {c["engine_disagreements"]} engine disagreements, '
-                   f'{c["simulated_sequences"]} distinct simulated sequences, '
-                   f'{c["feasible_not_simulated"]} feasible sequences not simulated.</p>')
-        for key, title in (("contradictions", "Contradictions"),
-                           ("engine_disagreements", "Engine disagreements"),
-                           ("feasible_not_simulated", "Feasible sequences not simulated")):
-            items = x.get(key)
-            if isinstance(items, list) and items:
-                out.append(f"<h3>{esc(title)}</h3><details open><summary>{len(items)} "
-                           f"item(s)</summary><pre class=\"mono\">{esc(_compact(items))}</pre>"
-                           "</details>")
-        cov = x.get("coverage")
-        if cov:
-            out.append("<h3>Coverage found by the cross-check</h3><details><summary>details"
-                       f"</summary><pre class=\"mono\">{esc(_compact(cov))}</pre></details>")
+        out.append(_cross_lead(x, doc["summary"]["crosscheck"]))
+        out.append(_contradictions(x))
+        out.append(_replays(x))
+        out.append(_simulated_sequences(x))
+        out.append(_condition_coverage(x.get("coverage") or {}))
     out.append(_figure(figures, "coverage"))
     out.append(_coverage_table(data))
     return "".join(out) + "</section>"
+
+
+def _cross_lead(x, c) -> str:
+    st = x.get("settings") or {}
+    grid = ", ".join(f"<code>{esc(k)}</code> {_num(lo)}…{_num(hi)} ({n} values)"
+                     for k, (lo, hi, n) in (st.get("grid") or {}).items())
+    engines = st.get("engines") or []
+    statuses = ", ".join(f"{n} {esc(k)}" for k, n in (x.get("statuses") or {}).items())
+    compare = (f"{esc(engines[1])} engine reran {x.get('engines_compared', 0)} of "
+               f"{c['runs']} runs (evenly spread; same status, same edges, event times "
+               f"within {_num(st.get('time_tolerance'))} s): <b>{c['engine_disagreements']} "
+               "disagreements</b>" if len(engines) > 1 else "one engine only")
+    return (f'<p class="lead">{c["runs"]} runs of the {esc(engines[0] if engines else "")} '
+            f"engine over {grid or 'the default parameters'} ({statuses}): every jump "
+            "checked against its guard and the target invariant, the invariants at "
+            f"{esc(st.get('dense'))} points of every dwell, every sequence against "
+            f'reachability: <b>{c["contradictions"]} contradictions</b>. The {compare}. '
+            f'{c["simulated_sequences"]} distinct sequences simulated; '
+            f'{x.get("beyond_bounds", 0)} runs beyond the enumeration bounds.</p>')
+
+
+def _contradictions(x) -> str:
+    out = []
+    for key, title in (("contradictions", "Contradictions"),
+                       ("engine_disagreements", "Engine disagreements")):
+        items = x.get(key) or []
+        if not items:
+            continue
+        rows = ([esc(it.get("kind", "engines")), esc(it.get("run")),
+                 esc(", ".join(f"{k} = {_num(v)}" for k, v in (it.get("point") or {}).items())),
+                 esc(it.get("edge") or ""), esc(it.get("message") or it.get("reason"))]
+                for it in items)
+        out.append(f"<h3>{esc(title)}</h3>" + _table(
+            ["kind", "run", "parameters", "edge", "what"], rows, nowrap=(0, 1), wide=True))
+    return "".join(out)
+
+
+def _replays(x) -> str:
+    confirmed = x.get("confirmed_witnesses") or []
+    missed = x.get("feasible_not_simulated") or []
+    if not confirmed and not missed:
+        return ""
+    rows = [[f"<code>{esc(' '.join(w['edges']))}</code>",
+             esc(", ".join(f"{k} = {_num(v)}" for k, v in (w.get("parameters") or {}).items())),
+             '<span class="st-feasible">confirmed</span>'] for w in confirmed]
+    rows += [[f"<code>{esc(' '.join(w['edges']))}</code>",
+              esc(", ".join(f"{k} = {_num(v)}" for k, v in (w.get("parameters") or {}).items())),
+              f'<span class="st-unknown">not simulated</span>: {esc(w.get("reason"))}']
+             for w in missed]
+    return (f"<h3>Witnesses replayed in the simulator</h3><p>{len(confirmed)} of "
+            f"{len(confirmed) + len(missed)} feasible sequences confirmed: the simulator, "
+            "started from the witness, follows the sequence.</p>"
+            + _table(["sequence", "witness parameters", "replay"], rows, wide=True))
+
+
+def _simulated_sequences(x) -> str:
+    seqs = x.get("simulated_sequences") or []
+    if not seqs:
+        return ""
+    rows = ([" → ".join(esc(m) for m in q.get("modes") or ()),
+             f"<code>{esc(' '.join(q.get('edges') or ()))}</code>", str(q.get("runs", "")),
+             f'<span class="st-{esc(q.get("status"))}">{esc(q.get("status"))}</span>',
+             esc(", ".join(f"{k} = {_num(v)}" for k, v in (q.get("example") or {}).items()))]
+            for q in seqs)
+    return ("<h3>Simulated sequences and their verdicts</h3>" + _table(
+        ["modes", "edges", "runs", "reachability", "first run"], rows, numeric=(2,), wide=True))
+
+
+def _condition_coverage(cov) -> str:
+    if not cov:
+        return ""
+    pct = cov.get("percent") or {}
+    head = ", ".join(f"{esc(k)} {_num(v, 4)} %" for k, v in pct.items())
+    out = [f"<h3>Coverage of the cross-check's runs</h3><p>{head} (a condition is covered "
+           "when it was both true and false at some jump of its edge's mode).</p>"]
+    why = cov.get("explanations") or {}
+    if why:
+        rows = ([f"<code>{esc(e)}</code>", esc(v.get("kind")), esc(v.get("message"))]
+                for e, v in why.items())
+        out.append(f"<details><summary>why {len(why)} edges were never taken</summary>"
+                   + _table(["edge", "verdict", "explanation"], rows, nowrap=(0, 1), wide=True)
+                   + "</details>")
+    conds = cov.get("conditions") or []
+    if conds:
+        rows = ([f"<code>{esc(c['edge'])}</code>", f'<code class="x">{esc(c["atom"])}</code>',
+                 str(c["true"]), str(c["false"]), "yes" if c["covered"] else ""]
+                for c in conds)
+        out.append(f"<details><summary>{len(conds)} guard conditions</summary>" + _table(
+            ["edge", "condition", "true", "false", "covered"], rows, numeric=(2, 3),
+            wide=True) + "</details>")
+    return "".join(out)
 
 
 def _coverage_table(data: "ReportData") -> str:

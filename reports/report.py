@@ -1,20 +1,21 @@
 """``render_report``: run every analysis of a model and write its report into a directory.
 
-One call runs, in order, the well-formedness checks (:func:`verify.check.check`), the
-reachable mode sequences (:func:`verify.reach.reach`), the default simulation, the
-model's declared analyses (one sweep over the union of their grids: a point two analyses
-share is simulated once) and the cross-validation (:func:`verify.crosscheck.crosscheck`,
-fed the sweep's runs), then writes
+One call runs the default simulation, the well-formedness checks
+(:func:`verify.check.check`), the model's declared analyses (one sweep over the union of
+their grids: a point two analyses share is simulated once) and the cross-validation
+(:func:`verify.crosscheck.crosscheck` over the largest analysis grid, which computes the
+reachable mode sequences, :func:`verify.reach.reach`, seeded with one run of every
+simulated sequence, replays their witnesses and compares the engines), then writes
 
 * ``index.html``: one self-contained page (:mod:`reports.html`);
 * ``report.md`` and the figures as SVG files in ``figures/`` (:mod:`reports.report_md`);
 * ``report.json``: every result, byte-identical across runs (:mod:`reports.report_json`);
-* ``sweep.jsonl``: the raw sweep results, one JSON line per run, in run order.
+* ``sweep.jsonl``: the raw results of the analyses' sweep, one JSON line per run.
 
 Everything is written into a temporary directory beside ``out_dir`` that replaces it at
 the end, so a failed or interrupted run leaves no partial report (and an earlier report
-in ``out_dir`` untouched). The checks and the reachability analysis run in worker
-processes beside the sweep when ``workers`` allows it.
+in ``out_dir`` untouched). The checks and the analyses' sweep run in a forked process
+while the cross-check runs in this one with its own worker pool.
 
 Example
 -------
@@ -33,13 +34,13 @@ import logging
 import math
 import multiprocessing
 import os
+import pickle
 import shutil
 import sys
 import tempfile
 import threading
 import time
 from collections.abc import Iterator, Mapping, Sequence
-from concurrent.futures import Executor, Future, ProcessPoolExecutor
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -47,7 +48,7 @@ from typing import Any
 import sympy as sp
 
 from hybrid.automaton import Analysis, HybridAutomaton
-from hybrid.errors import HybridError, OptionError
+from hybrid.errors import OptionError
 from hybrid.grid import grid_from_mapping
 from hybrid.registry import load_model
 from hybrid.simulate import check_run_options, simulate
@@ -57,13 +58,16 @@ from verify.check import DEFAULT_TIMEOUT, check
 
 from .analysis_figures import case_metric, coverage_counts
 
-__all__ = ["render_report", "collect", "ReportOptions", "ReportData", "AnalysisRuns",
-           "ReportResult", "FILES"]
+__all__ = ["render_report", "collect", "write_files", "report_figures", "ReportOptions",
+           "ReportData", "AnalysisRuns", "ReportResult", "FILES", "DEFAULT_COMPARE"]
 
 log = logging.getLogger(__name__)
 
 FILES = ("index.html", "report.md", "report.json", "sweep.jsonl", "figures")
 """What a report directory holds."""
+
+DEFAULT_COMPARE = 200
+"""Runs of the cross-check's sweep that the second engine reruns, evenly spread."""
 
 _MODELS: dict[str, HybridAutomaton] = {}
 
@@ -81,12 +85,15 @@ class ReportOptions:
     graph_engine: str = "auto"
     variables: tuple[str, ...] | None = None
     """The variables the trajectory figure draws (default: all)."""
+    compare: int | None = DEFAULT_COMPARE
+    """Runs of the cross-check that the second engine reruns (``None``: all)."""
 
     def to_dict(self) -> dict[str, Any]:
         return {"engine": self.engine, "check_timeout": self.timeout, "reach_depth": self.depth,
                 "reach_loops": self.loops, "t_end": self.t_end,
                 "max_events": self.max_events,
-                "trajectory_variables": None if self.variables is None else list(self.variables)}
+                "trajectory_variables": None if self.variables is None else list(self.variables),
+                "engines_compared": self.compare}
 
 
 @dataclass(frozen=True)
@@ -159,7 +166,7 @@ class _Steps:
         self.say(name, f": {seconds:.1f} s{note}")
 
 
-# -- worker tasks ---------------------------------------------------------------------------
+# -- the second process: checks and the analyses' sweep ------------------------------------
 def _task_model(reference: str) -> HybridAutomaton:
     H = _MODELS.get(reference)
     if H is None:
@@ -167,35 +174,67 @@ def _task_model(reference: str) -> HybridAutomaton:
     return H
 
 
-def _timed(fn, *args) -> tuple[Any, float]:
+def _side_work(H: HybridAutomaton, points: list[dict], options: ReportOptions
+               ) -> tuple[dict[str, Any], list[dict[str, Any]], dict[str, float]]:
+    """The checks and the analyses' sweep (in this process): results and their times."""
     start = time.perf_counter()
-    return fn(*args), time.perf_counter() - start
+    checks = check(H, timeout=options.timeout).to_dict()
+    middle = time.perf_counter()
+    rows = []
+    if points:
+        rows = list(sweep(H, points, workers=1, engine=options.engine, t_end=options.t_end,
+                          max_events=options.max_events, progress=False).runs)
+    return checks, rows, {"checks": middle - start, "analyses": time.perf_counter() - middle}
 
 
-def _check_task(model: str | HybridAutomaton, timeout: float) -> dict[str, Any]:
-    H = _task_model(model) if isinstance(model, str) else model
-    return check(H, timeout=timeout).to_dict()
+def _portable(exc: BaseException) -> BaseException:
+    """``exc`` if it survives pickling, else a RuntimeError with its text."""
+    try:
+        pickle.loads(pickle.dumps(exc))
+        return exc
+    except Exception:  # noqa: BLE001 - any pickling failure
+        return RuntimeError(f"{type(exc).__name__}: {exc}")
 
 
-def _reach_task(model: str | HybridAutomaton, options: ReportOptions,
-                free: tuple) -> dict[str, Any]:
-    from verify.reach import reach
-    H = _task_model(model) if isinstance(model, str) else model
-    kwargs = {k: v for k, v in (("depth", options.depth), ("loops", options.loops))
-              if v is not None}
-    return reach(H, free=free or None, **kwargs).to_dict()
+class _Side:
+    """:func:`_side_work` in a forked process beside the cross-check, or later in this one.
 
+    The fork inherits the loaded and compiled model, so nothing but the results crosses
+    the pipe; the parent has no thread, so the cross-check's own worker pool can fork too.
+    """
 
-class _Inline(Executor):
-    """Runs a task at once in this process (``workers=1``, or a model without reference)."""
+    def __init__(self, H: HybridAutomaton, points: list[dict], options: ReportOptions,
+                 fork: bool):
+        self.args, self.proc = (H, points, options), None
+        if fork:
+            ctx = multiprocessing.get_context("fork")
+            self.conn, child = ctx.Pipe(duplex=False)
+            self.proc = ctx.Process(target=self._child, args=(child,), daemon=True,
+                                    name="hybrid-report-checks")
+            self.proc.start()
+            child.close()
 
-    def submit(self, fn, /, *args, **kwargs) -> Future:
-        future: Future = Future()
+    def _child(self, conn) -> None:
         try:
-            future.set_result(fn(*args, **kwargs))
-        except BaseException as exc:  # noqa: BLE001 - handed to the caller by result()
-            future.set_exception(exc)
-        return future
+            conn.send(("ok", _side_work(*self.args)))
+        except BaseException as exc:  # noqa: BLE001 - handed to the parent
+            conn.send(("error", _portable(exc)))
+        finally:
+            conn.close()
+
+    def result(self):
+        if self.proc is None:
+            return _side_work(*self.args)
+        try:
+            kind, value = self.conn.recv()
+        except EOFError:
+            raise RuntimeError("the process running the checks and the analyses died "
+                               f"(exit code {self.proc.exitcode})") from None
+        finally:
+            self.proc.join()
+        if kind == "error":
+            raise value
+        return value
 
 
 # -- the analyses' sweep ------------------------------------------------------------------
@@ -237,29 +276,29 @@ def _free_parameters(H: HybridAutomaton) -> tuple:
 
 
 # -- collecting -----------------------------------------------------------------------------
-def _pool(workers: int | None) -> Executor:
-    n = workers or os.cpu_count() or 1
-    if n <= 1:
-        return _Inline()
-    method = "fork" if threading.active_count() == 1 else "spawn"
-    return ProcessPoolExecutor(max_workers=n, mp_context=multiprocessing.get_context(method))
-
-
 def _missing(part: str, exc: ImportError) -> str:
     return (f"verify.{part} is not available in this installation ({exc}); "
             f"the {part} section is empty")
+
+
+def _can_fork(workers: int | None) -> bool:
+    return ((workers or os.cpu_count() or 1) > 1 and threading.active_count() == 1
+            and "fork" in multiprocessing.get_all_start_methods())
 
 
 def collect(model: HybridAutomaton | str, *, options: ReportOptions | None = None,
             workers: int | None = None, progress: bool | None = None) -> ReportData:
     """Run every analysis of the report and return the results (nothing is written).
 
+    The cross-check (its sweep, the reachability analysis seeded with one run of every
+    simulated sequence, the witness replays, the engine comparison) runs in this process
+    with ``workers`` worker processes for its sweep, while a forked process runs the
+    checks and the analyses' sweep.
+
     Parameters
     ----------
     model : HybridAutomaton or str
-        The automaton, or its reference (``NAME[:VARIANT]``, a file): with a reference,
-        the reachability analysis and the sweep run in worker processes while the checks
-        run in this one.
+        The automaton, or its reference (``NAME[:VARIANT]``, a file).
     options : ReportOptions, optional
     workers : int, optional
         Worker processes (default: the CPU count; 1 runs everything in this process).
@@ -267,52 +306,30 @@ def collect(model: HybridAutomaton | str, *, options: ReportOptions | None = Non
         Step counter on stderr (default: when stderr is a terminal).
     """
     options = options or ReportOptions()
-    reference = model if isinstance(model, str) else None
-    H = _task_model(model) if reference else model
+    H = _task_model(model) if isinstance(model, str) else model
     _check_options(H, options, workers)
     enabled = sys.stderr.isatty() if progress is None else bool(progress)
-    steps = _Steps(["default run", "analyses", "checks", "reachability", "cross-check"],
-                   enabled)
+    steps = _Steps(["default run", "cross-check", "checks", "analyses"], enabled)
     unavailable: dict[str, str] = {}
-    with steps.step("default run"):  # compiles the model before worker processes fork
+    with steps.step("default run"):  # compiles the model before any process forks
         trace = simulate(H, engine=options.engine, t_end=options.t_end,
                          max_events=options.max_events)
     points, analyses, _ = _analysis_points(H)
-    parallel = reference is not None and (workers or os.cpu_count() or 1) > 1
-    with contextlib.ExitStack() as stack:
-        pool = stack.enter_context(_pool(workers)) if parallel else _Inline()
-        reach_f = pool.submit(_timed, _reach_task, reference or H, options,
-                              _free_parameters(H))
-        steps.say("analyses", f" ... {len(points)} runs" + (" in worker processes"
-                                                             if parallel else ""))
-        sweep_f = _background(_timed, _sweep, model, points, options,
-                              pool if parallel else None, workers)
-        with steps.step("checks"):
-            checks = check(H, timeout=options.timeout).to_dict()
-        rows, seconds = sweep_f.result()
-        steps.done("analyses", seconds, _statuses(rows))
-        reach = _result(reach_f, "reach", unavailable, steps)
-    with steps.step("cross-check"):
-        cross = _crosscheck(H, rows, reach, options, unavailable)
+    fork = _can_fork(workers)
+    side = _Side(H, points, options, fork)
+    if fork:
+        steps.say("checks", f" ... and the analyses' {len(points)} runs, in a second process")
+    with steps.step("cross-check", " (its sweep, reachability, witness replays, engines)"):
+        reach, cross = _verify(H, options, workers, unavailable)
+    checks, rows, times = side.result()
+    steps.done("checks", times["checks"])
+    steps.done("analyses", times["analyses"], _statuses(rows))
     items = tuple(AnalysisRuns(a, idx, case_metric([rows[i] for i in idx], a.metrics))
                   for a, idx in analyses)
     sources = {"default run": [trace.to_json()]}
     sources.update({it.analysis.name: [rows[i] for i in it.indices] for it in items})
     return ReportData(H, options, checks, reach, cross, trace, tuple(rows), items,
                       coverage_counts(H, sources), unavailable, dict(steps.timings))
-
-
-def _background(fn, *args) -> Future:
-    """``fn(*args)`` in a thread (the sweep's driver, which mostly waits on workers)."""
-    future: Future = Future()
-
-    def run() -> None:
-        try:
-            future.set_result(fn(*args))
-        except BaseException as exc:  # noqa: BLE001 - handed to the caller by result()
-            future.set_exception(exc)
-    threading.Thread(target=run, name="report-sweep", daemon=True).start()
-    return future
 
 
 def _statuses(rows: Sequence[Mapping[str, Any]]) -> str:
@@ -323,15 +340,58 @@ def _statuses(rows: Sequence[Mapping[str, Any]]) -> str:
         if rows else " (no declared analyses)"
 
 
-def _result(future: Future, part: str, unavailable: dict, steps: _Steps) -> dict | None:
+def _cross_grid(H: HybridAutomaton) -> list[str] | None:
+    """The cross-check's grid: the largest declared analysis's, else the first parameter
+    at its value (one run), ``None`` for a model without parameters."""
+    if H.analyses:
+        best = max(H.analyses, key=lambda a: len(grid_from_mapping(H, a.grid)))
+        return [f"{k}={v}" for k, v in best.grid.items()]
+    if H.parameters:
+        p = H.parameters[0]
+        return [f"{p.name}={p.value!r}:{p.value!r}:1"]
+    return None
+
+
+def _reach_options(options: ReportOptions) -> dict[str, Any]:
+    return {k: v for k, v in (("depth", options.depth), ("loops", options.loops))
+            if v is not None}
+
+
+def _verify(H, options, workers, unavailable) -> tuple[dict | None, dict | None]:
+    """``(reach, crosscheck)`` documents; a part missing from ``verify`` is ``None``."""
     try:
-        value, seconds = future.result()
+        from verify.crosscheck import crosscheck
     except ImportError as exc:
-        unavailable[part] = _missing(part, exc)
-        steps.done("reachability", 0.0, " (not available)")
+        unavailable["crosscheck"] = _missing("crosscheck", exc)
+        return _reach_alone(H, options, unavailable), None
+    grid = _cross_grid(H)
+    if grid is None:
+        unavailable["crosscheck"] = (f"model '{H.name}' has no parameter to sweep; the "
+                                     "cross-check needs a grid")
+        return _reach_alone(H, options, unavailable), None
+    other = "numeric" if options.engine == "exact" else "exact"
+
+    def run(n: int | None):
+        return crosscheck(H, grid=grid, engines=(options.engine, other),
+                          compare=options.compare, workers=n, progress=False,
+                          t_end=options.t_end, reach_options=_reach_options(options))
+    try:
+        result = run(workers)
+    except OptionError as exc:  # a model worker processes cannot load (a .py file's)
+        if workers == 1:
+            raise
+        log.info("cross-check in one process: %s", exc)
+        result = run(1)
+    return result.reach.to_dict(), result.to_dict()
+
+
+def _reach_alone(H, options, unavailable) -> dict | None:
+    try:
+        from verify.reach import reach
+    except ImportError as exc:
+        unavailable["reach"] = _missing("reach", exc)
         return None
-    steps.done("reachability", seconds)
-    return value
+    return reach(H, free=_free_parameters(H) or None, **_reach_options(options)).to_dict()
 
 
 def _check_options(H: HybridAutomaton, options: ReportOptions, workers: Any) -> None:
@@ -344,34 +404,17 @@ def _check_options(H: HybridAutomaton, options: ReportOptions, workers: Any) -> 
             and options.timeout > 0):
         raise OptionError(f"the check time-out must be a positive number of seconds, "
                           f"got {options.timeout!r}")
-    for name in ("depth", "loops"):
+    for name in ("depth", "loops", "compare"):
         value = getattr(options, name)
         if value is not None and (isinstance(value, bool) or not isinstance(value, int)
                                   or value < 0):
-            raise OptionError(f"reach {name} must be an integer >= 0, got {value!r}")
+            raise OptionError(f"{name} must be an integer >= 0, got {value!r}")
     for name in options.variables or ():
         H.variable(name)  # raises, naming the known variables
     from .graph_layout import ENGINES
     if options.graph_engine not in ENGINES:
         raise OptionError(f"unknown graph layout engine {options.graph_engine!r} "
                           f"(known: {', '.join(ENGINES)})")
-
-
-def _sweep(model, points, options, pool, workers) -> list[dict]:
-    if not points:
-        return []
-    result = sweep(model, points, executor=pool, workers=workers, engine=options.engine,
-                   t_end=options.t_end, max_events=options.max_events, progress=False)
-    return list(result.runs)
-
-
-def _crosscheck(H, rows, reach, options, unavailable) -> dict | None:
-    try:
-        from verify.crosscheck import crosscheck
-    except ImportError as exc:
-        unavailable["crosscheck"] = _missing("crosscheck", exc)
-        return None
-    return crosscheck(H, runs=rows, reach=reach, engine=options.engine).to_dict()
 
 
 # -- writing --------------------------------------------------------------------------------
@@ -459,8 +502,8 @@ def render_report(model: HybridAutomaton | str, out_dir: str | os.PathLike, *,
                   engine: str = "exact", timeout: float = DEFAULT_TIMEOUT,
                   depth: int | None = None, loops: int | None = None,
                   t_end: float = 100.0, max_events: int = 10_000,
-                  graph_engine: str = "auto",
-                  variables: Sequence[str] | None = None) -> ReportResult:
+                  graph_engine: str = "auto", variables: Sequence[str] | None = None,
+                  compare: int | None = DEFAULT_COMPARE) -> ReportResult:
     """Run the checks, reachability, default run, analyses and cross-check; write the report.
 
     Parameters
@@ -486,6 +529,9 @@ def render_report(model: HybridAutomaton | str, out_dir: str | os.PathLike, *,
     variables : sequence of str, optional
         The variables of the trajectory figure (default: all; the paper's Fig. 12 draws
         ``v_slv, x_slv, omega_syn, omega_gr, omega_slv``).
+    compare : int or None
+        Runs of the cross-check that the second engine reruns, evenly spread (``None``:
+        all of them).
 
     Returns
     -------
@@ -500,7 +546,8 @@ def render_report(model: HybridAutomaton | str, out_dir: str | os.PathLike, *,
     """
     options = ReportOptions(engine=engine, timeout=timeout, depth=depth, loops=loops,
                             t_end=t_end, max_events=max_events, graph_engine=graph_engine,
-                            variables=None if variables is None else tuple(variables))
+                            variables=None if variables is None else tuple(variables),
+                            compare=compare)
     out_dir = Path(out_dir)
     _prepare(out_dir).rmdir()  # the destination is usable: fail before any work
     begin = time.perf_counter()

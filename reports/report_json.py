@@ -115,7 +115,8 @@ def _cross_counts(cross: Mapping[str, Any] | None) -> dict[str, int] | None:
     if cross is None:
         return None
     return {k: _length(cross.get(k)) for k in ("runs", "contradictions", "engine_disagreements",
-                                               "simulated_sequences", "feasible_not_simulated")}
+                                               "engines_compared", "simulated_sequences",
+                                               "confirmed_witnesses", "feasible_not_simulated")}
 
 
 def _verdict(checks, reach, cross, trace) -> tuple[str, list[str]]:

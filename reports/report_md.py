@@ -51,9 +51,10 @@ def _summary(doc) -> list[str]:
                  f'{r["graph_paths"]} graph paths: {r["feasible"]} feasible, '
                  f'{r["infeasible"]} infeasible, {r["unknown"]} unknown'])
     rows.append(["cross-check", "not available" if x is None else
-                 f'{x["runs"]} runs: {x["contradictions"]} contradictions, '
-                 f'{x["engine_disagreements"]} engine disagreements, '
-                 f'{x["feasible_not_simulated"]} feasible sequences not simulated'])
+                 f'{x["runs"]} runs: {x["contradictions"]} contradictions; '
+                 f'{x["engine_disagreements"]} engine disagreements on {x["engines_compared"]} '
+                 f'rerun; {x["confirmed_witnesses"]} witnesses confirmed, '
+                 f'{x["feasible_not_simulated"]} not simulated'])
     metrics = ", ".join(f"{k} = {_fmt(v)}" for k, v in d["metrics"].items())
     rows.append(["default run", f'{d["status"]} at t = {_fmt(d["t_end"])}, {d["events"]} '
                  f"events" + (f"; {metrics}" if metrics else "")])
@@ -138,20 +139,44 @@ def _analyses(data: "ReportData", figures) -> list[str]:
     return out
 
 
+def _params(values: Mapping[str, Any] | None) -> str:
+    return ", ".join(f"{k} = {_fmt(v)}" for k, v in (values or {}).items())
+
+
 def _crosscheck(data: "ReportData", doc, figures) -> list[str]:
     out = ["## Cross-validation and coverage", ""]
-    x = doc["summary"]["crosscheck"]
+    c, x = doc["summary"]["crosscheck"], data.crosscheck
     if x is None:
         out += [f"*{data.unavailable.get('crosscheck')}*", ""]
     else:
-        out += [f'{x["runs"]} runs: {x["contradictions"]} contradictions, '
-                f'{x["engine_disagreements"]} engine disagreements, '
-                f'{x["simulated_sequences"]} distinct simulated sequences, '
-                f'{x["feasible_not_simulated"]} feasible sequences not simulated.', ""]
+        out += [f'{c["runs"]} runs: **{c["contradictions"]} contradictions**, '
+                f'**{c["engine_disagreements"]} engine disagreements** on '
+                f'{c["engines_compared"]} runs rerun by the other engine, '
+                f'{c["confirmed_witnesses"]} witnesses confirmed in the simulator, '
+                f'{c["feasible_not_simulated"]} not.', ""]
+        bad = list(x.get("contradictions") or []) + list(x.get("engine_disagreements") or [])
+        if bad:
+            out += [table(["kind", "run", "parameters", "what"],
+                          ([b.get("kind", "engines"), b.get("run"), _params(b.get("point")),
+                            b.get("message") or b.get("reason")] for b in bad)), ""]
+        seqs = x.get("simulated_sequences") or []
+        if seqs:
+            out += [table(["simulated sequence", "runs", "reachability", "first run"],
+                          ([" ".join(q["edges"]), q["runs"], q["status"],
+                            _params(q.get("example"))] for q in seqs)), ""]
+        cov = x.get("coverage") or {}
+        pct = ", ".join(f"{k} {v:.4g} %" for k, v in (cov.get("percent") or {}).items())
+        if pct:
+            out += [f"Coverage of these runs: {pct}.", ""]
+        why = cov.get("explanations") or {}
+        if why:
+            out += [table(["edge never taken", "verdict", "explanation"],
+                          ([f"`{e}`", v.get("kind"), v.get("message")] for e, v in why.items())),
+                    ""]
     out += _figure(figures, "coverage")
     never = [e for e, cell in data.coverage["edges"].items() if not any(cell.values())]
     if never:
-        out += [f"Edges no run took: {', '.join(f'`{e}`' for e in never)}.", ""]
+        out += [f"Edges no run of the report took: {', '.join(f'`{e}`' for e in never)}.", ""]
     return out
 
 

@@ -191,6 +191,13 @@ def test_report_json_is_byte_identical_across_runs(tmp_path, toy):
     assert str(tmp_path) not in one.decode()
 
 
+def test_worker_processes_change_nothing_in_report_json(tmp_path, toy):
+    _render(toy, tmp_path / "one", workers=1)
+    _render(toy, tmp_path / "two", workers=2)  # checks and sweep in a forked process
+    assert (tmp_path / "one" / "report.json").read_bytes() == \
+        (tmp_path / "two" / "report.json").read_bytes()
+
+
 def test_report_holds_every_result_and_the_summary_adds_up(tmp_path, toy):
     result = _render(toy, tmp_path / "r")
     doc = json.loads((tmp_path / "r" / "report.json").read_text())

@@ -66,7 +66,7 @@ log = logging.getLogger(__name__)
 FILES = ("index.html", "report.md", "report.json", "sweep.jsonl", "figures")
 """What a report directory holds."""
 
-DEFAULT_COMPARE = 200
+DEFAULT_COMPARE = 100
 """Runs of the cross-check's sweep that the second engine reruns, evenly spread."""
 
 _MODELS: dict[str, HybridAutomaton] = {}

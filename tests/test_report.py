@@ -302,6 +302,7 @@ def test_cli_writes_the_report_and_prints_the_summary(tmp_path, capsys):
     (["report", "thermostat", "-o", "X", "--workers", "0"], "--workers must be at least 1"),
     (["report", "thermostat", "-o", "no/such/dir"], "does not exist"),
     (["report", "thermostat", "-o", "X", "--vars", "x,y"], "unknown variable 'y'"),
+    (["report", "thermostat", "-o", "X", "--compare", "some"], "--compare must be"),
 ])
 def test_cli_bad_input_is_one_line_and_exit_2(tmp_path, capsys, monkeypatch, argv, message):
     monkeypatch.chdir(tmp_path)

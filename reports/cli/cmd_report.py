@@ -14,6 +14,7 @@ import math
 
 from hybrid.engines import ENGINES
 from reports.graph_layout import ENGINES as LAYOUTS
+from reports.report import DEFAULT_COMPARE, render_report
 from verify.check import DEFAULT_TIMEOUT
 
 from .common import UsageError, print_json
@@ -43,6 +44,9 @@ def add_arguments(parser) -> None:
     parser.add_argument("--layout", choices=LAYOUTS, default="auto",
                         help="mode-graph layout: Graphviz dot when installed (auto), or the "
                              "built-in layered layout")
+    parser.add_argument("--compare", default=str(DEFAULT_COMPARE), metavar="N|all",
+                        help="runs of the cross-check the second engine reruns, evenly "
+                             f"spread (default {DEFAULT_COMPARE}; 'all' for every run)")
     parser.add_argument("--vars", metavar="NAME,...",
                         help="variables of the trajectory figure (default: all), e.g. the "
                              "paper's Fig. 12: v_slv,x_slv,omega_syn,omega_gr,omega_slv")
@@ -65,18 +69,30 @@ def _check(args) -> None:
         raise UsageError(f"--t-end must be a finite number >= 0, got {args.t_end:g}")
 
 
+def _compare(text: str) -> int | None:
+    if text.strip().lower() == "all":
+        return None
+    try:
+        value = int(text)
+    except ValueError:
+        value = -1
+    if value < 0:
+        raise UsageError(f"--compare must be a number of runs >= 0 or 'all', got {text!r}")
+    return value
+
+
 def run(args) -> int:
     _check(args)
+    compare = _compare(args.compare)
     variables = None
     if args.vars is not None:
         variables = [v.strip() for v in args.vars.split(",") if v.strip()]
         if not variables:
             raise UsageError("--vars needs at least one variable name")
-    from reports.report import render_report
     result = render_report(args.model, args.out, workers=args.workers, progress=args.progress,
                            engine=args.engine, timeout=args.timeout, depth=args.depth,
                            loops=args.loops, t_end=args.t_end, max_events=args.max_events,
-                           graph_engine=args.layout, variables=variables)
+                           graph_engine=args.layout, variables=variables, compare=compare)
     if args.json:
         print_json({"out": result.out_dir, "files": list(result.files),
                     "summary": result.summary})

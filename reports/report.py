@@ -124,6 +124,8 @@ class ReportData:
     coverage: dict[str, Any]
     unavailable: dict[str, str]
     timings: dict[str, float]
+    figures: dict[str, tuple[str, str]] | None = field(default=None, repr=False)
+    """:func:`report_figures` of this data, when already drawn."""
 
     def analysis_rows(self, item: AnalysisRuns) -> list[dict[str, Any]]:
         """The sweep lines of one analysis, in its grid order."""
@@ -174,9 +176,10 @@ def _task_model(reference: str) -> HybridAutomaton:
     return H
 
 
-def _side_work(H: HybridAutomaton, points: list[dict], options: ReportOptions
-               ) -> tuple[dict[str, Any], list[dict[str, Any]], dict[str, float]]:
-    """The checks and the analyses' sweep (in this process): results and their times."""
+def _side_work(H: HybridAutomaton, trace: Trace, points: list[dict], analyses: list,
+               options: ReportOptions) -> dict[str, Any]:
+    """What does not depend on the cross-check: the checks, the analyses' sweep, the
+    coverage and every figure (in this process). Returns them with their times."""
     start = time.perf_counter()
     checks = check(H, timeout=options.timeout).to_dict()
     middle = time.perf_counter()
@@ -184,7 +187,18 @@ def _side_work(H: HybridAutomaton, points: list[dict], options: ReportOptions
     if points:
         rows = list(sweep(H, points, workers=1, engine=options.engine, t_end=options.t_end,
                           max_events=options.max_events, progress=False).runs)
-    return checks, rows, {"checks": middle - start, "analyses": time.perf_counter() - middle}
+    end = time.perf_counter()
+    items = tuple(AnalysisRuns(a, idx, case_metric([rows[i] for i in idx], a.metrics))
+                  for a, idx in analyses)
+    sources = {"default run": [trace.to_json()]}
+    sources.update({it.analysis.name: [rows[i] for i in it.indices] for it in items})
+    partial = ReportData(H, options, checks, None, None, trace, tuple(rows), items,
+                         coverage_counts(H, sources), {}, {})
+    figures = report_figures(partial)
+    return {"checks": checks, "rows": rows, "cases": [it.case for it in items],
+            "coverage": partial.coverage,
+            "figures": figures, "times": {"checks": middle - start, "analyses": end - middle,
+                                          "figures": time.perf_counter() - end}}
 
 
 def _portable(exc: BaseException) -> BaseException:
@@ -203,9 +217,8 @@ class _Side:
     the pipe; the parent has no thread, so the cross-check's own worker pool can fork too.
     """
 
-    def __init__(self, H: HybridAutomaton, points: list[dict], options: ReportOptions,
-                 fork: bool):
-        self.args, self.proc = (H, points, options), None
+    def __init__(self, args: tuple, fork: bool):
+        self.args, self.proc = args, None
         if fork:
             ctx = multiprocessing.get_context("fork")
             self.conn, child = ctx.Pipe(duplex=False)
@@ -316,20 +329,19 @@ def collect(model: HybridAutomaton | str, *, options: ReportOptions | None = Non
                          max_events=options.max_events)
     points, analyses, _ = _analysis_points(H)
     fork = _can_fork(workers)
-    side = _Side(H, points, options, fork)
+    side = _Side((H, trace, points, analyses, options), fork)
     if fork:
-        steps.say("checks", f" ... and the analyses' {len(points)} runs, in a second process")
+        steps.say("checks", f" ... and the analyses' {len(points)} runs and the figures, in "
+                            "a second process")
     with steps.step("cross-check", " (its sweep, reachability, witness replays, engines)"):
         reach, cross = _verify(H, options, workers, unavailable)
-    checks, rows, times = side.result()
-    steps.done("checks", times["checks"])
-    steps.done("analyses", times["analyses"], _statuses(rows))
-    items = tuple(AnalysisRuns(a, idx, case_metric([rows[i] for i in idx], a.metrics))
-                  for a, idx in analyses)
-    sources = {"default run": [trace.to_json()]}
-    sources.update({it.analysis.name: [rows[i] for i in it.indices] for it in items})
-    return ReportData(H, options, checks, reach, cross, trace, tuple(rows), items,
-                      coverage_counts(H, sources), unavailable, dict(steps.timings))
+    got = side.result()
+    steps.done("checks", got["times"]["checks"])
+    steps.done("analyses", got["times"]["analyses"], _statuses(got["rows"]))
+    steps.timings["figures"] = got["times"]["figures"]
+    items = tuple(AnalysisRuns(a, idx, case) for (a, idx), case in zip(analyses, got["cases"]))
+    return ReportData(H, options, got["checks"], reach, cross, trace, tuple(got["rows"]),
+                      items, got["coverage"], unavailable, dict(steps.timings), got["figures"])
 
 
 def _statuses(rows: Sequence[Mapping[str, Any]]) -> str:
@@ -486,7 +498,7 @@ def report_figures(data: ReportData) -> dict[str, tuple[str, str]]:
 def write_files(data: ReportData, directory: Path) -> tuple[str, ...]:
     """Write every file of the report of ``data`` into ``directory``; their names."""
     from . import html, report_json, report_md
-    figures = report_figures(data)
+    figures = data.figures if data.figures is not None else report_figures(data)
     document = report_json.document(data)
     (directory / "report.json").write_text(report_json.dumps(document), encoding="utf-8")
     with open(directory / "sweep.jsonl", "w", encoding="utf-8") as fh:

@@ -141,9 +141,10 @@ def _summary(doc: Mapping[str, Any]) -> str:
     x = s["crosscheck"]
     cards.append(("Cross-check", "not available" if x is None else
                   f'{x["contradictions"]} contradictions', "" if x is None else
-                  f'{x["runs"]} runs; {x["engine_disagreements"]} engine disagreements on '
-                  f'{x["engines_compared"]} rerun; {x["confirmed_witnesses"]} witnesses '
-                  f'confirmed, {x["feasible_not_simulated"]} not simulated'))
+                  f'{x["runs"]} runs; {x["engine_disagreements"]} engine disagreements '
+                  f'({x["engines_compared"]} runs rerun by the other engine); '
+                  f'{x["confirmed_witnesses"]} witnesses confirmed in the simulator, '
+                  f'{x["feasible_not_simulated"]} not'))
     d = s["default_run"]
     metrics = ", ".join(f"{esc(k)} = {_num(v)}" for k, v in d["metrics"].items())
     cards.append(("Default run", esc(d["status"]),

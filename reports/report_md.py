@@ -52,9 +52,9 @@ def _summary(doc) -> list[str]:
                  f'{r["infeasible"]} infeasible, {r["unknown"]} unknown'])
     rows.append(["cross-check", "not available" if x is None else
                  f'{x["runs"]} runs: {x["contradictions"]} contradictions; '
-                 f'{x["engine_disagreements"]} engine disagreements on {x["engines_compared"]} '
-                 f'rerun; {x["confirmed_witnesses"]} witnesses confirmed, '
-                 f'{x["feasible_not_simulated"]} not simulated'])
+                 f'{x["engine_disagreements"]} engine disagreements ({x["engines_compared"]} '
+                 f'runs rerun by the other engine); {x["confirmed_witnesses"]} witnesses '
+                 f'confirmed in the simulator, {x["feasible_not_simulated"]} not'])
     metrics = ", ".join(f"{k} = {_fmt(v)}" for k, v in d["metrics"].items())
     rows.append(["default run", f'{d["status"]} at t = {_fmt(d["t_end"])}, {d["events"]} '
                  f"events" + (f"; {metrics}" if metrics else "")])

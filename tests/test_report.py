@@ -354,9 +354,66 @@ def test_synchronizer_report_shows_every_section_and_the_default_run(sync_report
     assert result.timings["total"] < 120
 
 
+def test_synchronizer_sweep_and_crosscheck_agree_on_the_simulated_sequences(sync_report):
+    out, result = sync_report
+    doc = json.loads((out / "report.json").read_text())
+    ours = {k: v["force_sweep"] for k, v in doc["simulated_sequences"].items()
+            if "force_sweep" in v}
+    theirs = {" ".join(q["edges"]): q["runs"] for q in doc["crosscheck"]["simulated_sequences"]}
+    assert ours == theirs and sum(ours.values()) == 2100  # two independent sweeps, one grid
+    assert doc["crosscheck"]["contradictions"] == []
+    feasible = {" ".join(q["edges"]) for q in doc["reach"]["sequences"]
+                if q["status"] == "feasible"}
+    assert set(ours) <= feasible
+    assert result.summary["reach"]["graph_paths"] == len(doc["reach"]["sequences"])
+
+
 @pytest.mark.slow
 def test_synchronizer_report_json_is_byte_identical_across_runs(sync_report, tmp_path):
     out, _ = sync_report
     render_report("amt_synchronizer", tmp_path / "again", progress=False)
     assert (tmp_path / "again" / "report.json").read_bytes() == \
         (out / "report.json").read_bytes()
+
+
+LIFT = textwrap.dedent('''
+    """A lift that rises to a height a, comes back down and stops: one terminal sequence."""
+    from hybrid import ModelBuilder
+
+    def build(variant=None):
+        b = ModelBuilder("lift")
+        x = b.variable("x", "m")
+        a = b.parameter("a", 1.0, "m", "top")
+        b.mode("up", flow={x: 1}, invariant=x <= a)
+        b.mode("down", flow={x: -2}, invariant=x >= 0)
+        b.mode("stop", flow={x: 0}, terminal=True)
+        b.edge("turn", "up", "down", guard=x >= a)
+        b.edge("land", "down", "stop", guard=x <= 0)
+        b.initial("up", {x: 0})
+        b.metric("t_stop", lambda tr: tr.t_end)
+        b.analysis("tops", title="Tops", grid={"a": "1:2:3"}, metrics=("t_stop",), x="a")
+        return b.build()
+''')
+
+
+def test_reach_and_crosscheck_sections_show_the_sequences_and_their_runs(tmp_path):
+    path = tmp_path / "lift.py"
+    path.write_text(LIFT)
+    _render(str(path), tmp_path / "r")
+    doc = json.loads((tmp_path / "r" / "report.json").read_text())
+    seqs = doc["reach"]["sequences"]
+    assert [(s["edges"], s["status"]) for s in seqs] == [(["turn", "land"], "feasible")]
+    assert doc["simulated_sequences"] == {"turn land": {"default run": 1, "tops": 3}}
+    runs = [json.loads(x) for x in (tmp_path / "r" / "sweep.jsonl").read_text().splitlines()]
+    assert [r["metrics"]["t_stop"] for r in runs] == pytest.approx([1.5, 2.25, 3.0])
+    x = doc["crosscheck"]
+    assert x["runs"] == 3 and x["contradictions"] == [] and x["engine_disagreements"] == []
+    assert [w["edges"] for w in x["confirmed_witnesses"]] == [["turn", "land"]]
+    s = doc["summary"]
+    assert s["reach"]["feasible"] == 1 and s["crosscheck"]["confirmed_witnesses"] == 1
+    page = (tmp_path / "r" / "index.html").read_text()
+    section = page[page.index('<section id="reach">'):page.index('<section id="default-run">')]
+    assert "up → down → stop" in section and "<code>turn land</code>" in section
+    row = section[section.index("<code>turn land</code>"):]
+    assert re.findall(r'<td class="num">(\d*)</td>', row)[:2] == ["1", "3"]
+    assert "1 of 1 feasible sequences confirmed" in page

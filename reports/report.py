@@ -126,6 +126,9 @@ class ReportData:
     timings: dict[str, float]
     figures: dict[str, tuple[str, str]] | None = field(default=None, repr=False)
     """:func:`report_figures` of this data, when already drawn."""
+    failed: tuple[str, ...] = ()
+    """Parts that raised an error (their reason in ``unavailable``), as opposed to parts
+    missing from the installation."""
 
     def analysis_rows(self, item: AnalysisRuns) -> list[dict[str, Any]]:
         """The sweep lines of one analysis, in its grid order."""
@@ -334,14 +337,15 @@ def collect(model: HybridAutomaton | str, *, options: ReportOptions | None = Non
         steps.say("checks", f" ... and the analyses' {len(points)} runs and the figures, in "
                             "a second process")
     with steps.step("cross-check", " (its sweep, reachability, witness replays, engines)"):
-        reach, cross = _verify(H, options, workers, unavailable)
+        reach, cross, failed = _verify(H, options, workers, unavailable)
     got = side.result()
     steps.done("checks", got["times"]["checks"])
     steps.done("analyses", got["times"]["analyses"], _statuses(got["rows"]))
     steps.timings["figures"] = got["times"]["figures"]
     items = tuple(AnalysisRuns(a, idx, case) for (a, idx), case in zip(analyses, got["cases"]))
     return ReportData(H, options, got["checks"], reach, cross, trace, tuple(got["rows"]),
-                      items, got["coverage"], unavailable, dict(steps.timings), got["figures"])
+                      items, got["coverage"], unavailable, dict(steps.timings), got["figures"],
+                      failed)
 
 
 def _statuses(rows: Sequence[Mapping[str, Any]]) -> str:
@@ -369,8 +373,27 @@ def _reach_options(options: ReportOptions) -> dict[str, Any]:
             if v is not None}
 
 
-def _verify(H, options, workers, unavailable) -> tuple[dict | None, dict | None]:
-    """``(reach, crosscheck)`` documents; a part missing from ``verify`` is ``None``."""
+def _verify(H, options, workers, unavailable) -> tuple[dict | None, dict | None, tuple]:
+    """``(reach, crosscheck, failed)``: the documents (``None`` for a part missing from
+    ``verify`` or one that failed, with the reason in ``unavailable``) and what failed.
+
+    An error inside the verification does not stop the report: it is the report's
+    finding (verdict ``fail``), with the error's text in the section (and a warning in
+    the log, the traceback at debug level).
+    """
+    try:
+        return (*_verify_parts(H, options, workers, unavailable), ())
+    except Exception as exc:  # noqa: BLE001 - reported (verdict fail, text, log), not hidden
+        text = f"{type(exc).__name__}: {exc}"
+        text = text if len(text) <= 400 else text[:399] + "…"
+        log.warning("the cross-check of model '%s' failed: %s", H.name, text)
+        log.debug("the cross-check's traceback", exc_info=True)
+        unavailable["crosscheck"] = unavailable["reach"] = \
+            f"the cross-check and reachability analysis failed: {text}"
+        return None, None, ("crosscheck",)
+
+
+def _verify_parts(H, options, workers, unavailable) -> tuple[dict | None, dict | None]:
     try:
         from verify.crosscheck import crosscheck
     except ImportError as exc:

@@ -119,8 +119,11 @@ def _cross_counts(cross: Mapping[str, Any] | None) -> dict[str, int] | None:
                                                "confirmed_witnesses", "feasible_not_simulated")}
 
 
-def _verdict(checks, reach, cross, trace) -> tuple[str, list[str]]:
+def _verdict(checks, reach, cross, trace, failed=()) -> tuple[str, list[str]]:
     reasons, level = [], 0
+    for part in failed:
+        reasons.append(f"the {part} failed with an error (see its section)")
+        level = 2
     counts = checks.get("counts") or {}
     if counts.get("error"):
         reasons.append(f"{counts['error']} check error(s)")
@@ -148,7 +151,7 @@ def summary(data: "ReportData") -> dict[str, Any]:
     """The verdict and the headline numbers of each section."""
     counts = data.checks.get("counts") or {}
     reach, cross = _reach_counts(data.reach), _cross_counts(data.crosscheck)
-    verdict, reasons = _verdict(data.checks, reach, cross, data.default_run)
+    verdict, reasons = _verdict(data.checks, reach, cross, data.default_run, data.failed)
     tr = data.default_run
     return {
         "verdict": verdict, "reasons": reasons,
@@ -162,7 +165,7 @@ def summary(data: "ReportData") -> dict[str, Any]:
         "analyses": [{"name": it.analysis.name, "title": it.analysis.title,
                       "runs": len(it.indices), "statuses": _statuses(data.analysis_rows(it))}
                      for it in data.analyses],
-        "unavailable": dict(data.unavailable),
+        "unavailable": dict(data.unavailable), "failed": list(data.failed),
     }
 
 

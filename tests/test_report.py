@@ -417,3 +417,17 @@ def test_reach_and_crosscheck_sections_show_the_sequences_and_their_runs(tmp_pat
     row = section[section.index("<code>turn land</code>"):]
     assert re.findall(r'<td class="num">(\d*)</td>', row)[:2] == ["1", "3"]
     assert "1 of 1 feasible sequences confirmed" in page
+
+
+def test_a_failing_crosscheck_is_the_reports_finding_not_a_crash(tmp_path, monkeypatch):
+    import verify.crosscheck
+
+    def broken(*args, **kwargs):
+        raise ArithmeticError("a polynomial that is not one")
+    monkeypatch.setattr(verify.crosscheck, "crosscheck", broken)
+    result = _render("thermostat", tmp_path / "t")
+    assert result.summary["verdict"] == "fail"
+    assert result.summary["failed"] == ["crosscheck"]
+    assert any("crosscheck failed" in r for r in result.summary["reasons"])
+    page = (tmp_path / "t" / "index.html").read_text()
+    assert "ArithmeticError: a polynomial that is not one" in page

@@ -34,12 +34,13 @@ CSS = """
 --bg-pass:#e8f5ec;--bg-warn:#fff5d6;--bg-fail:#fdecea}
 *{box-sizing:border-box}
 body{font:15px/1.5 -apple-system,"Segoe UI",Helvetica,Arial,sans-serif;color:var(--fg);
-margin:0 auto;max-width:1180px;padding:0 24px 48px}
+margin:0 auto;max-width:1180px;padding:0 24px 48px;overflow-wrap:break-word}
 h1{font-size:26px;margin:28px 0 4px}h2{font-size:21px;margin:36px 0 10px;padding-top:8px;
 border-top:2px solid var(--line)}h3{font-size:17px;margin:22px 0 8px}
 p.lead{color:var(--muted);margin:0 0 12px}
 nav{font-size:14px;margin:10px 0 18px}nav a{margin-right:14px;color:#1a4d8f;text-decoration:none}
 code,.mono{font-family:"DejaVu Sans Mono",Menlo,Consolas,monospace;font-size:13px}
+pre{white-space:pre-wrap;overflow-wrap:anywhere}
 table{border-collapse:collapse;margin:8px 0 14px;font-size:13.5px}table.wide{width:100%}
 th,td{border-bottom:1px solid var(--line);padding:4px 8px;text-align:left;vertical-align:top;
 overflow-wrap:break-word}td code.x{overflow-wrap:anywhere}.nw{white-space:nowrap}
@@ -228,9 +229,9 @@ def _witness(w: Mapping[str, Any] | None) -> str:
             + ([_num(post.get(n), 9)] if post else []) for n in names]
     floats = _table(["variable", "state"] + (["after"] if post else []), rows, numeric=(1, 2))
     exact = _table(["variable", "exact state"] + (["exact after"] if w.get("post") else []),
-                   ([f"<code>{esc(n)}</code>", f"<code>{esc(w['state'][n])}</code>"]
-                    + ([f"<code>{esc(w['post'].get(n))}</code>"] if w.get("post") else [])
-                    for n in names))
+                   ([f"<code>{esc(n)}</code>", f'<code class="x">{esc(w["state"][n])}</code>']
+                    + ([f'<code class="x">{esc(w["post"].get(n))}</code>'] if w.get("post")
+                       else []) for n in names))
     approx = "" if w.get("exact", True) else " (a rational approximation of an algebraic number)"
     return (f"<details><summary>witness{esc(approx)}</summary>{floats}"
             f"<details><summary>exact values</summary>{exact}</details></details>")
@@ -257,9 +258,11 @@ def _findings(data: "ReportData") -> str:
     header = ["severity", "kind", "mode", "edges", "message and witness"]
     for name in checks.get("checks") or ():
         found = [f for f in checks["findings"] if f["check"] == name]
-        grave = [f for f in found if f["severity"] != "info"]
+        grave = sorted((f for f in found if f["severity"] != "info"),
+                       key=lambda f: f["severity"] != "error")  # errors first, else in order
         infos = [f for f in found if f["severity"] == "info"]
-        counts = ", ".join(f"{n} {s}" for s in ("error", "warning", "info")
+        counts = ", ".join(f"{n} {s}{'s' if n != 1 and s != 'info' else ''}"
+                           for s in ("error", "warning", "info")
                            if (n := sum(1 for f in found if f["severity"] == s)))
         out.append(f'<h3 id="check-{esc(name)}">{esc(name)}: {esc(counts or "ok")}</h3>')
         if grave:

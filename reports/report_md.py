@@ -82,7 +82,8 @@ def _findings(data: "ReportData") -> list[str]:
     out = ["## Findings of the checks", ""]
     for name in data.checks.get("checks") or ():
         found = [f for f in data.checks["findings"] if f["check"] == name]
-        grave = [f for f in found if f["severity"] != "info"]
+        grave = sorted((f for f in found if f["severity"] != "info"),
+                       key=lambda f: f["severity"] != "error")
         infos = len(found) - len(grave)
         out += [f"### {name}: " + (f"{len(grave)} errors/warnings, {infos} info" if found
                                    else "ok"), ""]

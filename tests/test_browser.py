@@ -131,6 +131,9 @@ def _open(browser: WebDriver, page: Path) -> dict:
                 sections: Array.from(document.querySelectorAll('section')).map(s => s.id),
                 overflow: document.documentElement.scrollWidth - window.innerWidth,
                 scripts: document.scripts.length};""")
+    info["overflow_open"] = browser.script("""
+        document.querySelectorAll('details').forEach(d => { d.open = true; });
+        return document.documentElement.scrollWidth - window.innerWidth;""")
     info["requests"] = [u for u in browser.requests()  # embedded data: images are no requests
                         if u != page.resolve().as_uri() and not u.startswith("data:")]
     return info
@@ -146,6 +149,7 @@ def _check_page(browser: WebDriver, page: Path, figures: set[str]) -> dict:
     assert {f["id"] for f in info["figures"]} == {f"fig-{name}" for name in figures}
     assert all(f["width"] > 50 and f["height"] > 50 for f in info["figures"]), info["figures"]
     assert info["overflow"] <= 0, "the page is wider than the window"
+    assert info["overflow_open"] <= 0, "an unfolded <details> is wider than the window"
     return info
 
 
@@ -181,3 +185,12 @@ def test_the_checks_see_a_script_error_a_request_and_an_empty_figure(browser, tm
     assert any("missing.png" in m["message"] for m in messages)
     assert info["scripts"] == 1 and any("present.svg" in r for r in info["requests"])
     assert info["figures"] == [{"id": "fig-x", "width": 0, "height": 0}]
+
+
+def test_the_overflow_check_sees_a_wide_folded_table(browser, tmp_path):
+    page = tmp_path / "wide.html"
+    page.write_text('<!DOCTYPE html><html><head><meta charset="utf-8"></head><body>'
+                    f'<details><summary>x</summary><code>{"9" * 3000}</code></details>'
+                    '</body></html>')
+    info = _open(browser, page)
+    assert info["overflow"] <= 0 < info["overflow_open"]

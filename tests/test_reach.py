@@ -108,3 +108,13 @@ def test_cli_reach_prints_json_and_refuses_bad_input_with_exit_2():
                          capture_output=True, text=True, cwd=REPO)
     assert bad.returncode == 2 and "expected NAME=LO:HI" in bad.stderr
     assert "Traceback" not in bad.stderr and len(bad.stderr.strip().splitlines()) == 1
+
+
+def test_reach_of_the_printed_synchronizer_treats_its_tan_theta_guards_as_unknown():
+    """Regression: tan(theta_gr) in the printed guards made the witness scan raise."""
+    from hybrid.registry import load_model
+    from verify.reach import reach
+    result = reach(load_model("amt_synchronizer:as_published")).to_dict()
+    counts = result["counts"]
+    assert counts["graph"] == counts["feasible"] + counts["infeasible"] + counts["unknown"]
+    assert counts["unknown"] > 0

@@ -640,7 +640,9 @@ class BoundedModelChecker:
         if mode_id not in self._scans:
             try:
                 self._scans[mode_id] = _Scan(self.encoding, mode_id)
-            except (ModelError, TypeError, ValueError) as exc:
+            except (ModelError, TypeError, ValueError, sp.PolynomialError) as exc:
+                # a guard atom that is not polynomial along the flow (the printed tan(theta_gr)):
+                # no witness search in this mode, its sequences stay unknown
                 log.info("mode %s: no event scan (%s)", mode_id, exc)
                 self._scans[mode_id] = None
         return self._scans[mode_id]

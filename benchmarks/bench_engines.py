@@ -32,8 +32,8 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 from hybrid.compiled import compile_automaton  # noqa: E402
 from hybrid.grid import parse_grid  # noqa: E402
 from hybrid.registry import load_model  # noqa: E402
-from hybrid.simulate import simulate  # noqa: E402
-from hybrid.sweep import sweep  # noqa: E402
+from hybrid.simulation import simulate  # noqa: E402
+from hybrid.sweeps import sweep  # noqa: E402
 
 GRIDS = {
     "bouncing_ball": ["h0=1:10:{n}"],
@@ -172,7 +172,7 @@ def main(argv=None):
     parser.add_argument("--numeric-runs", type=int, default=0,
                         help="time the numeric engine on the first N runs only")
     parser.add_argument("--repeat", type=int, default=3)
-    parser.add_argument("--sweep", action="store_true", help="also time hybrid.sweep")
+    parser.add_argument("--sweep", action="store_true", help="also time hybrid.sweeps")
     parser.add_argument("--workers", type=int, default=os.cpu_count() or 1)
     args = parser.parse_args(argv)
     models = args.model or ["bouncing_ball", "water_tank", "amt_synchronizer"]

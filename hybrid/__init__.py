@@ -16,8 +16,8 @@ from .builder import ModelBuilder
 from .errors import HybridError, ModelError, ModelNotFound, ParseError, Problem, StructureError
 from .expressions import parse_expr, to_text
 from .registry import available_models, load_model
-from .simulate import simulate
-from .sweep import sweep
+from .simulation import simulate
+from .sweeps import sweep
 from .trace import Event, Trace
 
 __all__ = [

@@ -51,7 +51,7 @@ from scipy.optimize import least_squares
 
 from .automaton import HybridAutomaton
 from .errors import ModelError
-from .simulate import simulate
+from .simulation import simulate
 
 __all__ = ["Target", "CalibrationSpec", "CalibrationResult", "load_targets", "calibrate",
            "observe"]

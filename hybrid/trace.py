@@ -1,6 +1,6 @@
 """The result of a simulation: modes, events, dense output, status and metrics.
 
-A :class:`Trace` is what :func:`hybrid.simulate.simulate` returns for either engine. Its
+A :class:`Trace` is what :func:`hybrid.simulation.simulate` returns for either engine. Its
 :meth:`Trace.to_json` has the keys of the command-line contract (``parameters``,
 ``status``, ``t_end``, ``modes``, ``events`` with ``t``, ``edge``, ``source``,
 ``target``, ``impulse``, ``pre``, ``post``, and ``metrics``) plus ``model``, ``engine``,

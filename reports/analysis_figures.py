@@ -17,7 +17,7 @@ Example
 -------
 >>> from hybrid import load_model
 >>> from hybrid.grid import parse_grid
->>> from hybrid.sweep import sweep
+>>> from hybrid.sweeps import sweep
 >>> H = load_model("bouncing_ball")
 >>> rows = sweep(H, parse_grid(H, ["e=0.5:0.9:5"]), workers=1, t_end=3.0).runs
 >>> case_metric(rows, ["impacts"])

@@ -51,8 +51,8 @@ from hybrid.automaton import Analysis, HybridAutomaton
 from hybrid.errors import OptionError
 from hybrid.grid import grid_from_mapping
 from hybrid.registry import load_model
-from hybrid.simulate import check_run_options, simulate
-from hybrid.sweep import sweep
+from hybrid.simulation import check_run_options, simulate
+from hybrid.sweeps import sweep
 from hybrid.trace import Trace
 from verify.check import DEFAULT_TIMEOUT, check
 

@@ -5,7 +5,7 @@ import pytest
 import sympy as sp
 
 from hybrid.registry import load_model
-from hybrid.simulate import simulate
+from hybrid.simulation import simulate
 
 PAPER_MODES = [f"S{i}" for i in range(1, 16)]
 PAPER_EDGES = [f"g{i}" for i in range(1, 49)]

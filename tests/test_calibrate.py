@@ -7,7 +7,7 @@ import pytest
 from hybrid.calibrate import CalibrationSpec, Target, calibrate, load_targets, observe
 from hybrid.errors import ModelError
 from hybrid.registry import load_model
-from hybrid.simulate import simulate
+from hybrid.simulation import simulate
 
 TARGETS = Path(__file__).resolve().parents[1] / "models" / "amt_synchronizer" / "targets.toml"
 

@@ -86,7 +86,7 @@ def test_cycle_preempted_by_a_better_priority_edge_is_not_reported():
 
 @pytest.mark.parametrize("name", ["livelock_self_loop", "livelock_two_modes"])
 def test_livelock_witness_replayed_in_the_simulator_jumps_without_time_passing(name):
-    from hybrid.simulate import simulate
+    from hybrid.simulation import simulate
     H = load(name)
     (f,) = zeno(H)
     w = f.witness

@@ -6,8 +6,8 @@ from matplotlib.patches import Polygon, Rectangle
 
 from hybrid.grid import parse_grid
 from hybrid.registry import load_model
-from hybrid.simulate import simulate
-from hybrid.sweep import sweep
+from hybrid.simulation import simulate
+from hybrid.sweeps import sweep
 from reports.figures import (figure_bytes, format_of, mode_intervals, plot_sweep, plot_trace,
                              sweep_series)
 

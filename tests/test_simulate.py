@@ -8,7 +8,7 @@ import sympy as sp
 from hybrid import ModelBuilder
 from hybrid.errors import ModelError, OptionError
 from hybrid.registry import load_model
-from hybrid.simulate import Tolerances, simulate
+from hybrid.simulation import Tolerances, simulate
 from hybrid.trace import STATUSES
 
 ENGINES = ["exact", "numeric"]

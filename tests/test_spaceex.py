@@ -400,7 +400,7 @@ def _slow_if_large(ref: str):
 
 @pytest.mark.parametrize("ref", _references())
 def test_round_trip_gives_the_same_simulation_trace(ref):
-    simulate = pytest.importorskip("hybrid.simulate").simulate
+    simulate = pytest.importorskip("hybrid.simulation").simulate
     H = load_model(ref)
     G = _round_trip(H)
     a, b = simulate(H).to_json(), simulate(G).to_json()

@@ -12,7 +12,7 @@ import pytest
 from hybrid.errors import ModelError, OptionError, ParseError
 from hybrid.grid import apply_assignments, parse_axis, parse_grid
 from hybrid.registry import load_model
-from hybrid.sweep import SweepResult, dask_executor, read_results, sweep
+from hybrid.sweeps import SweepResult, dask_executor, read_results, sweep
 
 HYBRID = [sys.executable, "-m", "reports.cli"]
 REPO = Path(__file__).resolve().parents[1]

@@ -1,6 +1,6 @@
 """``crosscheck()``: the simulator and the symbolic analysis checked against each other.
 
-Over a sweep (:func:`hybrid.sweep.sweep`, its default executor, the grid syntax of
+Over a sweep (:func:`hybrid.sweeps.sweep`, its default executor, the grid syntax of
 :mod:`hybrid.grid`) with the exact engine:
 
 * every jump satisfies its edge's guard at the pre-state, and the post-state the target
@@ -48,8 +48,8 @@ from hybrid.automaton import HybridAutomaton
 from hybrid.closed_form import closed_form
 from hybrid.errors import HybridError, ModelError, OptionError
 from hybrid.grid import Grid, parse_grid
-from hybrid.simulate import simulate
-from hybrid.sweep import sweep
+from hybrid.simulation import simulate
+from hybrid.sweeps import sweep
 
 from .bmc import FreeParameter
 from .relaxed import RTOL, TIME_TOL
@@ -213,7 +213,7 @@ def crosscheck(H: HybridAutomaton, *, grid: Grid | Sequence[str],
     compare : int, optional
         How many runs (evenly spread) the second engine reruns; all by default.
     workers, progress :
-        As for :func:`hybrid.sweep.sweep`.
+        As for :func:`hybrid.sweeps.sweep`.
     dense : int
         Interior samples per dwell for the invariant check.
     time_tolerance : float

@@ -7,7 +7,7 @@ from __future__ import annotations
 
 from hybrid.engines import ENGINES
 from hybrid.grid import apply_assignments, evaluate_value
-from hybrid.simulate import simulate
+from hybrid.simulation import simulate
 from hybrid.trace import Trace
 
 from .common import UsageError, add_init_argument, load, print_json, write_atomic

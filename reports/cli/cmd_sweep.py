@@ -13,7 +13,7 @@ import time
 
 from hybrid.engines import ENGINES
 from hybrid.grid import apply_assignments, parse_grid
-from hybrid.sweep import dask_executor, sweep
+from hybrid.sweeps import dask_executor, sweep
 
 from .cmd_simulate import plot_format
 from .common import UsageError, load, write_atomic

@@ -48,7 +48,7 @@ from .engines import Tolerances
 from .errors import HybridError, OptionError
 from .grid import Grid
 from .registry import load_model
-from .simulate import check_run_options, parameter_vector, simulate
+from .simulation import check_run_options, parameter_vector, simulate
 
 __all__ = ["sweep", "SweepResult", "dask_executor", "read_results"]
 
@@ -263,7 +263,7 @@ def sweep(model: HybridAutomaton | str, points: Grid | Iterable[Mapping[str, Any
         Size of the default process pool (default: the CPU count); ``1`` runs in the
         calling process. Ignored when ``executor`` is given.
     engine, t_end, max_events, tolerances :
-        As for :func:`hybrid.simulate.simulate`.
+        As for :func:`hybrid.simulation.simulate`.
     progress : bool, optional
         Show a tqdm bar; by default only when stderr is a terminal.
     batch_size : int, optional

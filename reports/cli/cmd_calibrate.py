@@ -3,13 +3,13 @@ from __future__ import annotations
 
 from hybrid.calibrate import calibrate, load_targets
 
-from .common import load, print_json
+from .common import add_model_argument, load, print_json
 
 HELP = "fit parameters to event times and state values of a targets file"
 
 
 def add_arguments(parser) -> None:
-    parser.add_argument("model", help="NAME[:VARIANT], a .py file with build(), or a model file")
+    add_model_argument(parser)
     parser.add_argument("--targets", required=True, help="TOML file of targets and fit bounds")
     parser.add_argument("--fit", action="append", metavar="NAME",
                         help="fit only this parameter (repeatable; default: all in the file)")

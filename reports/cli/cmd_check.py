@@ -13,7 +13,7 @@ from verify.check import DEFAULT_TIMEOUT, check, report_structure_error
 from verify.checks import CHECKS
 from verify.findings import SEVERITIES, CheckReport, Finding
 
-from .common import UsageError, add_init_argument, load, print_json
+from .common import UsageError, add_init_argument, add_model_argument, load, print_json
 
 __all__ = ["HELP", "add_arguments", "run", "format_report"]
 
@@ -21,7 +21,7 @@ HELP = "check a model formally (z3): determinism, coverage, resets, flows, graph
 
 
 def add_arguments(parser) -> None:
-    parser.add_argument("model", help="NAME[:VARIANT], a .py file with build(), or a model file")
+    add_model_argument(parser)
     add_init_argument(parser)
     parser.add_argument("--json", action="store_true", help="print JSON (keys ok, findings)")
     parser.add_argument("--timeout", type=float, default=DEFAULT_TIMEOUT, metavar="S",

@@ -12,7 +12,7 @@ from hybrid.grid import apply_assignments, grid_from_mapping, parse_grid
 from verify.crosscheck import DENSE_SAMPLES, CrosscheckResult, crosscheck
 
 from .cmd_reach import add_reach_arguments, reach_options
-from .common import UsageError, load, print_json
+from .common import UsageError, add_model_argument, load, print_json
 
 __all__ = ["HELP", "add_arguments", "run", "format_result"]
 
@@ -20,7 +20,7 @@ HELP = "cross-validate simulation and reachability over a sweep (jumps, sequence
 
 
 def add_arguments(parser) -> None:
-    parser.add_argument("model", help="NAME[:VARIANT], a .py file with build(), or a model file")
+    add_model_argument(parser)
     parser.add_argument("--grid", action="append", default=[], metavar="NAME=START:STOP:COUNT",
                         help="a swept parameter (repeatable; default: the model's first "
                              "declared analysis)")

@@ -15,13 +15,14 @@ from hybrid.dot import to_dot
 from hybrid.model_json import dumps
 from hybrid.spaceex import to_spaceex_files
 
-from .common import UsageError, add_init_argument, load, write_atomic
+from .common import (UsageError, add_init_argument, add_model_argument,
+                     load, write_atomic)
 
 HELP = "export a model as JSON, SpaceEx XML (with its .cfg) or Graphviz DOT"
 
 
 def add_arguments(parser) -> None:
-    parser.add_argument("model", help="NAME[:VARIANT], a .py file with build(), or a model file")
+    add_model_argument(parser)
     parser.add_argument("--format", choices=("json", "spaceex", "dot"), required=True,
                         help="output format")
     parser.add_argument("-o", "--output", metavar="FILE", default=None,

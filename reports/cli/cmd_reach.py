@@ -16,7 +16,7 @@ from verify.bmc import DEFAULT_PROOF_DEPTH, DEFAULT_SAMPLES, DEFAULT_SELF_LOOPS,
 from verify.reach import (DEFAULT_DEPTH, DEFAULT_LOOPS, DEFAULT_WITNESS_GRID, ReachResult,
                           parse_free, reach)
 
-from .common import UsageError, load, print_json
+from .common import UsageError, add_model_argument, load, print_json
 
 __all__ = ["HELP", "add_arguments", "run", "format_result", "add_reach_arguments",
            "reach_options"]
@@ -59,7 +59,7 @@ def reach_options(args) -> dict:
 
 
 def add_arguments(parser) -> None:
-    parser.add_argument("model", help="NAME[:VARIANT], a .py file with build(), or a model file")
+    add_model_argument(parser)
     parser.add_argument("--free", action="append", default=[], metavar="NAME=LO:HI",
                         help="widen a parameter to an interval; bounds may be expressions "
                              "of the parameters, e.g. dtheta0=-pi/N:pi/N (repeatable)")

@@ -17,7 +17,7 @@ from reports.graph_layout import ENGINES as LAYOUTS
 from reports.report import DEFAULT_COMPARE, render_report
 from verify.check import DEFAULT_TIMEOUT
 
-from .common import UsageError, print_json
+from .common import UsageError, add_model_argument, print_json
 
 __all__ = ["HELP", "add_arguments", "run"]
 
@@ -25,7 +25,7 @@ HELP = "write the full report of a model: index.html, report.md, report.json, sw
 
 
 def add_arguments(parser) -> None:
-    parser.add_argument("model", help="NAME[:VARIANT], a .py file with build(), or a model file")
+    add_model_argument(parser)
     parser.add_argument("-o", "--out", required=True, metavar="DIR",
                         help="report directory (created, or replaced if it holds a report)")
     parser.add_argument("--workers", type=int, metavar="N",

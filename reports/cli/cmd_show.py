@@ -8,13 +8,13 @@ from hybrid.dot import to_dot
 from hybrid.model_json import to_dict
 from hybrid.printing import format_automaton
 
-from .common import add_init_argument, load, print_json
+from .common import add_init_argument, add_model_argument, load, print_json
 
 HELP = "show a model's variables, parameters, modes and edges"
 
 
 def add_arguments(parser) -> None:
-    parser.add_argument("model", help="NAME[:VARIANT], a .py file with build(), or a model file")
+    add_model_argument(parser)
     parser.add_argument("--format", choices=("text", "json", "dot"), default="text")
     add_init_argument(parser)
 

@@ -10,13 +10,14 @@ from hybrid.grid import apply_assignments, evaluate_value
 from hybrid.simulation import simulate
 from hybrid.trace import Trace
 
-from .common import UsageError, add_init_argument, load, print_json, write_atomic
+from .common import (UsageError, add_init_argument, add_model_argument,
+                     load, print_json, write_atomic)
 
 HELP = "simulate a model and print its events, status and metrics"
 
 
 def add_arguments(parser) -> None:
-    parser.add_argument("model", help="NAME[:VARIANT], a .py file with build(), or a model file")
+    add_model_argument(parser)
     add_init_argument(parser)
     parser.add_argument("--set", action="append", default=[], metavar="NAME=VALUE",
                         help="parameter value, an expression of the parameters (repeatable)")

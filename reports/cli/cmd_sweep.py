@@ -16,13 +16,13 @@ from hybrid.grid import apply_assignments, parse_grid
 from hybrid.sweeps import dask_executor, sweep
 
 from .cmd_simulate import plot_format
-from .common import UsageError, load, write_atomic
+from .common import UsageError, add_model_argument, load, write_atomic
 
 HELP = "simulate a model over a parameter grid (JSONL output, resumable, parallel)"
 
 
 def add_arguments(parser) -> None:
-    parser.add_argument("model", help="NAME[:VARIANT], a .py file with build(), or a model file")
+    add_model_argument(parser)
     parser.add_argument("--grid", action="append", required=True, metavar="NAME=START:STOP:COUNT",
                         help="a swept parameter; bounds may be expressions of the parameters "
                              "(repeatable: the grid is the product, first axis slowest)")

@@ -11,7 +11,8 @@ from typing import Any
 from hybrid.automaton import HybridAutomaton
 from hybrid.registry import load_model
 
-__all__ = ["UsageError", "load", "add_init_argument", "print_json", "write_atomic"]
+__all__ = ["UsageError", "load", "add_model_argument", "add_init_argument", "print_json",
+           "write_atomic"]
 
 
 class UsageError(Exception):
@@ -24,6 +25,11 @@ def load(reference: str, *, init: str | None = None) -> HybridAutomaton:
     ``init`` is the ``--init`` option: an initial condition for SpaceEx model files.
     """
     return load_model(reference) if init is None else load_model(reference, init=init)
+
+
+def add_model_argument(parser) -> None:
+    """The positional MODEL argument every subcommand takes."""
+    parser.add_argument("model", help="NAME[:VARIANT], a .py file with build(), or a model file")
 
 
 def add_init_argument(parser) -> None:

@@ -15,9 +15,16 @@ Over a sweep (:func:`hybrid.sweeps.sweep`, its default executor, the grid syntax
   or listed in ``feasible_not_simulated`` with the edge the simulator fired instead;
 * the numeric engine reruns ``compare`` of the runs (all by default): same status, same
   edges, event times within ``time_tolerance`` seconds;
+* validated runs (:func:`verify.validated.validated_runs`) over the grid's box: with
+  ``prove`` (off by default) the whole initial set is followed with affine enclosures; when every box is
+  decided, the edges no box fires are proved unreachable (no bound on the number of
+  transitions), and a simulated run that fires one is a contradiction
+  (``unreachable_edge``). Skipped (``settings["prove_skipped"]`` says why) when a run of
+  the sweep does not end in a terminal mode or at ``t_end`` (a Zeno run);
 * coverage (:mod:`verify.coverage`) of modes, edges and guard conditions; every edge no
-  run fired is explained (a replayed witness, a proof that no path reaches it, a guard
-  that cannot hold in its mode, or undecided).
+  run fired is explained (a replayed witness, a proof that no run from the initial set
+  fires it, a proof that no path within the bounds reaches it, a guard that cannot hold
+  in its mode, or undecided).
 
 Any violation is a ``contradiction`` (``kind``: ``guard``, ``target_invariant``,
 ``flow_invariant``, ``not_a_path``, ``infeasible_sequence``) with the run's index and
@@ -56,6 +63,7 @@ from .relaxed import RTOL, TIME_TOL
 from .coverage import Coverage, FloatConditions, coverage
 from .paths import split_self_loops, walk_error
 from .reach import ReachResult, reach as run_reach
+from .validated import ValidatedRuns, validated_runs
 
 __all__ = ["crosscheck", "CrosscheckResult", "TIME_TOLERANCE", "DENSE_SAMPLES"]
 
@@ -90,6 +98,7 @@ class CrosscheckResult:
     beyond_bounds: int
     coverage: Coverage
     reach: ReachResult = field(repr=False)
+    validated: ValidatedRuns | None = field(default=None, repr=False)
 
     @property
     def ok(self) -> bool:
@@ -108,7 +117,8 @@ class CrosscheckResult:
                 "feasible_not_simulated": [dict(w) for w in self.feasible_not_simulated],
                 "beyond_bounds": self.beyond_bounds, "coverage": self.coverage.to_dict(),
                 "reach": {"counts": self.reach.counts, "settings": dict(self.reach.settings),
-                          "approximations": list(self.reach.approximations)}}
+                          "approximations": list(self.reach.approximations)},
+                "validated": self.validated.to_dict() if self.validated else None}
 
 
 # -- jumps and dwells ---------------------------------------------------------------------
@@ -195,7 +205,8 @@ def crosscheck(H: HybridAutomaton, *, grid: Grid | Sequence[str],
                workers: int | None = None, progress: bool | None = None,
                dense: int = DENSE_SAMPLES, time_tolerance: float = TIME_TOLERANCE,
                rtol: float = RTOL, time_tol: float = TIME_TOL, t_end: float = 100.0,
-               reach_options: Mapping[str, Any] | None = None) -> CrosscheckResult:
+               reach_options: Mapping[str, Any] | None = None, prove: bool = False,
+               prove_options: Mapping[str, Any] | None = None) -> CrosscheckResult:
     """Cross-validate simulation and symbolic analysis of ``H`` over a sweep.
 
     Parameters
@@ -224,6 +235,10 @@ def crosscheck(H: HybridAutomaton, *, grid: Grid | Sequence[str],
         Horizon of every run.
     reach_options : mapping, optional
         Keyword options of :func:`verify.reach.reach`.
+    prove : bool
+        Run :func:`verify.validated.validated_runs` over the grid's box.
+    prove_options : mapping, optional
+        Keyword options of :func:`verify.validated.validated_runs`.
 
     Returns
     -------
@@ -254,13 +269,33 @@ def crosscheck(H: HybridAutomaton, *, grid: Grid | Sequence[str],
         model = H.with_parameters(base) if base else H
         points = [s["example"] for s in sequences.values()]
         reach = run_reach(model, free=_free(G), points=points, **dict(reach_options or {}))
+    validated, skipped = None, ""
+    ended = {"terminal", "t_end"}
+    if prove and not set(result.statuses()) <= ended:
+        skipped = ("validated runs skipped: some runs of the sweep end "
+                   f"{', '.join(sorted(set(result.statuses()) - ended))}, which a validated "
+                   "run cannot follow to its end")
+    elif prove:
+        model = H.with_parameters(base) if base else H
+        free = {a.name: (float(min(a.values)), float(max(a.values))) for a in G.axes}
+        validated = validated_runs(model, free=free, t_end=t_end,
+                                   **dict(prove_options or {}))
     conditions = FloatConditions(H, rtol=rtol, time_tol=time_tol)
     checker = _RunChecker(H, conditions, dense)
     contradictions, beyond = [], 0
+    unreachable = set(validated.never_fired) if validated else set()
     for row in runs:
         found, out = _check_run(H, reach, checker, row)
         contradictions += found
         beyond += out
+        for k, ev in enumerate(row.get("events", ())):
+            if ev["edge"] in unreachable:
+                contradictions.append({
+                    "kind": "unreachable_edge", "run": row.get("index"),
+                    "point": dict(row.get("point", {})), "event": k + 1, "edge": ev["edge"],
+                    "message": f"the run fires '{ev['edge']}', which the validated runs "
+                               "proved unreachable from the initial set"})
+                break
     for s in sequences.values():
         s["status"] = reach.verdict(s["edges"])[0]
     confirmed, not_simulated = _replay(H, reach, base, t_end)
@@ -269,16 +304,16 @@ def crosscheck(H: HybridAutomaton, *, grid: Grid | Sequence[str],
         disagreements, compared = _compare(H, G, runs, base, engines[1], compare, workers,
                                            progress, t_end, time_tolerance)
     cov = coverage(H, runs, conditions=conditions)
-    cov = _explain(H, cov, reach, confirmed, not_simulated)
+    cov = _explain(H, cov, reach, confirmed, not_simulated, validated)
     settings = {"engines": list(engines), "grid": {a.name: [min(a.values), max(a.values),
                                                            len(a.values)] for a in G.axes},
                 "base": dict(base), "rtol": rtol, "time_tol": time_tol, "dense": dense,
                 "time_tolerance": time_tolerance, "t_end": t_end,
-                "compare": compared}
+                "compare": compared, "prove": prove, "prove_skipped": skipped}
     return CrosscheckResult(
         H.name, H.variant, settings, len(runs), result.statuses(), tuple(contradictions),
         tuple(disagreements), compared, tuple(sequences.values()), tuple(confirmed),
-        tuple(not_simulated), beyond, cov, reach)
+        tuple(not_simulated), beyond, cov, reach, validated)
 
 
 def _sequences(H: HybridAutomaton, runs) -> dict[tuple, dict]:
@@ -389,7 +424,8 @@ def _disagreement(a, b, tol) -> str:
     return ""
 
 
-def _explain(H, cov: Coverage, reach: ReachResult, confirmed, missed) -> Coverage:
+def _explain(H, cov: Coverage, reach: ReachResult, confirmed, missed,
+             validated: ValidatedRuns | None = None) -> Coverage:
     from dataclasses import replace
 
     from .checks import CheckContext
@@ -413,10 +449,20 @@ def _explain(H, cov: Coverage, reach: ReachResult, confirmed, missed) -> Coverag
                       + ("confirmed by the simulator" if w["confirmed"] else
                          "which the simulator does not follow")}
             continue
+        if validated is not None and e in validated.never_fired:
+            ranges = ", ".join(f"{n} in [{lo:.6g}, {hi:.6g}]"
+                               for n, (lo, hi) in validated.free.items())
+            out[e] = {"kind": "unreachable", "proof": "validated_runs",
+                      "boxes": len(validated.boxes),
+                      "message": f"no run from the initial set ({ranges}) fires it: "
+                                 f"validated runs over {len(validated.boxes)} boxes cover "
+                                 "it, each followed to its end"}
+            continue
         statuses = ends.get(e, [])
         if statuses and all(s == "infeasible" for s in statuses) and \
                 _all_refuted(reach, e):
-            out[e] = {"kind": "unreachable", "message": "every path to it within the bounds "
+            out[e] = {"kind": "unreachable", "proof": "bounded",
+                      "message": "every path to it within the bounds "
                       "has a prefix proved impossible from the initial set"}
             continue
         if ctx is None:
@@ -429,6 +475,11 @@ def _explain(H, cov: Coverage, reach: ReachResult, confirmed, missed) -> Coverag
         else:
             out[e] = {"kind": "undecided", "message": "no run, witness or proof reaches it "
                       "within the bounds"}
+            if validated is not None:
+                share = 1.0 - validated.volume(decided=False)
+                out[e]["message"] += (f"; validated runs decided {100 * share:.1f}% of the "
+                                      "initial set" + (" without firing it"
+                                                        if e not in validated.fired else ""))
     return replace(cov, explanations=out)
 
 

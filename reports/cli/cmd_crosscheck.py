@@ -10,6 +10,7 @@ import time
 
 from hybrid.grid import apply_assignments, grid_from_mapping, parse_grid
 from verify.crosscheck import DENSE_SAMPLES, CrosscheckResult, crosscheck
+from verify.validated import DEFAULT_MAX_BOXES
 
 from .cmd_reach import add_reach_arguments, reach_options
 from .common import UsageError, add_model_argument, load, print_json
@@ -34,6 +35,11 @@ def add_arguments(parser) -> None:
                         help=f"invariant samples per dwell (default {DENSE_SAMPLES})")
     parser.add_argument("--t-end", type=float, default=100.0, metavar="T")
     add_reach_arguments(parser)
+    parser.add_argument("--prove", action="store_true",
+                        help="also run validated runs over the grid's box: proofs that the "
+                             "edges no box fires are unreachable from the initial set")
+    parser.add_argument("--max-boxes", type=int, default=DEFAULT_MAX_BOXES, metavar="N",
+                        help=f"most boxes of the validated runs (default {DEFAULT_MAX_BOXES})")
     parser.add_argument("--json", action="store_true", help="print JSON")
     progress = parser.add_mutually_exclusive_group()
     progress.add_argument("--progress", dest="progress", action="store_true", default=None,
@@ -75,6 +81,12 @@ def format_result(r: CrosscheckResult, *, seconds: float | None = None) -> str:
                  f"{len(r.feasible_not_simulated)} not followed by the simulator")
     for w in r.feasible_not_simulated:
         lines.append(f"    {' '.join(w['edges'])}: {w['reason']}")
+    v = r.validated
+    if v is not None:
+        lines.append(f"validated runs: {len(v.boxes)} boxes, "
+                     f"{'complete' if v.complete else 'incomplete'} "
+                     f"({100 * (1 - v.volume(decided=False)):.2f}% of the initial set decided), "
+                     f"{len(v.fired)} edges can fire, {len(v.never_fired)} proved unreachable")
     p = r.coverage.percent()
     lines.append(f"coverage: modes {p['modes']}%, edges {p['edges']}%, conditions "
                  f"{p['conditions']}%, decisions {p['decisions']}%")
@@ -91,6 +103,8 @@ def run(args) -> int:
         raise UsageError("--compare must be at least 0")
     if args.dense < 0:
         raise UsageError("--dense must be at least 0")
+    if args.max_boxes < 1:
+        raise UsageError("--max-boxes must be at least 1")
     options = reach_options(args)
     H = load(args.model)
     values = apply_assignments(H, args.set)
@@ -100,7 +114,8 @@ def run(args) -> int:
     start = time.perf_counter()
     result = crosscheck(H, grid=grid, base=base, compare=args.compare, workers=args.workers,
                         progress=args.progress, dense=args.dense, t_end=args.t_end,
-                        reach_options=options)
+                        reach_options=options, prove=args.prove,
+                        prove_options={"max_boxes": args.max_boxes})
     seconds = time.perf_counter() - start
     if args.json:
         print_json(result.to_dict())

@@ -1,0 +1,113 @@
+"""Validated runs over parameter boxes: enclosures that hold, proofs that are not too strong."""
+import math
+import random
+
+import numpy as np
+import pytest
+from hypothesis import given, settings, strategies as st
+
+from hybrid import load_model, simulate
+from verify.affine import Affine, FUNCTIONS
+from verify.validated import validated_runs
+
+
+# -- affine arithmetic ------------------------------------------------------------------
+finite = st.floats(-100, 100, allow_nan=False, allow_infinity=False)
+radius = st.floats(0, 10, allow_nan=False, allow_infinity=False)
+
+
+@settings(max_examples=200, deadline=None)
+@given(finite, radius, finite, radius, st.floats(-1, 1), st.floats(-1, 1))
+def test_affine_enclosure_contains_the_value_at_every_parameter(cx, rx, cy, ry, e0, e1):
+    x = Affine.symbol(cx, rx, 0, 2)
+    y = Affine.symbol(cy, ry, 1, 2)
+    xv, yv = cx + rx * e0, cy + ry * e1
+    cases = [(x * y - x * x + 3.5 * y, xv * yv - xv * xv + 3.5 * yv),
+             ((x - y) ** 3 / 7.0, (xv - yv) ** 3 / 7.0),
+             (FUNCTIONS["Abs"](x - y) + FUNCTIONS["Max"](x, y), abs(xv - yv) + max(xv, yv))]
+    for form, value in cases:
+        lo, hi = form.interval()
+        assert lo <= value <= hi
+
+
+def test_affine_keeps_correlations_that_intervals_lose():
+    x = Affine.symbol(2.0, 0.5, 0, 1)
+    lo, hi = (x - x).interval()
+    assert abs(lo) < 1e-14 and abs(hi) < 1e-14
+    lo, hi = (3 * x - 2 * x - x).interval()
+    assert max(abs(lo), abs(hi)) < 1e-13
+
+
+# -- small models -------------------------------------------------------------------------
+def test_water_tank_proof_matches_the_simulation():
+    H = load_model("water_tank")
+    r = validated_runs(H, free={"w": (0.6, 0.7)}, t_end=4.0)
+    assert r.complete and r.never_fired == ("to_tank1",)
+    for w in np.linspace(0.6, 0.7, 5):
+        trace = simulate(H, parameters={"w": float(w)}, t_end=4.0)
+        assert [e.edge for e in trace.events] == ["to_tank2"]
+
+
+def test_an_edge_that_fires_for_part_of_the_box_is_never_claimed_unreachable():
+    # tank 1 empties at t = 2 + 2w / 0.5: before t_end = 4.5 only for w < 0.625
+    H = load_model("water_tank")
+    r = validated_runs(H, free={"w": (0.6, 0.7)}, t_end=4.5, max_boxes=200)
+    assert "to_tank1" in r.fired and "to_tank1" not in r.never_fired
+    fires = [b for b in r.boxes if b.decided and any("to_tank1" in e for e, _ in b.runs)]
+    assert fires and all(b.box["w"][0] < 0.625 for b in fires)
+    trace = simulate(H, parameters={"w": 0.61}, t_end=4.5)
+    assert [e.edge for e in trace.events] == ["to_tank2", "to_tank1"]
+
+
+def test_bad_intervals_are_refused():
+    from hybrid.errors import ModelError, OptionError
+    H = load_model("water_tank")
+    with pytest.raises(OptionError):
+        validated_runs(H, free={"w": (0.7, 0.6)})
+    with pytest.raises(OptionError):
+        validated_runs(H, free={})
+    with pytest.raises(ModelError):
+        validated_runs(H, free={"nope": (0, 1)})
+
+
+# -- the synchronizer ---------------------------------------------------------------------
+@pytest.fixture(scope="module")
+def synchronizer():
+    return load_model("amt_synchronizer")
+
+
+def test_synchronizer_box_runs_contain_the_simulated_runs(synchronizer):
+    H = synchronizer
+    box = {"Fs": (100.0, 100.5), "dtheta0": (0.0, 1e-4)}
+    r = validated_runs(H, free=box, max_boxes=400)
+    assert r.complete
+    rng = random.Random(7)
+    for _ in range(6):
+        point = {k: rng.uniform(*v) for k, v in box.items()}
+        trace = simulate(H, parameters=point, t_end=1.0)
+        edges = tuple(e.edge for e in trace.events)
+        inside = [b for b in r.boxes
+                  if all(b.box[k][0] <= point[k] <= b.box[k][1] for k in box)]
+        assert inside and any(edges == e for b in inside for e, _ in b.runs)
+
+
+def test_synchronizer_proof_rules_out_the_mirror_modes_on_a_box(synchronizer):
+    H = synchronizer
+    r = validated_runs(H, free={"Fs": (100.0, 100.5), "dtheta0": (0.0, 1e-4)}, max_boxes=400)
+    assert r.complete
+    assert {"g1", "g2", "g11", "g40", "g48"} <= r.fired
+    # the ring synchronises with the gear before any chamfer contact in S3
+    assert {"g5", "g6", "g7", "g8", "g9", "g10", "g12", "g13"} <= set(r.never_fired)
+    assert {e.id for e in H.out_edges("S4")} <= set(r.never_fired)
+
+
+def test_crosscheck_explains_an_unexercised_edge_by_the_validated_runs():
+    from verify.crosscheck import crosscheck
+    r = crosscheck(load_model("water_tank"), grid=["w=0.6:0.7:3"], workers=1, t_end=4.0,
+                   prove=True, reach_options={"depth": 3, "targets": ("fill1", "fill2")})
+    assert r.ok and r.validated.complete
+    why = r.coverage.explanations["to_tank1"]
+    assert why["kind"] == "unreachable" and why["proof"] == "validated_runs"
+    skipped = crosscheck(load_model("water_tank"), grid=["w=0.6:0.7:2"], workers=1,
+                         prove=True, reach_options={"depth": 3, "targets": ("fill1",)})
+    assert skipped.validated is None and "zeno" in skipped.settings["prove_skipped"]

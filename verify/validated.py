@@ -1,0 +1,884 @@
+"""Validated runs over boxes of free parameters: which edges *can* fire from the initial set.
+
+The automaton is deterministic once its parameters are fixed, so the runs from an initial
+set widened by free parameters (``Fs`` in [100, 300] N, any tooth position) form a family
+indexed by a box. :func:`validated_runs` follows that family with affine arithmetic
+(:mod:`verify.affine`), one box at a time:
+
+* the entry state is an affine enclosure over the box; along a mode's polynomial closed
+  form every atom of every guard is a polynomial in the dwell time with affine
+  coefficients;
+* the dwell is scanned in pieces on which every guard is decided for *all* parameters of
+  the box at once (Kleene logic: true, false, or undecided; inequality atoms just after
+  the instant, equality atoms pointwise, the rules of :mod:`hybrid.guards`);
+* the first piece on which a guard may hold must contain one *trigger* atom that crosses
+  zero monotonically while every other atom is decided; the crossing time is enclosed by
+  an affine function of the parameters (the implicit function, verified by the sign of
+  the atom on both sides), the exit state is the closed form at that time, and the guard
+  of each edge that may fire there is decided at the instant; priorities choose;
+* functions known to be exactly zero (*facts*: the trigger at its jump, what a reset sets
+  to zero, what the initial state makes zero, combinations of these, and along a flow
+  those whose rates are combinations of facts) are evaluated as exact zeros, so that the
+  state a restitution impact leaves behind is on its contact boundary with the flow
+  leaving, as in the simulator.
+
+A box whose run cannot be decided (two guards crossing in the same piece, a tangential
+touch, a remainder that grows too wide) is split in two along the parameter that matters
+most and both halves are run again, up to ``max_boxes``. When every box reaches a
+terminal mode (or the horizon), the edges that fired in some box are all the edges that
+can fire from the initial set: **every other edge is proved unreachable**, with no bound
+on the number of transitions. The proof is for the exact semantics of the automaton
+(no tolerance band); floating-point rounding is covered by the remainders.
+
+Example
+-------
+>>> from hybrid.registry import load_model
+>>> r = validated_runs(load_model("water_tank"), free={"w": (0.6, 0.7)}, t_end=4.0)
+>>> r.complete, sorted(r.fired), r.never_fired   # tank 1 lasts beyond t = 4 for every w
+(True, ['to_tank2'], ('to_tank1',))
+"""
+from __future__ import annotations
+
+import logging
+import math
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+import mpmath
+import numpy as np
+import sympy as sp
+
+from hybrid.automaton import HybridAutomaton
+from hybrid.closed_form import TAU, closed_form
+from hybrid.errors import ModelError, OptionError
+from hybrid.guards import AtomTable, resolve_priority
+
+from .affine import FUNCTIONS, ULP, Affine
+
+__all__ = ["validated_runs", "ValidatedRuns", "BoxRun", "DEFAULT_MAX_BOXES",
+           "DEFAULT_MAX_EVENTS", "DEFAULT_BRANCH_WIDTH", "DEFAULT_PATIENCE"]
+
+log = logging.getLogger(__name__)
+
+DEFAULT_MAX_BOXES = 4000
+"""Most boxes run before giving up on the rest."""
+DEFAULT_MAX_EVENTS = 400
+"""Most transitions of one box run."""
+DEFAULT_BRANCH_WIDTH = 0.02
+"""Boxes this narrow (relative to the initial set) branch instead of splitting."""
+DEFAULT_PATIENCE = 10
+"""Splits in a row without progress before a box is left undecided."""
+_T, _F, _U = 1, 0, 2   # Kleene truth values
+_SHRINKS = 40          # halvings of a piece before a box is declared undecided
+
+
+@dataclass(frozen=True)
+class BoxRun:
+    """The runs of one box: ``box`` maps each free parameter to ``(low, high)``.
+
+    ``runs`` lists ``(edges, status)`` pairs: the transitions taken (self-loops included)
+    and how the run ended: ``terminal``, ``horizon`` (t_end with no event) or
+    ``nondeterministic`` (two edges of one rank certainly enabled together). One run
+    unless ``branched`` (events that could not be separated on the box were both
+    followed). ``decided`` is False when the box could not be followed to the end and
+    could not be split further; ``reason`` says where.
+    """
+
+    box: Mapping[str, tuple[float, float]]
+    runs: tuple[tuple[tuple[str, ...], str], ...]
+    decided: bool = True
+    branched: bool = False
+    reason: str = ""
+
+    def to_dict(self) -> dict[str, Any]:
+        return {"box": {k: list(v) for k, v in self.box.items()},
+                "runs": [{"edges": list(e), "status": st} for e, st in self.runs],
+                "decided": self.decided, "branched": self.branched, "reason": self.reason}
+
+
+@dataclass(frozen=True)
+class ValidatedRuns:
+    """What :func:`validated_runs` established.
+
+    ``complete`` is True when every box was decided; then ``never_fired`` lists the edges
+    proved unreachable from the initial set (for runs up to ``t_end``).
+    """
+
+    model: str
+    free: Mapping[str, tuple[float, float]]
+    boxes: tuple[BoxRun, ...]
+    edge_ids: tuple[str, ...]
+    settings: Mapping[str, Any] = field(default_factory=dict)
+
+    @property
+    def undecided(self) -> tuple[BoxRun, ...]:
+        return tuple(b for b in self.boxes if not b.decided)
+
+    @property
+    def complete(self) -> bool:
+        return not self.undecided
+
+    @property
+    def fired(self) -> frozenset[str]:
+        """Edges taken in some run of a decided box."""
+        return frozenset(e for b in self.boxes for edges, _ in b.runs for e in edges)
+
+    @property
+    def never_fired(self) -> tuple[str, ...]:
+        """Edges proved unreachable (empty unless ``complete``)."""
+        if not self.complete:
+            return ()
+        fired = self.fired
+        return tuple(e for e in self.edge_ids if e not in fired)
+
+    @property
+    def sequences(self) -> dict[tuple[str, ...], int]:
+        """Distinct edge sequences (self-loops included) and how many boxes took each."""
+        out: dict[tuple[str, ...], int] = {}
+        for b in self.boxes:
+            for edges, _ in b.runs:
+                out[edges] = out.get(edges, 0) + 1
+        return out
+
+    def volume(self, decided: bool = True) -> float:
+        """Share of the initial box covered by decided (or undecided) boxes."""
+        total = 1.0
+        for lo, hi in self.free.values():
+            total *= (hi - lo) or 1.0
+        part = 0.0
+        for b in self.boxes:
+            if b.decided == decided:
+                v = 1.0
+                for n, (lo, hi) in b.box.items():
+                    v *= (hi - lo) if self.free[n][1] > self.free[n][0] else 1.0
+                part += v
+        return part / total
+
+    def to_dict(self) -> dict[str, Any]:
+        return {"model": self.model, "free": {k: list(v) for k, v in self.free.items()},
+                "complete": self.complete, "boxes": len(self.boxes),
+                "branched": sum(1 for b in self.boxes if b.branched),
+                "undecided_share": self.volume(decided=False),
+                "undecided": [b.to_dict() for b in self.undecided[:50]],
+                "fired": sorted(self.fired), "never_fired": list(self.never_fired),
+                "sequences": len(self.sequences), "settings": dict(self.settings)}
+
+
+# -- compiled modes -----------------------------------------------------------------------
+class _Mode:
+    """A mode's closed form, guard atoms as polynomials in tau, and resets (compiled)."""
+
+    def __init__(self, runs: "_Runner", mode_id: str):
+        H, state = runs.H, runs.state
+        mode = H.mode(mode_id)
+        flow = {x: runs.expand(f) for x, f in mode.flow.items()}
+        try:
+            cf = closed_form(flow, tau=TAU, where=f"mode '{mode_id}'")
+        except ModelError as exc:
+            raise _Unsupported(str(exc)) from exc
+        self.id, self.terminal = mode_id, mode.terminal
+        sol = [cf.solution[x] for x in state]
+        self.phi = runs.compile((*state, TAU), [runs.numeric(e) for e in sol])
+        table = AtomTable(state)
+        self.edges = []
+        for e in H.out_edges(mode_id):
+            self.edges.append((e, table.add(runs.expand(e.guard), where=f"edge '{e.id}'")))
+        self.atoms = [(a.function, a.op) for a in table.atoms]
+        self.functions = list(table.functions)
+        self.uids = [runs.uid(f) for f in self.functions]
+        coeffs: list[list[sp.Expr]] = []
+        for f in self.functions:
+            poly = sp.Poly(sp.expand(f.xreplace(dict(cf.solution))), TAU)
+            cs = [sp.expand(c) for c in reversed(poly.all_coeffs())]
+            coeffs.append(cs)
+        self.degree = max((len(c) for c in coeffs), default=1)
+        padded = [c + [sp.Integer(0)] * (self.degree - len(c)) for c in coeffs]
+        # coefficients that vanish identically stay exact zeros
+        self.exact_zero = np.array([[c == 0 or runs.numeric(c) == 0 for c in row]
+                                    for row in padded],
+                                   dtype=bool).reshape(len(padded), self.degree)
+        flat = [runs.numeric(c) for row in padded for c in row]
+        self.coefficients = runs.compile(state, flat) if flat else None
+        self.resets = {}
+        for e, _ in self.edges:
+            self.resets[e.id] = runs.compile(
+                state, [runs.numeric(runs.expand(e.reset[x])) if x in e.reset else x
+                        for x in state])
+
+
+class _Unsupported(Exception):
+    pass
+
+
+class _Undecided(Exception):
+    """A box run that cannot be followed; ``split`` says whether halving the box may help."""
+
+    def __init__(self, reason: str, weights: np.ndarray | None = None, split: bool = True):
+        super().__init__(reason)
+        self.reason, self.weights, self.split = reason, weights, split
+
+
+@dataclass
+class _Entry:
+    """The atom polynomials of one mode visit: intervals and affine forms."""
+
+    lo: np.ndarray          # (functions, degree)
+    hi: np.ndarray
+    forms: list             # forms[j][k]: Affine coefficient
+    zero: np.ndarray        # function j exactly zero at entry
+
+
+# -- the runner ---------------------------------------------------------------------------
+class _Runner:
+    def __init__(self, H: HybridAutomaton, free: Mapping[str, tuple[float, float]],
+                 t_end: float, max_events: int):
+        from .bmc import FreeParameter, free_model
+
+        self.original = H
+        self.free_names = tuple(free)
+        fp = [FreeParameter(n, sp.Rational(repr(float(lo))), sp.Rational(repr(float(hi))))
+              for n, (lo, hi) in free.items()]
+        self.H = free_model(H, fp)
+        self.state = self.H.state_symbols
+        self.m = len(fp)
+        self.subs = {p.symbol: v for p, v in zip(
+            self.H.parameters, self.H.parameter_substitution(exact=True).values())}
+        self.t_end, self.max_events = float(t_end), int(max_events)
+        self.max_branches, self.branch, self.symbols, self.progress = 256, False, self.m, 0
+        self._modes: dict[str, _Mode] = {}
+        self._zero_cache: dict[tuple, tuple[bool, ...]] = {}
+        self._persist: dict[tuple, frozenset] = {}
+        self._coeff_cache: dict[sp.Expr, dict | None] = {}
+        self._after: dict[tuple, frozenset] = {}
+        # every atom function of every mode (numeric parameters): the candidate facts
+        self.universe: list[sp.Expr] = []
+        self._uindex: dict[sp.Expr, int] = {}
+        for mode in self.H.modes:
+            table = AtomTable(self.state)
+            for e in self.H.out_edges(mode.id):
+                table.add(self.expand(e.guard), where=f"edge '{e.id}'")
+            for f in table.functions:
+                self.uid(f)
+        init = [self.numeric(H.expand(H.initial[v.symbol])) for v in H.variables]
+        self.initial_exprs = dict(zip(H.state_symbols, init))
+        self.initial_fn = self.compile(self.state, init)
+        self.free_index = [self.state.index(self.H.names[n]) for n in self.free_names]
+
+    def expand(self, expr):
+        return self.H.expand(expr)
+
+    def uid(self, f: sp.Expr) -> int:
+        """Index of a function (up to sign) in the universe of candidate facts."""
+        g = sp.expand(self.numeric(f))
+        for key in (g, -g):
+            if key in self._uindex:
+                return self._uindex[key]
+        self._uindex[g] = len(self.universe)
+        self.universe.append(g)
+        return self._uindex[g]
+
+    def numeric(self, expr):
+        return sp.sympify(expr).xreplace(self.subs)
+
+    def compile(self, args, exprs):
+        return sp.lambdify(args, list(exprs), modules=[FUNCTIONS, "math"])
+
+    def mode(self, mode_id: str) -> _Mode:
+        if mode_id not in self._modes:
+            self._modes[mode_id] = _Mode(self, mode_id)
+        return self._modes[mode_id]
+
+    # -- one box ----------------------------------------------------------------------
+    def initial(self, box: Sequence[tuple[float, float]]):
+        m = self.m
+        free = [Affine.symbol(0.5 * (lo + hi), 0.5 * (hi - lo), k, m)
+                for k, (lo, hi) in enumerate(box)]
+        args = [Affine.constant(0.0, m) for _ in self.state]
+        for k, i in enumerate(self.free_index):
+            args[i] = free[k]
+        values = [_lift(v, m) for v in self.initial_fn(*args)]
+        X = values + free
+        facts = frozenset(i for i, f in enumerate(self.universe)
+                          if sp.expand(f.xreplace(self.initial_exprs)) == 0)
+        return X, facts
+
+    def run(self, box: Sequence[tuple[float, float]], branch: bool = False
+            ) -> list[tuple[tuple[str, ...], str, str]]:
+        """The runs of one box: ``[(edges, status, reason), ...]`` (one unless ``branch``).
+
+        With ``branch``, events of different triggers that cannot be separated on the box
+        are both followed (an over-approximation: each branch's enclosure covers the
+        parameters where its event comes first).
+
+        Raises
+        ------
+        _Undecided
+            When some run of the box cannot be followed.
+        """
+        self.symbols, self.branch, self.progress = self.m, branch, 0
+        X, facts = self.initial(box)
+        stack = [(X, self.mode(self.H.initial_mode), facts, (), 0.0)]
+        leaves = []
+        while stack:
+            X, mode, facts, edges, t = stack.pop()
+            while True:
+                self.progress = max(self.progress, len(edges))
+                if mode.terminal:
+                    leaves.append((edges, "terminal", ""))
+                    break
+                if len(edges) >= self.max_events:
+                    raise _Undecided(f"more than {self.max_events} transitions (Zeno?)",
+                                     split=False)
+                found = self.next_event(mode, X, self.zero_vector(mode, facts),
+                                        self.t_end - t)
+                if found[0] == "horizon":
+                    leaves.append((edges, "horizon", ""))
+                    break
+                events = found[1]
+                if len(leaves) + len(stack) + len(events) > self.max_branches:
+                    raise _Undecided(f"more than {self.max_branches} branches")
+                nexts = []
+                for ev in events:
+                    if ev[0] == "nondeterministic":
+                        leaves.append((edges, "nondeterministic", ev[1]))
+                        continue
+                    _, edge, tau, Y, trigger = ev
+                    post = [_lift(v, self.m) for v in mode.resets[edge.id](*Y)]
+                    target = self.mode(edge.target)
+                    kept = facts if tau.radius == 0 and tau.c == 0 else \
+                        self.persistent(mode.id, facts)
+                    if trigger is not None:
+                        kept = kept | {mode.uids[trigger]}
+                    nexts.append((post, target, self.after(edge, kept), edges + (edge.id,),
+                                  t + tau.interval()[0]))
+                if not nexts:
+                    break
+                stack += nexts[1:]
+                X, mode, facts, edges, t = nexts[0]
+        return leaves
+
+    # -- events -----------------------------------------------------------------------
+    def entry(self, mode: _Mode, X, zero) -> _Entry:
+        if mode.coefficients is None:
+            n = 0
+            return _Entry(np.zeros((0, 1)), np.zeros((0, 1)), [], np.zeros(0, dtype=bool))
+        flat = mode.coefficients(*X)
+        n, d = len(mode.functions), mode.degree
+        forms = [[None] * d for _ in range(n)]
+        lo, hi = np.zeros((n, d)), np.zeros((n, d))
+        for j in range(n):
+            for k in range(d):
+                if mode.exact_zero[j, k] or (k == 0 and zero[j]):
+                    forms[j][k] = Affine.constant(0.0, self.m)
+                    continue
+                a = _lift(flat[j * d + k], self.m)
+                forms[j][k] = a
+                lo[j, k], hi[j, k] = a.interval()
+        return _Entry(lo, hi, forms, zero)
+
+    def next_event(self, mode: _Mode, X, zero, t_left: float):
+        E = self.entry(mode, X, zero)
+        # the instant of entry: inequality atoms just after, equality atoms at the point
+        truth = self.atom_truth(mode, E, 0.0, None)
+        enabled = self.guards(mode, truth)
+        if any(v == _U for v in enabled):
+            raise _Undecided(f"mode {mode.id}: a guard is undecided at entry "
+                             f"({self.undecided_edges(mode, enabled)})")
+        if any(v == _T for v in enabled):
+            fire = [e for (e, _), v in zip(mode.edges, enabled) if v == _T]
+            return "events", [self.choose(fire, Affine.constant(0.0, self.m), X, None)]
+        a, h = 0.0, 1e-9
+        shrinks = 0
+        while a < t_left:
+            b = min(a + h, t_left)
+            truth = self.atom_truth(mode, E, a, b)
+            enabled = self.guards(mode, truth)
+            if all(v == _F for v in enabled):
+                a, h, shrinks = b, h * 2, 0
+                continue
+            event = self.certify(mode, E, X, a, b, t_left)
+            if event is not None:
+                if event[0] == "advance":
+                    a, h, shrinks = event[1], h, 0
+                    continue
+                return "events", event
+            shrinks += 1
+            if shrinks > _SHRINKS or (b - a) <= 8 * ULP * max(b, 1e-300):
+                weights = self.weights(E, [j for j in range(len(mode.functions))
+                                           if any(truth[i] == _U for i, (f, _) in
+                                                  enumerate(mode.atoms) if f == j)])
+                raise _Undecided(f"mode {mode.id}: cannot separate the events of "
+                                 f"{self.undecided_edges(mode, enabled)} near t+{a:.9g}",
+                                 weights)
+            h = (b - a) / 2
+        return "horizon", ""
+
+    def ranges(self, E: _Entry, a: float, b: float):
+        """Enclosure of every atom polynomial over tau in [a, b] (zero ones divided by tau)."""
+        n, d = E.lo.shape
+        lo, hi = np.zeros(n), np.zeros(n)
+        shifted_lo = np.where(E.zero[:, None], np.roll(E.lo, -1, axis=1), E.lo)
+        shifted_hi = np.where(E.zero[:, None], np.roll(E.hi, -1, axis=1), E.hi)
+        if d:
+            shifted_lo[E.zero, d - 1] = 0.0
+            shifted_hi[E.zero, d - 1] = 0.0
+        for k in range(d):
+            ta, tb = a ** k, b ** k
+            p = np.stack([shifted_lo[:, k] * ta, shifted_lo[:, k] * tb,
+                          shifted_hi[:, k] * ta, shifted_hi[:, k] * tb])
+            lo += p.min(axis=0)
+            hi += p.max(axis=0)
+        slack = 8 * ULP * (np.abs(lo) + np.abs(hi)) + 1e-300
+        return lo - slack, hi + slack
+
+    def atom_truth(self, mode: _Mode, E: _Entry, a: float, b: float | None) -> list[int]:
+        """Kleene truth of each atom: at the instant ``a`` (b None) or over ``[a, b]``."""
+        if not mode.atoms:
+            return []
+        if b is None:
+            # inequality atoms just after a: a short piece decides them when it can
+            lo, hi = self.ranges(E, a, a + 1e-12 * max(1.0, a))
+            plo, phi_ = E.lo[:, 0].copy(), E.hi[:, 0].copy()
+            plo[E.zero] = 0.0
+            phi_[E.zero] = 0.0
+        else:
+            lo, hi = self.ranges(E, a, b)
+            plo = phi_ = None
+        identically_zero = E.zero & mode.exact_zero[:, 1:].all(axis=1)
+        out = []
+        for f, op in mode.atoms:
+            if identically_zero[f]:
+                out.append(_T if op in ("<=", ">=", "==") else _F)
+                continue
+            if op in ("==", "!="):
+                if b is None:
+                    if E.zero[f]:
+                        v = _T
+                    else:
+                        v = _F if (plo[f] > 0 or phi_[f] < 0) else _U
+                else:
+                    v = _F if (lo[f] > 0 or hi[f] < 0) else _U   # after the entry
+                out.append(v if op == "==" else _negate(v))
+                continue
+            if op in ("<", "<="):
+                v = _T if hi[f] < 0 else _F if lo[f] > 0 else _U
+            else:
+                v = _T if lo[f] > 0 else _F if hi[f] < 0 else _U
+            out.append(v)
+        return out
+
+    def guards(self, mode: _Mode, truth: list[int]) -> list[int]:
+        return [_kleene(tree, truth) for _, tree in mode.edges]
+
+    @staticmethod
+    def undecided_edges(mode: _Mode, enabled) -> str:
+        return ", ".join(e.id for (e, _), v in zip(mode.edges, enabled) if v != _F)
+
+    def weights(self, E: _Entry, functions: Sequence[int]) -> np.ndarray:
+        w = np.zeros(self.m)
+        for j in functions:
+            for a in E.forms[j]:
+                w += np.abs(a.g[:self.m])
+        return w
+
+    def certify(self, mode: _Mode, E: _Entry, X, a, b, t_left):
+        """The first events after ``a``, if trigger atoms decide them, else None.
+
+        ``[a, b]`` is the first piece on which some guard may hold. Each edge that may
+        fire there must have its undecided atoms in one function, its trigger; ``[a, b]``
+        grows until every trigger has crossed zero for every parameter of the box, as
+        long as all other atoms of these edges stay decided. One trigger gives one event
+        (priorities choose among its edges); several give one branch each when
+        branching is on, else None. ``("advance", t)`` when the crossings enable nothing.
+        """
+        signs: dict[int, int] = {}
+        for _ in range(64):
+            truth = self.atom_truth(mode, E, a, b)
+            enabled = self.guards(mode, truth)
+            candidates = [(e, tree) for (e, tree), v in zip(mode.edges, enabled) if v != _F]
+            groups = self.triggers(mode, candidates, truth)
+            if groups is None or (len(groups) > 1 and not self.branch):
+                return None
+            for f in groups:
+                if E.zero[f] and a == 0.0:
+                    return None
+                if f not in signs:
+                    signs[f] = _sign(*_poly_interval(E.forms[f], a))
+                    if signs[f] == 0:
+                        return None
+            if all(_sign(*_poly_interval(E.forms[f], b)) == -signs[f] for f in groups):
+                break
+            if b >= t_left:
+                return None
+            b = min(a + 2 * (b - a), t_left)
+        else:
+            return None
+        events, latest = [], a
+        for f, edges in groups.items():
+            forms, sa = E.forms[f], signs[f]
+            dlo, dhi = self.derivative_range(forms, a, b)
+            if not (dlo > 0 or dhi < 0):
+                return None
+            before, after = list(truth), list(truth)
+            for i, (g, op) in enumerate(mode.atoms):
+                if g == f:
+                    before[i] = _after(op, sa) if op not in ("==", "!=") else \
+                        (_F if op == "==" else _T)
+                    after[i] = _after(op, -sa)
+            if any(_kleene(tree, before) != _F for _, tree in edges):
+                return None   # a candidate would hold before its trigger crosses
+            tau = _root(forms, a, b, sa, -sa, self.symbols)
+            if tau is None:
+                return None
+            self.symbols = max(self.symbols, tau.g.shape[0])
+            fire = []
+            for e, tree in edges:
+                value = _kleene(tree, after)
+                if value == _U:
+                    return None
+                if value == _T:
+                    fire.append(e)
+            latest = max(latest, tau.interval()[1])
+            if fire:
+                events.append((fire, tau, f))
+        if not events:
+            return ("advance", latest) if latest > a else None
+        # a branch whose event comes after another one for every parameter is not first
+        first = [(fire, tau, f) for fire, tau, f in events
+                 if not any(other is not tau and (tau - other).interval()[0] > 0
+                            for _, other, _ in events)]
+        return [self.choose(fire, tau, [_lift(v, self.m) for v in mode.phi(*X, tau)], f)
+                for fire, tau, f in first]
+
+    @staticmethod
+    def triggers(mode: _Mode, candidates, truth) -> dict[int, list] | None:
+        """Trigger function -> the candidate edges it decides, or None if one edge has
+        undecided atoms in several functions (or none)."""
+        groups: dict[int, list] = {}
+        for e, tree in candidates:
+            functions = {mode.atoms[i][0] for i in _tree_atoms(tree) if truth[i] == _U}
+            if len(functions) != 1:
+                return None
+            groups.setdefault(functions.pop(), []).append((e, tree))
+        return groups
+
+    @staticmethod
+    def derivative_range(forms, a, b) -> tuple[float, float]:
+        lo = hi = 0.0
+        for k in range(1, len(forms)):
+            clo, chi = forms[k].interval()
+            ta, tb = k * a ** (k - 1), k * b ** (k - 1)
+            p = (clo * ta, clo * tb, chi * ta, chi * tb)
+            lo, hi = lo + min(p), hi + max(p)
+        slack = 8 * ULP * (abs(lo) + abs(hi))
+        return lo - slack, hi + slack
+
+    def choose(self, fire, tau, Y, trigger):
+        best = resolve_priority(fire)
+        if len(best) > 1:
+            return "nondeterministic", ", ".join(e.id for e in best)
+        return "event", best[0], tau, Y, trigger
+
+    # -- facts: functions exactly zero -------------------------------------------------
+    def _span(self, h: sp.Expr, facts) -> bool:
+        """Whether ``h`` is a constant combination of the fact functions (or zero).
+
+        Decided on the polynomial coefficients in 40-digit arithmetic (the constants hold
+        values such as ``tan(alpha)`` that sympy does not always simplify against
+        ``sin(alpha)/cos(alpha)``): a residual below 1e-25 of the coefficients is zero.
+        """
+        hc = self._coefficients(h)
+        if hc is None:
+            return False
+        scale = max((abs(v) for v in hc.values()), default=mpmath.mpf(0))
+        if scale == 0:
+            return True
+        gs = [self._coefficients(self.universe[i]) for i in sorted(facts)]
+        gs = [g for g in gs if g]
+        if not gs:
+            return False
+        monomials = sorted(set(hc).union(*gs))
+        with mpmath.workdps(40):
+            A = mpmath.matrix([[g.get(mono, 0) for g in gs] for mono in monomials])
+            rhs = mpmath.matrix([hc.get(mono, 0) for mono in monomials])
+            try:
+                _, residual = mpmath.qr_solve(A, rhs)
+            except (ZeroDivisionError, ValueError):
+                return False
+            return residual <= mpmath.mpf("1e-25") * scale
+
+    def _coefficients(self, f: sp.Expr):
+        key = f
+        if key not in self._coeff_cache:
+            try:
+                poly = sp.Poly(sp.expand(f), *self.state)
+            except sp.PolynomialError:
+                self._coeff_cache[key] = None
+            else:
+                with mpmath.workdps(40):
+                    out = {}
+                    for mono, c in poly.as_dict().items():
+                        v = mpmath.mpf(str(sp.N(c, 45)))
+                        if v != 0:
+                            out[mono] = v
+                self._coeff_cache[key] = out
+        return self._coeff_cache[key]
+
+    def zero_vector(self, mode: _Mode, facts: frozenset) -> np.ndarray:
+        """Which of the mode's functions are exactly zero given the facts."""
+        key = (mode.id, facts)
+        if key not in self._zero_cache:
+            self._zero_cache[key] = tuple(
+                u in facts or (bool(facts) and self._span(self.universe[u], facts))
+                for u in mode.uids)
+        return np.array(self._zero_cache[key], dtype=bool)
+
+    def persistent(self, mode_id: str, facts: frozenset) -> frozenset:
+        """The facts that stay zero along the mode's flow (their rates are combinations
+        of facts that stay zero): the greatest such subset."""
+        key = (mode_id, facts)
+        if key not in self._persist:
+            flow = {x: self.numeric(self.expand(f))
+                    for x, f in self.H.mode(mode_id).flow.items()}
+            keep = set(facts)
+            changed = True
+            while changed:
+                changed = False
+                for i in sorted(keep):
+                    rate = sum(sp.diff(self.universe[i], x) * f for x, f in flow.items())
+                    if not self._span(rate, keep):
+                        keep.discard(i)
+                        changed = True
+            self._persist[key] = frozenset(keep)
+        return self._persist[key]
+
+    def after(self, edge, facts: frozenset) -> frozenset:
+        """Facts at the entry of ``edge``'s target: functions whose value after the reset
+        is a combination of the facts at the jump."""
+        key = (edge.id, facts)
+        if key not in self._after:
+            reset = {x: self.numeric(self.expand(edge.reset[x])) for x in edge.reset}
+            self._after[key] = frozenset(
+                i for i, h in enumerate(self.universe)
+                if self._span(h.xreplace(reset) if reset else h, facts))
+        return self._after[key]
+
+
+# -- helpers ------------------------------------------------------------------------------
+def _lift(v, m: int) -> Affine:
+    return v if isinstance(v, Affine) else Affine.constant(float(v), m)
+
+
+def _negate(v: int) -> int:
+    return _U if v == _U else 1 - v
+
+
+def _after(op: str, sign: int) -> int:
+    if op in ("<", "<="):
+        return _T if sign < 0 else _F
+    if op in (">", ">="):
+        return _T if sign > 0 else _F
+    if op == "==":
+        return _T
+    return _F   # "!=" at its zero
+
+
+def _kleene(tree, truth) -> int:
+    kind = tree[0]
+    if kind == "atom":
+        return truth[tree[1]]
+    if kind == "const":
+        return _T if tree[1] else _F
+    if kind == "not":
+        return _negate(_kleene(tree[1], truth))
+    values = [_kleene(t, truth) for t in tree[1]]
+    if kind == "and":
+        return _F if _F in values else _U if _U in values else _T
+    return _T if _T in values else _U if _U in values else _F
+
+
+def _tree_atoms(tree) -> list[int]:
+    kind = tree[0]
+    if kind == "atom":
+        return [tree[1]]
+    if kind == "const":
+        return []
+    if kind == "not":
+        return _tree_atoms(tree[1])
+    return [i for t in tree[1] for i in _tree_atoms(t)]
+
+
+def _sign(lo: float, hi: float) -> int:
+    return 1 if lo > 0 else -1 if hi < 0 else 0
+
+
+def _poly_interval(forms, t: float) -> tuple[float, float]:
+    return _horner(forms, Affine.constant(t, forms[0].g.shape[0])).interval()
+
+
+def _horner(forms, tau):
+    out = forms[-1]
+    for c in reversed(forms[:-1]):
+        out = out * tau + c
+    return out
+
+
+def _root(forms, a: float, b: float, sa: int, sb: int, new: int) -> Affine | None:
+    """The crossing time as an affine function of the noise symbols, verified, or None.
+
+    ``tc + d . eps`` is the implicit function's linearisation at the centre; its error
+    bound ``rho`` becomes the coefficient of a new symbol (index ``new``), so that every
+    quantity computed from the event time stays correlated with it.
+    """
+    m = max(f.g.shape[0] for f in forms)
+    forms = [f if f.g.shape[0] == m else f + Affine.constant(0.0, m) for f in forms]
+    c = [f.c for f in forms]
+
+    def p(t):
+        return sum(ck * t ** k for k, ck in enumerate(c))
+    lo, hi = a, b
+    if np.sign(p(lo)) == np.sign(p(hi)):
+        return None
+    for _ in range(200):
+        mid = 0.5 * (lo + hi)
+        if mid <= lo or mid >= hi:
+            break
+        if np.sign(p(mid)) == np.sign(p(lo)):
+            lo = mid
+        else:
+            hi = mid
+    tc = 0.5 * (lo + hi)
+    grad = sum(f.g * tc ** k for k, f in enumerate(forms))
+    slope = sum(k * ck * tc ** (k - 1) for k, ck in enumerate(c) if k)
+    if slope == 0:
+        return None
+    d = -grad / slope
+    rho = 4 * ULP * max(tc, 1e-300) + sum(f.r * tc ** k for k, f in enumerate(forms)) / abs(slope)
+    for _ in range(80):
+        low = Affine(tc - rho, d, 0.0)
+        high = Affine(tc + rho, d, 0.0)
+        if _sign(*_horner(forms, low).interval()) == sa and \
+                _sign(*_horner(forms, high).interval()) == sb:
+            g = np.zeros(max(new + 1, m))
+            g[:m] = d
+            g[new] += rho
+            tau = Affine(tc, g, 0.0)
+            tlo, thi = tau.interval()
+            return tau if tlo >= a and thi <= b else None
+        rho *= 2
+        if rho > (b - a):
+            return None
+    return None
+
+
+# -- the driver ---------------------------------------------------------------------------
+def validated_runs(H: HybridAutomaton, *, free: Mapping[str, tuple[float, float]],
+                   t_end: float = 100.0, max_boxes: int = DEFAULT_MAX_BOXES,
+                   max_events: int = DEFAULT_MAX_EVENTS, min_width: float = 1e-9,
+                   branch_width: float = DEFAULT_BRANCH_WIDTH,
+                   patience: int = DEFAULT_PATIENCE, progress=None) -> ValidatedRuns:
+    """Run ``H`` over the box ``free`` (name -> (low, high)) with validated enclosures.
+
+    Parameters
+    ----------
+    H : HybridAutomaton
+        Every mode reached must have a polynomial closed form.
+    free : mapping
+        The free parameters and their intervals (the initial set's widening).
+    t_end : float
+        Horizon of every run.
+    max_boxes : int
+        Most box runs; boxes left over are undecided.
+    max_events : int
+        Most transitions of one run.
+    min_width : float
+        Boxes are not split below this fraction of the initial widths.
+    branch_width : float
+        A box no wider than this fraction of the initial widths (in every parameter)
+        follows both of two events it cannot separate instead of being split.
+    patience : int
+        Splits in a row that do not get a box's runs further (more transitions) before
+        the box is left undecided (a Zeno run, say, does not improve by splitting).
+    progress : callable, optional
+        Called with ``(boxes run, boxes waiting)`` after each box.
+
+    Returns
+    -------
+    ValidatedRuns
+
+    Raises
+    ------
+    OptionError
+        For an empty or inverted interval, or bad counts.
+    ModelError
+        For unknown parameter names.
+    """
+    names = list(free)
+    if not names:
+        raise OptionError("validated runs need at least one free parameter")
+    for n in names:
+        H.parameter(n)
+        lo, hi = free[n]
+        if not (math.isfinite(lo) and math.isfinite(hi) and lo <= hi):
+            raise OptionError(f"free parameter '{n}': bad interval [{lo}, {hi}]")
+    for label, v in (("max_boxes", max_boxes), ("max_events", max_events)):
+        if isinstance(v, bool) or not isinstance(v, int) or v < 1:
+            raise OptionError(f"{label} must be an integer >= 1, got {v!r}")
+    bounds = {n: (float(free[n][0]), float(free[n][1])) for n in names}
+    runner = _Runner(H, bounds, t_end, max_events)
+    widths = np.array([hi - lo for lo, hi in bounds.values()], dtype=float)
+    stack = [(list(bounds.values()), 0, -1)]   # box, splits without progress, progress
+    done: list[BoxRun] = []
+    count = 0
+    while stack:
+        box, stale, before = stack.pop()
+        count += 1
+        named = dict(zip(names, box))
+        rel = np.array([hi - lo for lo, hi in box]) / np.where(widths > 0, widths, 1.0)
+        branch = bool(np.all(rel <= branch_width))
+        try:
+            runs = runner.run(box, branch=branch)
+        except _Unsupported as exc:
+            done.append(BoxRun(named, (), False, reason=f"unsupported: {exc}"))
+            break
+        except _Undecided as exc:
+            stale = 0 if runner.progress > before else stale + 1
+            split = _split_axis(box, widths, exc.weights, min_width) \
+                if exc.split and stale <= patience else None
+            if split is None or count + len(stack) >= max_boxes:
+                why = exc.reason if stale <= patience else \
+                    f"{exc.reason} (no progress after {patience} splits)"
+                done.append(BoxRun(named, (), False, branch, why))
+            else:
+                lo, hi = box[split]
+                mid = 0.5 * (lo + hi)
+                left, right = list(box), list(box)
+                left[split], right[split] = (lo, mid), (mid, hi)
+                progress_now = max(runner.progress, before)
+                stack += [(right, stale, progress_now), (left, stale, progress_now)]
+        else:
+            unique = tuple(dict.fromkeys((edges, status) for edges, status, _ in runs))
+            done.append(BoxRun(named, unique, True, branch and len(unique) > 1))
+        if progress:
+            progress(count, len(stack))
+    for box, _, _ in stack:   # left over when the budget ran out
+        done.append(BoxRun(dict(zip(names, box)), (), False,
+                           reason=f"not run: more than {max_boxes} boxes"))
+    done.sort(key=lambda b: tuple(b.box[n] for n in names))
+    settings = {"t_end": t_end, "max_boxes": max_boxes, "max_events": max_events,
+                "min_width": min_width, "branch_width": branch_width, "patience": patience,
+                "boxes_run": count}
+    return ValidatedRuns(H.name, bounds, tuple(done), tuple(e.id for e in H.edges), settings)
+
+
+def _split_axis(box, widths, weights, min_width) -> int | None:
+    w = np.array([hi - lo for lo, hi in box]) / np.where(widths > 0, widths, 1.0)
+    ok = w > min_width
+    if not ok.any():
+        return None
+    if weights is not None and np.any(weights[ok] > 0):
+        score = np.where(ok, weights, -1.0)
+    else:
+        score = np.where(ok, w, -1.0)
+    return int(np.argmax(score))

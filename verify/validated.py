@@ -227,6 +227,7 @@ class _Entry:
     hi: np.ndarray
     forms: list             # forms[j][k]: Affine coefficient
     zero: np.ndarray        # function j exactly zero at entry
+    shifted: tuple | None = None   # coefficients with the zero functions divided by tau
 
 
 # -- the runner ---------------------------------------------------------------------------
@@ -246,6 +247,7 @@ class _Runner:
             self.H.parameters, self.H.parameter_substitution(exact=True).values())}
         self.t_end, self.max_events = float(t_end), int(max_events)
         self.max_branches, self.branch, self.symbols, self.progress = 256, False, self.m, 0
+        self.why = ""
         self._modes: dict[str, _Mode] = {}
         self._zero_cache: dict[tuple, tuple[bool, ...]] = {}
         self._persist: dict[tuple, frozenset] = {}
@@ -389,40 +391,54 @@ class _Runner:
             fire = [e for (e, _), v in zip(mode.edges, enabled) if v == _T]
             return "events", [self.choose(fire, Affine.constant(0.0, self.m), X, None)]
         a, h = 0.0, 1e-9
-        shrinks = 0
         while a < t_left:
+            # gallop to the first piece on which some guard may hold
             b = min(a + h, t_left)
             truth = self.atom_truth(mode, E, a, b)
             enabled = self.guards(mode, truth)
             if all(v == _F for v in enabled):
-                a, h, shrinks = b, h * 2, 0
+                a, h = b, h * 2
+                continue
+            # bisect to the instant where that starts, then let certify() grow the piece
+            for _ in range(_SHRINKS):
+                if b - a <= 1e-7 * max(b, 1e-9):
+                    break
+                mid = 0.5 * (a + b)
+                if all(v == _F for v in self.guards(mode, self.atom_truth(mode, E, a, mid))):
+                    a = mid
+                else:
+                    b = mid
+            truth = self.atom_truth(mode, E, a, b)
+            enabled = self.guards(mode, truth)
+            if all(v == _F for v in enabled):   # the wider piece overestimated
+                a, h = b, max(b - a, 1e-9)
                 continue
             event = self.certify(mode, E, X, a, b, t_left)
-            if event is not None:
-                if event[0] == "advance":
-                    a, h, shrinks = event[1], h, 0
-                    continue
-                return "events", event
-            shrinks += 1
-            if shrinks > _SHRINKS or (b - a) <= 8 * ULP * max(b, 1e-300):
+            if event is None:
                 weights = self.weights(E, [j for j in range(len(mode.functions))
                                            if any(truth[i] == _U for i, (f, _) in
                                                   enumerate(mode.atoms) if f == j)])
                 raise _Undecided(f"mode {mode.id}: cannot separate the events of "
-                                 f"{self.undecided_edges(mode, enabled)} near t+{a:.9g}",
-                                 weights)
-            h = (b - a) / 2
+                                 f"{self.undecided_edges(mode, enabled)} near t+{a:.9g} "
+                                 f"({self.why})", weights)
+            if event[0] == "advance":
+                a, h = event[1], max(event[1] - a, 1e-9)
+                continue
+            return "events", event
         return "horizon", ""
 
     def ranges(self, E: _Entry, a: float, b: float):
         """Enclosure of every atom polynomial over tau in [a, b] (zero ones divided by tau)."""
         n, d = E.lo.shape
         lo, hi = np.zeros(n), np.zeros(n)
-        shifted_lo = np.where(E.zero[:, None], np.roll(E.lo, -1, axis=1), E.lo)
-        shifted_hi = np.where(E.zero[:, None], np.roll(E.hi, -1, axis=1), E.hi)
-        if d:
-            shifted_lo[E.zero, d - 1] = 0.0
-            shifted_hi[E.zero, d - 1] = 0.0
+        if E.shifted is None:
+            slo = np.where(E.zero[:, None], np.roll(E.lo, -1, axis=1), E.lo)
+            shi = np.where(E.zero[:, None], np.roll(E.hi, -1, axis=1), E.hi)
+            if d:
+                slo[E.zero, d - 1] = 0.0
+                shi[E.zero, d - 1] = 0.0
+            E.shifted = (slo, shi)
+        shifted_lo, shifted_hi = E.shifted
         for k in range(d):
             ta, tb = a ** k, b ** k
             p = np.stack([shifted_lo[:, k] * ta, shifted_lo[:, k] * tb,
@@ -498,28 +514,30 @@ class _Runner:
             enabled = self.guards(mode, truth)
             candidates = [(e, tree) for (e, tree), v in zip(mode.edges, enabled) if v != _F]
             groups = self.triggers(mode, candidates, truth)
-            if groups is None or (len(groups) > 1 and not self.branch):
-                return None
+            if groups is None:
+                return self._fail("an edge has undecided atoms in several functions")
+            if len(groups) > 1 and not self.branch:
+                return self._fail("two triggers cross in the same piece")
             for f in groups:
                 if E.zero[f] and a == 0.0:
-                    return None
+                    return self._fail("a trigger is at zero at the entry")
                 if f not in signs:
                     signs[f] = _sign(*_poly_interval(E.forms[f], a))
                     if signs[f] == 0:
-                        return None
+                        return self._fail("a trigger's sign is undecided before it crosses")
             if all(_sign(*_poly_interval(E.forms[f], b)) == -signs[f] for f in groups):
                 break
             if b >= t_left:
-                return None
+                return self._fail("a trigger may cross after the horizon")
             b = min(a + 2 * (b - a), t_left)
         else:
-            return None
+            return self._fail("a trigger does not cross")
         events, latest = [], a
         for f, edges in groups.items():
             forms, sa = E.forms[f], signs[f]
             dlo, dhi = self.derivative_range(forms, a, b)
             if not (dlo > 0 or dhi < 0):
-                return None
+                return self._fail("a trigger is not monotone where it crosses")
             before, after = list(truth), list(truth)
             for i, (g, op) in enumerate(mode.atoms):
                 if g == f:
@@ -527,29 +545,33 @@ class _Runner:
                         (_F if op == "==" else _T)
                     after[i] = _after(op, -sa)
             if any(_kleene(tree, before) != _F for _, tree in edges):
-                return None   # a candidate would hold before its trigger crosses
+                return self._fail("a guard may hold before its trigger crosses")
             tau = _root(forms, a, b, sa, -sa, self.symbols)
             if tau is None:
-                return None
+                return self._fail("the crossing time cannot be enclosed")
             self.symbols = max(self.symbols, tau.g.shape[0])
             fire = []
             for e, tree in edges:
                 value = _kleene(tree, after)
                 if value == _U:
-                    return None
+                    return self._fail("a guard is undecided at its trigger's crossing")
                 if value == _T:
                     fire.append(e)
             latest = max(latest, tau.interval()[1])
             if fire:
                 events.append((fire, tau, f))
         if not events:
-            return ("advance", latest) if latest > a else None
+            return ("advance", latest) if latest > a else self._fail("no progress")
         # a branch whose event comes after another one for every parameter is not first
         first = [(fire, tau, f) for fire, tau, f in events
                  if not any(other is not tau and (tau - other).interval()[0] > 0
                             for _, other, _ in events)]
         return [self.choose(fire, tau, [_lift(v, self.m) for v in mode.phi(*X, tau)], f)
                 for fire, tau, f in first]
+
+    def _fail(self, why: str) -> None:
+        self.why = why
+        return None
 
     @staticmethod
     def triggers(mode: _Mode, candidates, truth) -> dict[int, list] | None:
@@ -600,12 +622,20 @@ class _Runner:
             return False
         monomials = sorted(set(hc).union(*gs))
         with mpmath.workdps(40):
-            A = mpmath.matrix([[g.get(mono, 0) for g in gs] for mono in monomials])
-            rhs = mpmath.matrix([hc.get(mono, 0) for mono in monomials])
-            try:
-                _, residual = mpmath.qr_solve(A, rhs)
-            except (ZeroDivisionError, ValueError):
-                return False
+            basis = []   # modified Gram-Schmidt; dependent facts drop out
+            for g in gs:
+                v = [g.get(mono, mpmath.mpf(0)) for mono in monomials]
+                for q in basis:
+                    d = mpmath.fsum(a * b for a, b in zip(v, q))
+                    v = [a - d * b for a, b in zip(v, q)]
+                norm = mpmath.sqrt(mpmath.fsum(a * a for a in v))
+                if norm > mpmath.mpf("1e-30"):
+                    basis.append([a / norm for a in v])
+            r = [hc.get(mono, mpmath.mpf(0)) for mono in monomials]
+            for q in basis:
+                d = mpmath.fsum(a * b for a, b in zip(r, q))
+                r = [a - d * b for a, b in zip(r, q)]
+            residual = mpmath.sqrt(mpmath.fsum(a * a for a in r))
             return residual <= mpmath.mpf("1e-25") * scale
 
     def _coefficients(self, f: sp.Expr):
@@ -727,6 +757,9 @@ def _horner(forms, tau):
 def _root(forms, a: float, b: float, sa: int, sb: int, new: int) -> Affine | None:
     """The crossing time as an affine function of the noise symbols, verified, or None.
 
+    The atom's polynomial is monotone on ``[a, b]`` with signs ``sa`` at ``a`` and ``sb``
+    at ``b`` for every parameter (checked by the caller), so its root there is unique.
+
     ``tc + d . eps`` is the implicit function's linearisation at the centre; its error
     bound ``rho`` becomes the coefficient of a new symbol (index ``new``), so that every
     quantity computed from the event time stays correlated with it.
@@ -763,9 +796,11 @@ def _root(forms, a: float, b: float, sa: int, sb: int, new: int) -> Affine | Non
             g = np.zeros(max(new + 1, m))
             g[:m] = d
             g[new] += rho
-            tau = Affine(tc, g, 0.0)
-            tlo, thi = tau.interval()
-            return tau if tlo >= a and thi <= b else None
+            # the unique root in [a, b] lies between both bounds when they straddle it
+            spread = float(np.abs(d).sum())
+            if tc + spread - rho <= b and tc - spread + rho >= a:
+                return Affine(tc, g, 0.0)
+            return None
         rho *= 2
         if rho > (b - a):
             return None
@@ -773,62 +808,22 @@ def _root(forms, a: float, b: float, sa: int, sb: int, new: int) -> Affine | Non
 
 
 # -- the driver ---------------------------------------------------------------------------
-def validated_runs(H: HybridAutomaton, *, free: Mapping[str, tuple[float, float]],
-                   t_end: float = 100.0, max_boxes: int = DEFAULT_MAX_BOXES,
-                   max_events: int = DEFAULT_MAX_EVENTS, min_width: float = 1e-9,
-                   branch_width: float = DEFAULT_BRANCH_WIDTH,
-                   patience: int = DEFAULT_PATIENCE, progress=None) -> ValidatedRuns:
-    """Run ``H`` over the box ``free`` (name -> (low, high)) with validated enclosures.
+_RUNNERS: dict = {}
 
-    Parameters
-    ----------
-    H : HybridAutomaton
-        Every mode reached must have a polynomial closed form.
-    free : mapping
-        The free parameters and their intervals (the initial set's widening).
-    t_end : float
-        Horizon of every run.
-    max_boxes : int
-        Most box runs; boxes left over are undecided.
-    max_events : int
-        Most transitions of one run.
-    min_width : float
-        Boxes are not split below this fraction of the initial widths.
-    branch_width : float
-        A box no wider than this fraction of the initial widths (in every parameter)
-        follows both of two events it cannot separate instead of being split.
-    patience : int
-        Splits in a row that do not get a box's runs further (more transitions) before
-        the box is left undecided (a Zeno run, say, does not improve by splitting).
-    progress : callable, optional
-        Called with ``(boxes run, boxes waiting)`` after each box.
 
-    Returns
-    -------
-    ValidatedRuns
-
-    Raises
-    ------
-    OptionError
-        For an empty or inverted interval, or bad counts.
-    ModelError
-        For unknown parameter names.
-    """
-    names = list(free)
-    if not names:
-        raise OptionError("validated runs need at least one free parameter")
-    for n in names:
-        H.parameter(n)
-        lo, hi = free[n]
-        if not (math.isfinite(lo) and math.isfinite(hi) and lo <= hi):
-            raise OptionError(f"free parameter '{n}': bad interval [{lo}, {hi}]")
-    for label, v in (("max_boxes", max_boxes), ("max_events", max_events)):
-        if isinstance(v, bool) or not isinstance(v, int) or v < 1:
-            raise OptionError(f"{label} must be an integer >= 1, got {v!r}")
-    bounds = {n: (float(free[n][0]), float(free[n][1])) for n in names}
-    runner = _Runner(H, bounds, t_end, max_events)
+def _explore(H: HybridAutomaton, bounds, root, max_boxes: int, options, progress
+             ) -> tuple[list[BoxRun], int]:
+    """Split-and-run over one root box (in this process; the runner is cached)."""
+    key = (H.structure_key(), tuple(H.parameter_values.items()), tuple(bounds.items()),
+           options["t_end"], options["max_events"])
+    runner = _RUNNERS.get(key)
+    if runner is None:
+        runner = _RUNNERS[key] = _Runner(H, bounds, options["t_end"], options["max_events"])
+    names = list(bounds)
     widths = np.array([hi - lo for lo, hi in bounds.values()], dtype=float)
-    stack = [(list(bounds.values()), 0, -1)]   # box, splits without progress, progress
+    min_width, branch_width = options["min_width"], options["branch_width"]
+    patience = options["patience"]
+    stack = [(list(root), 0, -1)]   # box, splits without progress, progress
     done: list[BoxRun] = []
     count = 0
     while stack:
@@ -865,6 +860,100 @@ def validated_runs(H: HybridAutomaton, *, free: Mapping[str, tuple[float, float]
     for box, _, _ in stack:   # left over when the budget ran out
         done.append(BoxRun(dict(zip(names, box)), (), False,
                            reason=f"not run: more than {max_boxes} boxes"))
+    return done, count
+
+
+def _chunks(box, n: int) -> list:
+    """``box`` cut into about ``n`` equal pieces (halving the widest side each time)."""
+    out = [list(box)]
+    while len(out) < n:
+        piece = out.pop(0)
+        k = int(np.argmax([hi - lo for lo, hi in piece]))
+        lo, hi = piece[k]
+        left, right = list(piece), list(piece)
+        left[k], right[k] = (lo, 0.5 * (lo + hi)), (0.5 * (lo + hi), hi)
+        out += [left, right]
+    return out
+
+
+def validated_runs(H: HybridAutomaton, *, free: Mapping[str, tuple[float, float]],
+                   t_end: float = 100.0, max_boxes: int = DEFAULT_MAX_BOXES,
+                   max_events: int = DEFAULT_MAX_EVENTS, min_width: float = 1e-9,
+                   branch_width: float = DEFAULT_BRANCH_WIDTH,
+                   patience: int = DEFAULT_PATIENCE, workers: int | None = None,
+                   progress=None) -> ValidatedRuns:
+    """Run ``H`` over the box ``free`` (name -> (low, high)) with validated enclosures.
+
+    Parameters
+    ----------
+    H : HybridAutomaton
+        Every mode reached must have a polynomial closed form.
+    free : mapping
+        The free parameters and their intervals (the initial set's widening).
+    t_end : float
+        Horizon of every run.
+    max_boxes : int
+        Most box runs; boxes left over are undecided.
+    max_events : int
+        Most transitions of one run.
+    min_width : float
+        Boxes are not split below this fraction of the initial widths.
+    branch_width : float
+        A box no wider than this fraction of the initial widths (in every parameter)
+        follows both of two events it cannot separate instead of being split.
+    patience : int
+        Splits in a row that do not get a box's runs further (more transitions) before
+        the box is left undecided (a Zeno run, say, does not improve by splitting).
+    workers : int, optional
+        Processes: the initial box is cut into ``4 * workers`` pieces run in a process
+        pool (each with ``max_boxes`` shared out). One process by default.
+    progress : callable, optional
+        Called with ``(boxes run, boxes waiting)`` after each box (after each piece with
+        workers).
+
+    Returns
+    -------
+    ValidatedRuns
+
+    Raises
+    ------
+    OptionError
+        For an empty or inverted interval, or bad counts.
+    ModelError
+        For unknown parameter names.
+    """
+    names = list(free)
+    if not names:
+        raise OptionError("validated runs need at least one free parameter")
+    for n in names:
+        H.parameter(n)
+        lo, hi = free[n]
+        if not (math.isfinite(lo) and math.isfinite(hi) and lo <= hi):
+            raise OptionError(f"free parameter '{n}': bad interval [{lo}, {hi}]")
+    for label, v in (("max_boxes", max_boxes), ("max_events", max_events)):
+        if isinstance(v, bool) or not isinstance(v, int) or v < 1:
+            raise OptionError(f"{label} must be an integer >= 1, got {v!r}")
+    bounds = {n: (float(free[n][0]), float(free[n][1])) for n in names}
+    options = {"t_end": float(t_end), "max_events": max_events, "min_width": min_width,
+               "branch_width": branch_width, "patience": patience}
+    roots = _chunks(list(bounds.values()), 1 if not workers or workers < 2 else 4 * workers)
+    share = max(1, max_boxes // len(roots))
+    done: list[BoxRun] = []
+    count = 0
+    if len(roots) == 1:
+        part, count = _explore(H, bounds, roots[0], max_boxes, options, progress)
+        done += part
+    else:
+        from concurrent.futures import ProcessPoolExecutor
+        with ProcessPoolExecutor(workers) as pool:
+            jobs = [pool.submit(_explore, H, bounds, root, share, options, None)
+                    for root in roots]
+            for job in jobs:
+                part, n = job.result()
+                done += part
+                count += n
+                if progress:
+                    progress(count, 0)
     done.sort(key=lambda b: tuple(b.box[n] for n in names))
     settings = {"t_end": t_end, "max_boxes": max_boxes, "max_events": max_events,
                 "min_width": min_width, "branch_width": branch_width, "patience": patience,

@@ -111,3 +111,19 @@ def test_crosscheck_explains_an_unexercised_edge_by_the_validated_runs():
     skipped = crosscheck(load_model("water_tank"), grid=["w=0.6:0.7:2"], workers=1,
                          prove=True, reach_options={"depth": 3, "targets": ("fill1",)})
     assert skipped.validated is None and "zeno" in skipped.settings["prove_skipped"]
+
+
+def test_restricting_an_enclosure_to_a_sub_box_is_exact_for_its_linear_part():
+    from verify.validated import _restrict
+    x = Affine.symbol(150.0, 50.0, 0, 1) * 3.0 + 1.0        # 3 Fs + 1 over Fs in [100, 200]
+    y = _restrict(x, [(100.0, 200.0)], [(120.0, 130.0)])
+    lo, hi = y.interval()
+    assert lo == pytest.approx(361.0, rel=1e-12) and hi == pytest.approx(391.0, rel=1e-12)
+
+
+def test_worker_processes_give_the_same_proof():
+    H = load_model("water_tank")
+    one = validated_runs(H, free={"w": (0.6, 0.7)}, t_end=4.0)
+    two = validated_runs(H, free={"w": (0.6, 0.7)}, t_end=4.0, workers=2)
+    assert two.complete and two.never_fired == one.never_fired == ("to_tank1",)
+    assert len(two.boxes) == 8   # four pieces per worker

@@ -279,7 +279,7 @@ def crosscheck(H: HybridAutomaton, *, grid: Grid | Sequence[str],
         model = H.with_parameters(base) if base else H
         free = {a.name: (float(min(a.values)), float(max(a.values))) for a in G.axes}
         validated = validated_runs(model, free=free, t_end=t_end,
-                                   **dict(prove_options or {}))
+                                   **{"workers": workers, **dict(prove_options or {})})
     conditions = FloatConditions(H, rtol=rtol, time_tol=time_tol)
     checker = _RunChecker(H, conditions, dense)
     contradictions, beyond = [], 0
@@ -304,7 +304,8 @@ def crosscheck(H: HybridAutomaton, *, grid: Grid | Sequence[str],
         disagreements, compared = _compare(H, G, runs, base, engines[1], compare, workers,
                                            progress, t_end, time_tolerance)
     cov = coverage(H, runs, conditions=conditions)
-    cov = _explain(H, cov, reach, confirmed, not_simulated, validated)
+    cov = _explain(H, cov, reach, confirmed, not_simulated, validated,
+                   _box_witnesses(H, cov, validated, base, t_end))
     settings = {"engines": list(engines), "grid": {a.name: [min(a.values), max(a.values),
                                                            len(a.values)] for a in G.axes},
                 "base": dict(base), "rtol": rtol, "time_tol": time_tol, "dense": dense,
@@ -424,8 +425,41 @@ def _disagreement(a, b, tol) -> str:
     return ""
 
 
+def _box_witnesses(H, cov: Coverage, validated: ValidatedRuns | None, base, t_end
+                   ) -> dict[str, dict]:
+    """Simulated runs that fire edges the sweep missed but some validated box may fire.
+
+    The centre and corners of each such box are simulated; a run that fires the edge is
+    its witness (a real run from the initial set).
+    """
+    if validated is None:
+        return {}
+    out: dict[str, dict] = {}
+    wanted = set(cov.unexercised) & set(validated.fired)
+    for b in validated.boxes:
+        targets = wanted.difference(out).intersection(e for edges, _ in b.runs for e in edges)
+        if not targets:
+            continue
+        names = list(b.box)
+        points = [{n: 0.5 * sum(b.box[n]) for n in names}]
+        for corner in range(2 ** len(names)):
+            points.append({n: b.box[n][(corner >> i) & 1] for i, n in enumerate(names)})
+        for point in points:
+            trace = simulate(H, parameters=dict(base or {}, **point), t_end=t_end)
+            for e in targets & {ev.edge for ev in trace.events}:
+                out[e] = {"kind": "witness", "confirmed": True, "sequence":
+                          [ev.edge for ev in trace.events], "parameters": point,
+                          "message": "a simulated run from the initial set fires it (found "
+                                     "in a box where the validated runs may fire it)"}
+            targets -= set(out)
+            if not targets:
+                break
+    return out
+
+
 def _explain(H, cov: Coverage, reach: ReachResult, confirmed, missed,
-             validated: ValidatedRuns | None = None) -> Coverage:
+             validated: ValidatedRuns | None = None,
+             box_witnesses: Mapping[str, dict] | None = None) -> Coverage:
     from dataclasses import replace
 
     from .checks import CheckContext
@@ -448,6 +482,9 @@ def _explain(H, cov: Coverage, reach: ReachResult, confirmed, missed,
             out[e] = {**w, "message": "fired by a witness of the reachability, "
                       + ("confirmed by the simulator" if w["confirmed"] else
                          "which the simulator does not follow")}
+            continue
+        if box_witnesses and e in box_witnesses:
+            out[e] = dict(box_witnesses[e])
             continue
         if validated is not None and e in validated.never_fired:
             ranges = ", ".join(f"{n} in [{lo:.6g}, {hi:.6g}]"
@@ -475,7 +512,13 @@ def _explain(H, cov: Coverage, reach: ReachResult, confirmed, missed,
         else:
             out[e] = {"kind": "undecided", "message": "no run, witness or proof reaches it "
                       "within the bounds"}
-            if validated is not None:
+            if validated is not None and e in validated.fired:
+                boxes = sum(1 for b in validated.boxes
+                            if any(e in edges for edges, _ in b.runs))
+                out[e]["message"] += (f"; the validated runs may fire it in {boxes} boxes "
+                                      "(branches where two events could not be separated), "
+                                      "but no simulated run there does")
+            elif validated is not None:
                 share = 1.0 - validated.volume(decided=False)
                 out[e]["message"] += (f"; validated runs decided {100 * share:.1f}% of the "
                                       "initial set" + (" without firing it"

@@ -24,7 +24,9 @@ indexed by a box. :func:`validated_runs` follows that family with affine arithme
 
 A box whose run cannot be decided (two guards crossing in the same piece, a tangential
 touch, a remainder that grows too wide) is split in two along the parameter that matters
-most and both halves are run again, up to ``max_boxes``. When every box reaches a
+most and both halves are run again, up to ``max_boxes``; they resume from the last mode
+entry at which the state did not depend on the split parameter yet (the synchronizer's
+tooth position enters at Σ13), so nothing before it is recomputed. When every box reaches a
 terminal mode (or the horizon), the edges that fired in some box are all the edges that
 can fire from the initial set: **every other edge is proved unreachable**, with no bound
 on the number of transitions. The proof is for the exact semantics of the automaton
@@ -228,6 +230,7 @@ class _Entry:
     forms: list             # forms[j][k]: Affine coefficient
     zero: np.ndarray        # function j exactly zero at entry
     shifted: tuple | None = None   # coefficients with the zero functions divided by tau
+    facts: frozenset = frozenset()
 
 
 # -- the runner ---------------------------------------------------------------------------
@@ -305,13 +308,16 @@ class _Runner:
                           if sp.expand(f.xreplace(self.initial_exprs)) == 0)
         return X, facts
 
-    def run(self, box: Sequence[tuple[float, float]], branch: bool = False
-            ) -> list[tuple[tuple[str, ...], str, str]]:
+    def run(self, box: Sequence[tuple[float, float]], branch: bool = False,
+            start: tuple | None = None) -> list[tuple[tuple[str, ...], str, str]]:
         """The runs of one box: ``[(edges, status, reason), ...]`` (one unless ``branch``).
 
         With ``branch``, events of different triggers that cannot be separated on the box
         are both followed (an over-approximation: each branch's enclosure covers the
-        parameters where its event comes first).
+        parameters where its event comes first). ``start`` is a checkpoint of a run of
+        an enclosing box (:attr:`checkpoints`): the run resumes there, its enclosures
+        restricted to ``box``. Every mode entry of a run that has not branched is kept
+        in ``checkpoints``.
 
         Raises
         ------
@@ -319,21 +325,30 @@ class _Runner:
             When some run of the box cannot be followed.
         """
         self.symbols, self.branch, self.progress = self.m, branch, 0
-        X, facts = self.initial(box)
-        stack = [(X, self.mode(self.H.initial_mode), facts, (), 0.0)]
+        self.checkpoints = []
+        if start is None:
+            X, facts = self.initial(box)
+            stack = [(X, self.mode(self.H.initial_mode), facts, (), 0.0)]
+        else:
+            parent, X, mode, facts, edges, t, symbols = start
+            X = [_restrict(x, parent, box) for x in X]
+            self.symbols = symbols
+            stack = [(X, mode, facts, edges, t)]
         leaves = []
         while stack:
             X, mode, facts, edges, t = stack.pop()
             while True:
                 self.progress = max(self.progress, len(edges))
+                if not leaves and not stack:
+                    self.checkpoints.append((list(box), X, mode, facts, edges, t,
+                                             self.symbols))
                 if mode.terminal:
                     leaves.append((edges, "terminal", ""))
                     break
                 if len(edges) >= self.max_events:
                     raise _Undecided(f"more than {self.max_events} transitions (Zeno?)",
                                      split=False)
-                found = self.next_event(mode, X, self.zero_vector(mode, facts),
-                                        self.t_end - t)
+                found = self.next_event(mode, X, facts, self.t_end - t)
                 if found[0] == "horizon":
                     leaves.append((edges, "horizon", ""))
                     break
@@ -360,6 +375,18 @@ class _Runner:
                 X, mode, facts, edges, t = nexts[0]
         return leaves
 
+    def resume_point(self, axis: int) -> tuple | None:
+        """The latest checkpoint of the last run whose state does not depend on free
+        parameter ``axis`` yet (but for the parameter itself): halves of the box split
+        along ``axis`` can resume there with nothing recomputed."""
+        own = set(self.free_index)
+        for point in reversed(self.checkpoints):
+            X = point[1]
+            if all(i in own or axis >= x.g.shape[0] or x.g[axis] == 0
+                   for i, x in enumerate(X)):
+                return point
+        return None
+
     # -- events -----------------------------------------------------------------------
     def entry(self, mode: _Mode, X, zero) -> _Entry:
         if mode.coefficients is None:
@@ -379,8 +406,9 @@ class _Runner:
                 lo[j, k], hi[j, k] = a.interval()
         return _Entry(lo, hi, forms, zero)
 
-    def next_event(self, mode: _Mode, X, zero, t_left: float):
-        E = self.entry(mode, X, zero)
+    def next_event(self, mode: _Mode, X, facts: frozenset, t_left: float):
+        E = self.entry(mode, X, self.zero_vector(mode, facts))
+        E.facts = facts
         # the instant of entry: inequality atoms just after, equality atoms at the point
         truth = self.atom_truth(mode, E, 0.0, None)
         enabled = self.guards(mode, truth)
@@ -502,29 +530,24 @@ class _Runner:
         """The first events after ``a``, if trigger atoms decide them, else None.
 
         ``[a, b]`` is the first piece on which some guard may hold. Each edge that may
-        fire there must have its undecided atoms in one function, its trigger; ``[a, b]``
-        grows until every trigger has crossed zero for every parameter of the box, as
-        long as all other atoms of these edges stay decided. One trigger gives one event
-        (priorities choose among its edges); several give one branch each when
-        branching is on, else None. ``("advance", t)`` when the crossings enable nothing.
+        fire there needs a *trigger*: an undecided atom's function whose value at ``a``
+        keeps the guard false whatever the other undecided atoms do. ``[a, b]`` grows
+        until every trigger has crossed zero for every parameter of the box; at each
+        crossing the guards are decided at the exit state (the trigger just after its
+        zero). One trigger gives one event (priorities choose among its edges); with
+        branching on, several triggers, or edges still undecided at the crossing, give
+        one branch each. ``("advance", t)`` when the crossings enable nothing.
         """
         signs: dict[int, int] = {}
         for _ in range(64):
             truth = self.atom_truth(mode, E, a, b)
             enabled = self.guards(mode, truth)
             candidates = [(e, tree) for (e, tree), v in zip(mode.edges, enabled) if v != _F]
-            groups = self.triggers(mode, candidates, truth)
+            groups = self.triggers(mode, E, candidates, truth, a, signs)
             if groups is None:
-                return self._fail("an edge has undecided atoms in several functions")
+                return self._fail("an edge that may fire has no trigger")
             if len(groups) > 1 and not self.branch:
                 return self._fail("two triggers cross in the same piece")
-            for f in groups:
-                if E.zero[f] and a == 0.0:
-                    return self._fail("a trigger is at zero at the entry")
-                if f not in signs:
-                    signs[f] = _sign(*_poly_interval(E.forms[f], a))
-                    if signs[f] == 0:
-                        return self._fail("a trigger's sign is undecided before it crosses")
             if all(_sign(*_poly_interval(E.forms[f], b)) == -signs[f] for f in groups):
                 break
             if b >= t_left:
@@ -538,51 +561,68 @@ class _Runner:
             dlo, dhi = self.derivative_range(forms, a, b)
             if not (dlo > 0 or dhi < 0):
                 return self._fail("a trigger is not monotone where it crosses")
-            before, after = list(truth), list(truth)
-            for i, (g, op) in enumerate(mode.atoms):
-                if g == f:
-                    before[i] = _after(op, sa) if op not in ("==", "!=") else \
-                        (_F if op == "==" else _T)
-                    after[i] = _after(op, -sa)
-            if any(_kleene(tree, before) != _F for _, tree in edges):
-                return self._fail("a guard may hold before its trigger crosses")
             tau = _root(forms, a, b, sa, -sa, self.symbols)
             if tau is None:
                 return self._fail("the crossing time cannot be enclosed")
             self.symbols = max(self.symbols, tau.g.shape[0])
-            fire = []
-            for e, tree in edges:
-                value = _kleene(tree, after)
-                if value == _U:
-                    return self._fail("a guard is undecided at its trigger's crossing")
-                if value == _T:
-                    fire.append(e)
             latest = max(latest, tau.interval()[1])
-            if fire:
-                events.append((fire, tau, f))
+            Y = [_lift(v, self.m) for v in mode.phi(*X, tau)]
+            facts = self.persistent(mode.id, E.facts) | {mode.uids[f]}
+            at = self.atom_truth(mode, self.entry(mode, Y, self.zero_vector(mode, facts)),
+                                 0.0, None)
+            sure = [e for e, tree in edges if _kleene(tree, at) == _T]
+            maybe = [e for e, tree in edges if _kleene(tree, at) == _U]
+            if not sure and not maybe:
+                continue
+            if maybe and (not self.branch or not sure):
+                return self._fail("a guard is undecided at its trigger's crossing")
+            events.append((sure, maybe, tau, Y, f))
         if not events:
             return ("advance", latest) if latest > a else self._fail("no progress")
         # a branch whose event comes after another one for every parameter is not first
-        first = [(fire, tau, f) for fire, tau, f in events
-                 if not any(other is not tau and (tau - other).interval()[0] > 0
-                            for _, other, _ in events)]
-        return [self.choose(fire, tau, [_lift(v, self.m) for v in mode.phi(*X, tau)], f)
-                for fire, tau, f in first]
+        out = []
+        for sure, maybe, tau, Y, f in events:
+            if any(other is not tau and (tau - other).interval()[0] > 0
+                   for _, _, other, _, _ in events):
+                continue
+            out.append(self.choose(sure, tau, Y, f))
+            best = resolve_priority(sure)[0]
+            rank = (best.priority is None, best.priority or 0)
+            out += [self.choose([e], tau, Y, f) for e in maybe
+                    if (e.priority is None, e.priority or 0) <= rank]
+        return out
 
     def _fail(self, why: str) -> None:
         self.why = why
         return None
 
     @staticmethod
-    def triggers(mode: _Mode, candidates, truth) -> dict[int, list] | None:
-        """Trigger function -> the candidate edges it decides, or None if one edge has
-        undecided atoms in several functions (or none)."""
+    def triggers(mode: _Mode, E: _Entry, candidates, truth, a: float, signs
+                 ) -> dict[int, list] | None:
+        """Trigger function -> the candidate edges it holds back, or None when some
+        candidate has none. ``signs`` collects each trigger's sign at ``a``."""
         groups: dict[int, list] = {}
         for e, tree in candidates:
-            functions = {mode.atoms[i][0] for i in _tree_atoms(tree) if truth[i] == _U}
-            if len(functions) != 1:
+            functions = sorted({mode.atoms[i][0] for i in _tree_atoms(tree) if truth[i] == _U})
+            chosen = None
+            for f in functions:
+                if E.zero[f] and a == 0.0:
+                    continue
+                if f not in signs:
+                    signs[f] = _sign(*_poly_interval(E.forms[f], a))
+                if signs[f] == 0:
+                    continue
+                held = list(truth)
+                for i, (g, op) in enumerate(mode.atoms):
+                    if g == f:
+                        held[i] = _after(op, signs[f]) if op not in ("==", "!=") else \
+                            (_F if op == "==" else _T)
+                if _kleene(tree, held) == _F:
+                    chosen = f
+                    break
+            if chosen is None:
                 return None
-            groups.setdefault(functions.pop(), []).append((e, tree))
+            groups.setdefault(chosen, []).append((e, tree))
         return groups
 
     @staticmethod
@@ -698,6 +738,22 @@ class _Runner:
 # -- helpers ------------------------------------------------------------------------------
 def _lift(v, m: int) -> Affine:
     return v if isinstance(v, Affine) else Affine.constant(float(v), m)
+
+
+def _restrict(x: Affine, parent, box) -> Affine:
+    """An enclosure over ``parent`` rewritten for the sub-box ``box`` (same remainder)."""
+    g = x.g.copy()
+    c = x.c
+    for i, ((pl, ph), (bl, bh)) in enumerate(zip(parent, box)):
+        if i >= g.shape[0] or ph == pl:
+            continue
+        half = 0.5 * (ph - pl)
+        shift = (0.5 * (bl + bh) - 0.5 * (pl + ph)) / half
+        scale = 0.5 * (bh - bl) / half
+        c += g[i] * shift
+        g[i] *= scale
+    slack = 4 * ULP * (abs(x.c) + float(np.abs(x.g).sum()))
+    return Affine(c, g, x.r + slack)
 
 
 def _negate(v: int) -> int:
@@ -823,17 +879,17 @@ def _explore(H: HybridAutomaton, bounds, root, max_boxes: int, options, progress
     widths = np.array([hi - lo for lo, hi in bounds.values()], dtype=float)
     min_width, branch_width = options["min_width"], options["branch_width"]
     patience = options["patience"]
-    stack = [(list(root), 0, -1)]   # box, splits without progress, progress
+    stack = [(list(root), 0, -1, None)]   # box, splits without progress, progress, start
     done: list[BoxRun] = []
     count = 0
     while stack:
-        box, stale, before = stack.pop()
+        box, stale, before, start = stack.pop()
         count += 1
         named = dict(zip(names, box))
         rel = np.array([hi - lo for lo, hi in box]) / np.where(widths > 0, widths, 1.0)
         branch = bool(np.all(rel <= branch_width))
         try:
-            runs = runner.run(box, branch=branch)
+            runs = runner.run(box, branch=branch, start=start)
         except _Unsupported as exc:
             done.append(BoxRun(named, (), False, reason=f"unsupported: {exc}"))
             break
@@ -851,16 +907,25 @@ def _explore(H: HybridAutomaton, bounds, root, max_boxes: int, options, progress
                 left, right = list(box), list(box)
                 left[split], right[split] = (lo, mid), (mid, hi)
                 progress_now = max(runner.progress, before)
-                stack += [(right, stale, progress_now), (left, stale, progress_now)]
+                resume = runner.resume_point(split) or start
+                stack += [(right, stale, progress_now, resume),
+                          (left, stale, progress_now, resume)]
         else:
             unique = tuple(dict.fromkeys((edges, status) for edges, status, _ in runs))
             done.append(BoxRun(named, unique, True, branch and len(unique) > 1))
         if progress:
             progress(count, len(stack))
-    for box, _, _ in stack:   # left over when the budget ran out
+    for box, *_ in stack:   # left over when the budget ran out
         done.append(BoxRun(dict(zip(names, box)), (), False,
                            reason=f"not run: more than {max_boxes} boxes"))
     return done, count
+
+
+def _explore_job(reference: str, values, bounds, root, max_boxes, options):
+    """Worker task: :func:`_explore` on the model loaded from its reference."""
+    from hybrid.sweeps import _worker_model
+    H = _worker_model(reference).with_parameters(values)
+    return _explore(H, bounds, root, max_boxes, options, None)
 
 
 def _chunks(box, n: int) -> list:
@@ -940,13 +1005,22 @@ def validated_runs(H: HybridAutomaton, *, free: Mapping[str, tuple[float, float]
     share = max(1, max_boxes // len(roots))
     done: list[BoxRun] = []
     count = 0
+    reference = None
+    if len(roots) > 1:
+        from hybrid.sweeps import _reference_of
+        reference = _reference_of(H)
+        if reference is None:
+            log.info("model '%s' has no reference for worker processes: one process",
+                     H.name)
+            roots = [list(bounds.values())]
     if len(roots) == 1:
         part, count = _explore(H, bounds, roots[0], max_boxes, options, progress)
         done += part
     else:
         from concurrent.futures import ProcessPoolExecutor
+        values = dict(H.parameter_values)
         with ProcessPoolExecutor(workers) as pool:
-            jobs = [pool.submit(_explore, H, bounds, root, share, options, None)
+            jobs = [pool.submit(_explore_job, reference, values, bounds, root, share, options)
                     for root in roots]
             for job in jobs:
                 part, n = job.result()

@@ -82,6 +82,8 @@ def format_result(r: CrosscheckResult, *, seconds: float | None = None) -> str:
     for w in r.feasible_not_simulated:
         lines.append(f"    {' '.join(w['edges'])}: {w['reason']}")
     v = r.validated
+    if r.settings.get("prove_skipped"):
+        lines.append(r.settings["prove_skipped"])
     if v is not None:
         lines.append(f"validated runs: {len(v.boxes)} boxes, "
                      f"{'complete' if v.complete else 'incomplete'} "

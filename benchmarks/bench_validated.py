@@ -1,0 +1,50 @@
+"""Validated runs over the synchronizer's initial set: boxes, decided share, time (not a test).
+
+Usage::
+
+    python benchmarks/bench_validated.py                          # a 0.5 N x 1e-4 rad box
+    python benchmarks/bench_validated.py --whole --max-boxes 24000 --workers 2
+
+The whole initial set is Fs in [100, 300] N and dtheta0 in [-pi/N, pi/N]. Prints the
+boxes run, whether every box was decided, the share of the initial set left undecided,
+the edges that fire in decided boxes, those that fire in none, the commonest reasons a
+box stayed undecided, and the seconds.
+"""
+from __future__ import annotations
+
+import argparse
+import collections
+import math
+import time
+
+from hybrid import load_model
+from verify.validated import DEFAULT_MAX_BOXES, validated_runs
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--whole", action="store_true",
+                        help="the whole initial set instead of a small box")
+    parser.add_argument("--max-boxes", type=int, default=DEFAULT_MAX_BOXES)
+    parser.add_argument("--workers", type=int, default=None)
+    args = parser.parse_args()
+    H = load_model("amt_synchronizer")
+    N = H.parameter_values["N"]
+    free = ({"Fs": (100.0, 300.0), "dtheta0": (-math.pi / N, math.pi / N)} if args.whole
+            else {"Fs": (100.0, 100.5), "dtheta0": (0.0, 1e-4)})
+    start = time.perf_counter()
+    r = validated_runs(H, free=free, max_boxes=args.max_boxes, workers=args.workers)
+    took = time.perf_counter() - start
+    print(f"validated runs {free}: boxes run {r.settings['boxes_run']}, boxes kept "
+          f"{len(r.boxes)}, complete {r.complete}, undecided share "
+          f"{100 * r.volume(decided=False):.2f} %, {took:.0f} s")
+    print(f"fire in decided boxes ({len(r.fired)}): {' '.join(sorted(r.fired))}")
+    silent = [e for e in r.edge_ids if e not in r.fired]
+    print(f"fire in no decided box ({len(silent)}): {' '.join(silent)}")
+    reasons = collections.Counter(b.reason.split(" near ")[0] for b in r.undecided)
+    for reason, n in reasons.most_common(5):
+        print(f"    {n:>6} undecided: {reason}")
+
+
+if __name__ == "__main__":
+    main()

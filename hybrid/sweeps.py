@@ -50,7 +50,8 @@ from .grid import Grid
 from .registry import load_model
 from .simulation import check_run_options, parameter_vector, simulate
 
-__all__ = ["sweep", "SweepResult", "dask_executor", "read_results"]
+__all__ = ["sweep", "SweepResult", "dask_executor", "read_results", "model_reference",
+           "worker_model"]
 
 log = logging.getLogger(__name__)
 
@@ -97,7 +98,8 @@ class _Options:
 
 
 # -- workers ----------------------------------------------------------------------------
-def _worker_model(reference: str) -> HybridAutomaton:
+def worker_model(reference: str) -> HybridAutomaton:
+    """The model a worker process loads for ``reference`` (cached per process)."""
     H = _MODELS.get(reference)
     if H is None:
         H = _MODELS[reference] = load_model(reference)
@@ -121,12 +123,12 @@ def _line(H: HybridAutomaton, index: int, parameters: dict, point: dict,
 def _run_batch(model: str | HybridAutomaton, items: Sequence[tuple], options: _Options
                ) -> list[tuple[int, str]]:
     """Worker task: simulate a batch of ``(index, parameters, point)``; returns lines."""
-    H = _worker_model(model) if isinstance(model, str) else model
+    H = worker_model(model) if isinstance(model, str) else model
     return [(i, _line(H, i, params, point, options)) for i, params, point in items]
 
 
 # -- the model as workers see it ----------------------------------------------------------
-def _reference_of(H: HybridAutomaton) -> str | None:
+def model_reference(H: HybridAutomaton) -> str | None:
     """A reference that loads a model of the same structure as ``H``, if one exists."""
     candidates = []
     if H.source:
@@ -136,7 +138,7 @@ def _reference_of(H: HybridAutomaton) -> str | None:
     key = compile_key(H)
     for ref in candidates:
         try:
-            other = _worker_model(ref)
+            other = worker_model(ref)
         except (HybridError, OSError):
             continue
         if compile_key(other) == key and set(other.metrics) == set(H.metrics):
@@ -147,7 +149,7 @@ def _reference_of(H: HybridAutomaton) -> str | None:
 def _transport(H: HybridAutomaton, reference: str | None) -> str | HybridAutomaton:
     if reference is not None:
         return reference
-    ref = _reference_of(H)
+    ref = model_reference(H)
     if ref is not None:
         return ref
     try:
@@ -281,7 +283,7 @@ def sweep(model: HybridAutomaton | str, points: Grid | Iterable[Mapping[str, Any
         Bad options, or an ``out`` file from another sweep when resuming.
     """
     reference = model if isinstance(model, str) else None
-    H = _worker_model(model) if reference else model
+    H = worker_model(model) if reference else model
     if not isinstance(H, HybridAutomaton):
         raise OptionError(f"sweep: expected a HybridAutomaton or a model reference, got "
                           f"{type(model).__name__}")

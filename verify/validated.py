@@ -52,9 +52,9 @@ import numpy as np
 import sympy as sp
 
 from hybrid.automaton import HybridAutomaton
-from hybrid.closed_form import TAU, closed_form
+from hybrid.closed_form import TAU, mode_closed_form
 from hybrid.errors import ModelError, OptionError
-from hybrid.guards import AtomTable, resolve_priority
+from hybrid.guards import AtomTable, polarities, resolve_priority
 
 from .affine import FUNCTIONS, ULP, Affine
 
@@ -174,9 +174,8 @@ class _Mode:
     def __init__(self, runs: "_Runner", mode_id: str):
         H, state = runs.H, runs.state
         mode = H.mode(mode_id)
-        flow = {x: runs.expand(f) for x, f in mode.flow.items()}
         try:
-            cf = closed_form(flow, tau=TAU, where=f"mode '{mode_id}'")
+            cf = mode_closed_form(H, mode_id, tau=TAU)
         except ModelError as exc:
             raise _Unsupported(str(exc)) from exc
         self.id, self.terminal = mode_id, mode.terminal
@@ -284,7 +283,8 @@ class _Runner:
         return self._uindex[g]
 
     def numeric(self, expr):
-        return sp.sympify(expr).xreplace(self.subs)
+        """A model expression with the fixed parameters' values (model objects only)."""
+        return expr.xreplace(self.subs) if isinstance(expr, sp.Basic) else expr
 
     def compile(self, args, exprs):
         return sp.lambdify(args, list(exprs), modules=[FUNCTIONS, "math"])
@@ -390,7 +390,6 @@ class _Runner:
     # -- events -----------------------------------------------------------------------
     def entry(self, mode: _Mode, X, zero) -> _Entry:
         if mode.coefficients is None:
-            n = 0
             return _Entry(np.zeros((0, 1)), np.zeros((0, 1)), [], np.zeros(0, dtype=bool))
         flat = mode.coefficients(*X)
         n, d = len(mode.functions), mode.degree
@@ -603,7 +602,7 @@ class _Runner:
         candidate has none. ``signs`` collects each trigger's sign at ``a``."""
         groups: dict[int, list] = {}
         for e, tree in candidates:
-            functions = sorted({mode.atoms[i][0] for i in _tree_atoms(tree) if truth[i] == _U})
+            functions = sorted({mode.atoms[i][0] for i in polarities(tree) if truth[i] == _U})
             chosen = None
             for f in functions:
                 if E.zero[f] and a == 0.0:
@@ -784,17 +783,6 @@ def _kleene(tree, truth) -> int:
     return _T if _T in values else _U if _U in values else _F
 
 
-def _tree_atoms(tree) -> list[int]:
-    kind = tree[0]
-    if kind == "atom":
-        return [tree[1]]
-    if kind == "const":
-        return []
-    if kind == "not":
-        return _tree_atoms(tree[1])
-    return [i for t in tree[1] for i in _tree_atoms(t)]
-
-
 def _sign(lo: float, hi: float) -> int:
     return 1 if lo > 0 else -1 if hi < 0 else 0
 
@@ -923,8 +911,8 @@ def _explore(H: HybridAutomaton, bounds, root, max_boxes: int, options, progress
 
 def _explore_job(reference: str, values, bounds, root, max_boxes, options):
     """Worker task: :func:`_explore` on the model loaded from its reference."""
-    from hybrid.sweeps import _worker_model
-    H = _worker_model(reference).with_parameters(values)
+    from hybrid.sweeps import worker_model
+    H = worker_model(reference).with_parameters(values)
     return _explore(H, bounds, root, max_boxes, options, None)
 
 
@@ -1007,8 +995,8 @@ def validated_runs(H: HybridAutomaton, *, free: Mapping[str, tuple[float, float]
     count = 0
     reference = None
     if len(roots) > 1:
-        from hybrid.sweeps import _reference_of
-        reference = _reference_of(H)
+        from hybrid.sweeps import model_reference
+        reference = model_reference(H)
         if reference is None:
             log.info("model '%s' has no reference for worker processes: one process",
                      H.name)

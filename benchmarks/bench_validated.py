@@ -3,7 +3,9 @@
 Usage::
 
     python benchmarks/bench_validated.py                          # a 0.5 N x 1e-4 rad box
-    python benchmarks/bench_validated.py --whole --max-boxes 24000 --workers 2
+    python benchmarks/bench_validated.py --whole --max-boxes 12000 --workers 2
+    python benchmarks/bench_validated.py --whole --stop-at S13    # until the clutch gear
+    python benchmarks/bench_validated.py --line 100               # Fs = 100 N, every dtheta0
 
 The whole initial set is Fs in [100, 300] N and dtheta0 in [-pi/N, pi/N]. Prints the
 boxes run, whether every box was decided, the share of the initial set left undecided,
@@ -27,18 +29,32 @@ def main() -> None:
                         help="the whole initial set instead of a small box")
     parser.add_argument("--max-boxes", type=int, default=DEFAULT_MAX_BOXES)
     parser.add_argument("--workers", type=int, default=None)
+    parser.add_argument("--stop-at", action="append", default=[], metavar="MODE",
+                        help="stop the runs where they first enter MODE")
+    parser.add_argument("--line", type=float, metavar="FS",
+                        help="Fs fixed at FS newtons, every tooth position")
     args = parser.parse_args()
     H = load_model("amt_synchronizer")
     N = H.parameter_values["N"]
-    free = ({"Fs": (100.0, 300.0), "dtheta0": (-math.pi / N, math.pi / N)} if args.whole
-            else {"Fs": (100.0, 100.5), "dtheta0": (0.0, 1e-4)})
+    whole = {"Fs": (100.0, 300.0), "dtheta0": (-math.pi / N, math.pi / N)}
+    if args.line is not None:
+        H = H.with_parameters({**H.parameter_values, "Fs": args.line})
+        free = {"dtheta0": whole["dtheta0"]}
+    else:
+        free = whole if args.whole else {"Fs": (100.0, 100.5), "dtheta0": (0.0, 1e-4)}
     start = time.perf_counter()
-    r = validated_runs(H, free=free, max_boxes=args.max_boxes, workers=args.workers)
+    r = validated_runs(H, free=free, max_boxes=args.max_boxes, workers=args.workers,
+                       stop_at=args.stop_at)
     took = time.perf_counter() - start
-    print(f"validated runs {free}: boxes run {r.settings['boxes_run']}, boxes kept "
+    until = f" until {' or '.join(args.stop_at)}" if args.stop_at else ""
+    fixed = f" at Fs = {args.line} N" if args.line is not None else ""
+    print(f"validated runs {free}{fixed}{until}: boxes run {r.settings['boxes_run']}, boxes kept "
           f"{len(r.boxes)}, complete {r.complete}, undecided share "
-          f"{100 * r.volume(decided=False):.2f} %, {took:.0f} s")
+          f"{100 * r.volume(decided=False):.4f} %, {took:.0f} s")
     print(f"fire in decided boxes ({len(r.fired)}): {' '.join(sorted(r.fired))}")
+    print(f"sequences ({len(r.sequences)}): "
+          + "; ".join(" ".join(s) for s in list(r.sequences)[:4])
+          + (" ..." if len(r.sequences) > 4 else ""))
     silent = [e for e in r.edge_ids if e not in r.fired]
     print(f"fire in no decided box ({len(silent)}): {' '.join(silent)}")
     reasons = collections.Counter(b.reason.split(" near ")[0] for b in r.undecided)

@@ -58,6 +58,10 @@ def test_simulate_plot_writes_the_figure(tmp_path, capsys, suffix, magic):
     (["sweep", "bouncing_ball", "--grid", "h0=1:2:3", "--resume"], "--resume needs --out"),
     (["sweep", "bouncing_ball", "--grid", "h0=1:2:3", "--metric", "speed"], "known: impacts"),
     (["sweep", "bouncing_ball", "--grid", "h0=1:1/v0:3"], "not a finite real number"),
+    (["crosscheck", "water_tank", "--grid", "w=0.6:0.7:2", "--prove-until", "fill2"],
+     "--prove-until needs --prove"),
+    (["crosscheck", "water_tank", "--grid", "w=0.6:0.7:2", "--prove", "--prove-until",
+      "tank9"], "no mode 'tank9'"),
 ])
 def test_bad_input_is_one_line_on_stderr_with_status_2(capsys, argv, message):
     code, out, err = run(capsys, *argv)

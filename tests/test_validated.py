@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from hypothesis import given, settings, strategies as st
 
-from hybrid import load_model, simulate
+from hybrid import ModelBuilder, load_model, simulate
 from verify.affine import Affine, FUNCTIONS
 from verify.validated import validated_runs
 
@@ -70,6 +70,82 @@ def test_bad_intervals_are_refused():
         validated_runs(H, free={"nope": (0, 1)})
 
 
+# -- where a box straddles a boundary: branches, not splits without end -----------------
+def _gate():
+    """x starts anywhere in [-0.1, 0.1]: 'now' at x = 0 (at once when x0 >= 0), 'late' at
+    t = 0.05 first when x0 < -0.05."""
+    b = ModelBuilder("gate")
+    x, c = b.variable("x"), b.variable("c")
+    x0 = b.parameter("x0", 0.0)
+    b.mode("A", flow={x: 1, c: 1})
+    b.mode("B", flow={x: 0, c: 0}, terminal=True)
+    b.mode("C", flow={x: 0, c: 0}, terminal=True)
+    b.edge("now", "A", "B", guard=x >= 0, priority=1)
+    b.edge("late", "A", "C", guard=c >= 0.05, priority=2)
+    b.initial("A", {x: x0, c: 0})
+    return b.build(), {"x0": (-0.1, 0.1)}, 1.0
+
+
+def _falling(name: str, parameter: str, *rest: str):
+    """A builder with height h and speed v under gravity in mode 'fly' and terminal modes
+    ``rest``, and the free parameter."""
+    b = ModelBuilder(name)
+    h, v = b.variable("h"), b.variable("v")
+    p = b.parameter(parameter, 1.0)
+    b.mode("fly", flow={h: v, v: -9.81})
+    for mode in rest:
+        b.mode(mode, flow={h: 0, v: 0}, terminal=True)
+    return b, h, v, p
+
+
+def _ceiling():
+    """Thrown up at v0: the apex touches the ceiling h = 0.05 at v0 = 0.9905."""
+    b, h, v, v0 = _falling("ceiling", "v0", "top", "ground")
+    b.edge("hit", "fly", "top", guard=h >= 0.05)
+    b.edge("land", "fly", "ground", guard=(h <= 0) & (v < 0))
+    b.initial("fly", {h: 0, v: v0})
+    return b.build(), {"v0": (0.9, 1.1)}, 1.0
+
+
+def _stick():
+    """Dropped from h0: bounces when faster than 2 m/s at the floor (h0 > 0.2039 m)."""
+    b, h, v, h0 = _falling("stick", "h0", "rest")
+    b.edge("bounce", "fly", "fly", guard=(h <= 0) & (v < -2), reset={v: -0.5 * v},
+           priority=1)
+    b.edge("stop", "fly", "rest", guard=(h <= 0) & (v >= -2), reset={v: 0}, priority=1)
+    b.initial("fly", {h: h0, v: 0})
+    return b.build(), {"h0": (0.1, 0.4)}, 5.0
+
+
+@pytest.mark.parametrize("make, fired", [
+    (_gate, {"now", "late"}),            # a guard undecided at the instant of entry
+    (_ceiling, {"hit", "land"}),          # a trigger that touches zero at its vertex
+    (_stick, {"bounce", "stop"}),         # two guards split by a threshold at the crossing
+])
+def test_boxes_on_a_boundary_branch_and_contain_every_simulated_run(make, fired):
+    H, free, t_end = make()
+    r = validated_runs(H, free=free, t_end=t_end, max_boxes=400)
+    assert r.complete and r.fired == fired
+    (name, (lo, hi)), = free.items()
+    seen = set()
+    for p in np.linspace(lo, hi, 41):
+        trace = simulate(H, parameters={name: float(p)}, t_end=t_end)
+        edges = tuple(e.edge for e in trace.events)
+        inside = [b for b in r.boxes if b.box[name][0] <= p <= b.box[name][1]]
+        assert any(edges == e for b in inside for e, _ in b.runs)
+        seen.add(edges)
+    assert seen == set(r.sequences)    # the boxes add no sequence no run shows
+
+
+def test_cases_give_one_function_one_sign():
+    from verify.validated import _T, _F, _U, _cases
+    atoms = [(0, ">"), (0, "<="), (1, "==")]
+    tree = ("and", (("atom", 0), ("atom", 1), ("atom", 2)))
+    cases = list(_cases([_U, _U, _U], [tree], atoms))
+    assert len(cases) == 4
+    assert all(c[0] != c[1] for c in cases) and {c[2] for c in cases} == {_T, _F}
+
+
 # -- the synchronizer ---------------------------------------------------------------------
 @pytest.fixture(scope="module")
 def synchronizer():
@@ -113,6 +189,18 @@ def test_crosscheck_explains_an_unexercised_edge_by_the_validated_runs():
     assert skipped.validated is None and "zeno" in skipped.settings["prove_skipped"]
 
 
+def test_a_proof_until_a_mode_is_no_proof_of_unreachability():
+    from verify.crosscheck import crosscheck
+    # tank 1 empties after the switch to tank 2 for w < 0.625 (t_end 4.5): to_tank1 fires,
+    # but never before the runs first enter fill2
+    r = crosscheck(load_model("water_tank"), grid=["w=0.6:0.7:5"], workers=1, t_end=4.5,
+                   prove=True, prove_options={"stop_at": ("fill2",)},
+                   reach_options={"depth": 3, "targets": ("fill1", "fill2")})
+    assert r.validated.complete and "to_tank1" in r.validated.never_fired
+    assert r.ok and not r.contradictions
+    assert r.coverage.edges["to_tank1"] > 0
+
+
 def test_restricting_an_enclosure_to_a_sub_box_is_exact_for_its_linear_part():
     from verify.validated import _restrict
     x = Affine.symbol(150.0, 50.0, 0, 1) * 3.0 + 1.0        # 3 Fs + 1 over Fs in [100, 200]
@@ -127,3 +215,21 @@ def test_worker_processes_give_the_same_proof():
     two = validated_runs(H, free={"w": (0.6, 0.7)}, t_end=4.0, workers=2)
     assert two.complete and two.never_fired == one.never_fired == ("to_tank1",)
     assert len(two.boxes) == 8   # four pieces per worker
+
+
+def test_the_whole_initial_set_reaches_sigma13_by_two_prefixes(synchronizer):
+    H = synchronizer
+    N = H.parameter_values["N"]
+    whole = {"Fs": (100.0, 300.0), "dtheta0": (-math.pi / N, math.pi / N)}
+    r = validated_runs(H, free=whole, stop_at=["S13"], max_boxes=400)
+    assert r.complete
+    prefixes = {("g1", "g2", "g11", "g25", "g34", "g38", "g40"),
+                ("g1", "g2", "g11", "g23", "g25", "g34", "g38", "g40")}
+    assert set(r.sequences) == prefixes
+    assert all(status == "stopped" for b in r.boxes for _, status in b.runs)
+    rng = random.Random(11)
+    for _ in range(4):
+        point = {k: rng.uniform(*v) for k, v in whole.items()}
+        trace = simulate(H, parameters=point, t_end=1.0)
+        edges = [e.edge for e in trace.events]
+        assert tuple(edges[:edges.index("g40") + 1]) in prefixes

@@ -16,11 +16,13 @@ Over a sweep (:func:`hybrid.sweeps.sweep`, its default executor, the grid syntax
 * the numeric engine reruns ``compare`` of the runs (all by default): same status, same
   edges, event times within ``time_tolerance`` seconds;
 * validated runs (:func:`verify.validated.validated_runs`) over the grid's box: with
-  ``prove`` (off by default) the whole initial set is followed with affine enclosures; when every box is
-  decided, the edges no box fires are proved unreachable (no bound on the number of
-  transitions), and a simulated run that fires one is a contradiction
-  (``unreachable_edge``). Skipped (``settings["prove_skipped"]`` says why) when a run of
-  the sweep does not end in a terminal mode or at ``t_end`` (a Zeno run);
+  ``prove`` (off by default) the whole initial set is followed with affine enclosures;
+  when every box is decided, the edges no box fires are proved unreachable (no bound on
+  the number of transitions), and a simulated run that fires one is a contradiction
+  (``unreachable_edge``). With ``stop_at`` in ``prove_options`` they are proved not to
+  fire before those modes only (explanations stay ``undecided``, with ``before``).
+  Skipped (``settings["prove_skipped"]`` says why) when a run of the sweep does not end
+  in a terminal mode or at ``t_end`` (a Zeno run);
 * coverage (:mod:`verify.coverage`) of modes, edges and guard conditions; every edge no
   run fired is explained (a replayed witness, a proof that no run from the initial set
   fires it, a proof that no path within the bounds reaches it, a guard that cannot hold
@@ -284,17 +286,23 @@ def crosscheck(H: HybridAutomaton, *, grid: Grid | Sequence[str],
     checker = _RunChecker(H, conditions, dense)
     contradictions, beyond = [], 0
     unreachable = set(validated.never_fired) if validated else set()
+    until = set(validated.settings.get("stop_at") or ()) if validated else set()
     for row in runs:
         found, out = _check_run(H, reach, checker, row)
         contradictions += found
         beyond += out
+        if H.initial_mode in until:
+            continue
         for k, ev in enumerate(row.get("events", ())):
             if ev["edge"] in unreachable:
                 contradictions.append({
                     "kind": "unreachable_edge", "run": row.get("index"),
                     "point": dict(row.get("point", {})), "event": k + 1, "edge": ev["edge"],
                     "message": f"the run fires '{ev['edge']}', which the validated runs "
-                               "proved unreachable from the initial set"})
+                               "proved unreachable from the initial set" +
+                               (f" before {' or '.join(sorted(until))}" if until else "")})
+                break
+            if ev["target"] in until:
                 break
     for s in sequences.values():
         s["status"] = reach.verdict(s["edges"])[0]
@@ -486,7 +494,8 @@ def _explain(H, cov: Coverage, reach: ReachResult, confirmed, missed,
         if box_witnesses and e in box_witnesses:
             out[e] = dict(box_witnesses[e])
             continue
-        if validated is not None and e in validated.never_fired:
+        until = tuple(validated.settings.get("stop_at") or ()) if validated else ()
+        if validated is not None and e in validated.never_fired and not until:
             ranges = ", ".join(f"{n} in [{lo:.6g}, {hi:.6g}]"
                                for n, (lo, hi) in validated.free.items())
             out[e] = {"kind": "unreachable", "proof": "validated_runs",
@@ -512,7 +521,15 @@ def _explain(H, cov: Coverage, reach: ReachResult, confirmed, missed,
         else:
             out[e] = {"kind": "undecided", "message": "no run, witness or proof reaches it "
                       "within the bounds"}
-            if validated is not None and e in validated.fired:
+            if until and e in validated.never_fired:
+                out[e]["before"] = {"modes": list(until), "proof": "validated_runs",
+                                    "boxes": len(validated.boxes)}
+                out[e]["message"] += (f"; validated runs over {len(validated.boxes)} boxes "
+                                      f"prove it cannot fire before a run first enters "
+                                      f"{' or '.join(until)}")
+            elif until:
+                pass
+            elif validated is not None and e in validated.fired:
                 boxes = sum(1 for b in validated.boxes
                             if any(e in edges for edges, _ in b.runs))
                 out[e]["message"] += (f"; the validated runs may fire it in {boxes} boxes "

@@ -26,7 +26,13 @@ A box whose run cannot be decided (two guards crossing in the same piece, a tang
 touch, a remainder that grows too wide) is split in two along the parameter that matters
 most and both halves are run again, up to ``max_boxes``; they resume from the last mode
 entry at which the state did not depend on the split parameter yet (the synchronizer's
-tooth position enters at Σ13), so nothing before it is recomputed. When every box reaches a
+tooth position enters at Σ13), so nothing before it is recomputed. A box narrow enough
+*branches* instead: over both orders of two crossings, over every assignment of the atoms
+undecided at an instant (one sign per function; an assignment that enables nothing
+continues the visit with those signs assumed), over a parabola that may touch zero at its
+vertex (never crosses / crosses before it); each branch over-approximates the parameters
+where it happens. ``stop_at`` ends the runs at their first entry into given modes, for a
+proof about the runs up to there. When every box reaches a
 terminal mode (or the horizon), the edges that fired in some box are all the edges that
 can fire from the initial set: **every other edge is proved unreachable**, with no bound
 on the number of transitions. The proof is for the exact semantics of the automaton
@@ -128,7 +134,8 @@ class ValidatedRuns:
 
     @property
     def never_fired(self) -> tuple[str, ...]:
-        """Edges proved unreachable (empty unless ``complete``)."""
+        """Edges proved unreachable (empty unless ``complete``); with ``stop_at`` in the
+        settings, unreachable before a run first enters one of those modes."""
         if not self.complete:
             return ()
         fired = self.fired
@@ -188,6 +195,9 @@ class _Mode:
         self.atoms = [(a.function, a.op) for a in table.atoms]
         self.functions = list(table.functions)
         self.uids = [runs.uid(f) for f in self.functions]
+        # +1 where the function is its universe entry, -1 where it is the negative
+        self.orient = [1 if runs.universe[u] == sp.expand(runs.numeric(f)) else -1
+                       for u, f in zip(self.uids, self.functions)]
         coeffs: list[list[sp.Expr]] = []
         for f in self.functions:
             poly = sp.Poly(sp.expand(f.xreplace(dict(cf.solution))), TAU)
@@ -230,12 +240,13 @@ class _Entry:
     zero: np.ndarray        # function j exactly zero at entry
     shifted: tuple | None = None   # coefficients with the zero functions divided by tau
     facts: frozenset = frozenset()
+    assumed: dict = field(default_factory=dict)   # function -> its sign just after entry
 
 
 # -- the runner ---------------------------------------------------------------------------
 class _Runner:
     def __init__(self, H: HybridAutomaton, free: Mapping[str, tuple[float, float]],
-                 t_end: float, max_events: int):
+                 t_end: float, max_events: int, stop_at: frozenset = frozenset()):
         from .bmc import FreeParameter, free_model
 
         self.original = H
@@ -248,6 +259,7 @@ class _Runner:
         self.subs = {p.symbol: v for p, v in zip(
             self.H.parameters, self.H.parameter_substitution(exact=True).values())}
         self.t_end, self.max_events = float(t_end), int(max_events)
+        self.stop_at = frozenset(stop_at)
         self.max_branches, self.branch, self.symbols, self.progress = 256, False, self.m, 0
         self.why = ""
         self._modes: dict[str, _Mode] = {}
@@ -255,6 +267,7 @@ class _Runner:
         self._persist: dict[tuple, frozenset] = {}
         self._coeff_cache: dict[sp.Expr, dict | None] = {}
         self._after: dict[tuple, frozenset] = {}
+        self._unchanged: dict[tuple, bool] = {}
         # every atom function of every mode (numeric parameters): the candidate facts
         self.universe: list[sp.Expr] = []
         self._uindex: dict[sp.Expr, int] = {}
@@ -328,27 +341,28 @@ class _Runner:
         self.checkpoints = []
         if start is None:
             X, facts = self.initial(box)
-            stack = [(X, self.mode(self.H.initial_mode), facts, (), 0.0)]
+            stack = [(X, self.mode(self.H.initial_mode), facts, (), 0.0, None, frozenset())]
         else:
-            parent, X, mode, facts, edges, t, symbols = start
+            parent, X, mode, facts, edges, t, symbols, sides = start
             X = [_restrict(x, parent, box) for x in X]
             self.symbols = symbols
-            stack = [(X, mode, facts, edges, t)]
-        leaves = []
+            stack = [(X, mode, facts, edges, t, None, sides)]
+        leaves, steps = [], 0
         while stack:
-            X, mode, facts, edges, t = stack.pop()
+            X, mode, facts, edges, t, assumed, sides = stack.pop()
             while True:
                 self.progress = max(self.progress, len(edges))
-                if not leaves and not stack:
+                if not leaves and not stack and assumed is None:
                     self.checkpoints.append((list(box), X, mode, facts, edges, t,
-                                             self.symbols))
-                if mode.terminal:
-                    leaves.append((edges, "terminal", ""))
+                                             self.symbols, sides))
+                if mode.terminal or mode.id in self.stop_at:
+                    leaves.append((edges, "terminal" if mode.terminal else "stopped", ""))
                     break
-                if len(edges) >= self.max_events:
+                steps += 1
+                if len(edges) >= self.max_events or steps > 4 * self.max_events:
                     raise _Undecided(f"more than {self.max_events} transitions (Zeno?)",
                                      split=False)
-                found = self.next_event(mode, X, facts, self.t_end - t)
+                found = self.next_event(mode, X, facts, self.t_end - t, assumed, sides)
                 if found[0] == "horizon":
                     leaves.append((edges, "horizon", ""))
                     break
@@ -360,7 +374,18 @@ class _Runner:
                     if ev[0] == "nondeterministic":
                         leaves.append((edges, "nondeterministic", ev[1]))
                         continue
-                    _, edge, tau, Y, trigger = ev
+                    if ev[0] == "continue":   # no edge at the entry instant, on one side
+                        nexts.append((X, mode, facts, edges, t, ev[1], sides))
+                        continue
+                    if ev[0] == "continue_at":   # a crossing that enables no edge there
+                        _, signs, tau, Y, trigger, order = ev
+                        kept = self.persistent(mode.id, facts) | {mode.uids[trigger]}
+                        nexts.append(([_lift(v, self.m) for v in Y], mode, kept, edges,
+                                      t + max(0.0, tau.interval()[0]), signs, order))
+                        continue
+                    _, edge, tau, Y, trigger, order = ev
+                    instant = tau.radius == 0 and tau.c == 0
+                    carried = self.carry(edge, (sides if instant else frozenset()) | order)
                     post = [_lift(v, self.m) for v in mode.resets[edge.id](*Y)]
                     target = self.mode(edge.target)
                     kept = facts if tau.radius == 0 and tau.c == 0 else \
@@ -368,11 +393,11 @@ class _Runner:
                     if trigger is not None:
                         kept = kept | {mode.uids[trigger]}
                     nexts.append((post, target, self.after(edge, kept), edges + (edge.id,),
-                                  t + tau.interval()[0]))
+                                  t + max(0.0, tau.interval()[0]), None, carried))
                 if not nexts:
                     break
                 stack += nexts[1:]
-                X, mode, facts, edges, t = nexts[0]
+                X, mode, facts, edges, t, assumed, sides = nexts[0]
         return leaves
 
     def resume_point(self, axis: int) -> tuple | None:
@@ -405,15 +430,30 @@ class _Runner:
                 lo[j, k], hi[j, k] = a.interval()
         return _Entry(lo, hi, forms, zero)
 
-    def next_event(self, mode: _Mode, X, facts: frozenset, t_left: float):
+    def next_event(self, mode: _Mode, X, facts: frozenset, t_left: float,
+                   assumed: Mapping[int, int] | None = None, sides: frozenset = frozenset()):
         E = self.entry(mode, X, self.zero_vector(mode, facts))
+        for u, side in sides:    # known sides of functions at entry (zero included)
+            for j, (uj, o) in enumerate(zip(mode.uids, mode.orient)):
+                if uj == u and not E.zero[j]:
+                    if side * o > 0:
+                        E.lo[j, 0] = max(E.lo[j, 0], 0.0)
+                    else:
+                        E.hi[j, 0] = min(E.hi[j, 0], 0.0)
         E.facts = facts
+        E.assumed = dict(assumed or {})
         # the instant of entry: inequality atoms just after, equality atoms at the point
+        # (a branch that continues a visit has had its instant: ``assumed`` is not None)
         truth = self.atom_truth(mode, E, 0.0, None)
-        enabled = self.guards(mode, truth)
+        enabled = self.guards(mode, truth) if assumed is None else [_F] * len(mode.edges)
         if any(v == _U for v in enabled):
-            raise _Undecided(f"mode {mode.id}: a guard is undecided at entry "
-                             f"({self.undecided_edges(mode, enabled)})")
+            events = self.entry_cases(mode, E, X, truth, enabled) if self.branch else None
+            if events is None:
+                weights = self.weights(E, sorted({f for (f, _), v in zip(mode.atoms, truth)
+                                                  if v == _U}))
+                raise _Undecided(f"mode {mode.id}: a guard is undecided at entry "
+                                 f"({self.undecided_edges(mode, enabled)})", weights)
+            return "events", events
         if any(v == _T for v in enabled):
             fire = [e for (e, _), v in zip(mode.edges, enabled) if v == _T]
             return "events", [self.choose(fire, Affine.constant(0.0, self.m), X, None)]
@@ -454,6 +494,84 @@ class _Runner:
             return "events", event
         return "horizon", ""
 
+    def entry_cases(self, mode: _Mode, E: _Entry, X, truth, enabled) -> list | None:
+        """Branches at an entry instant where some guard is undecided, or None.
+
+        Each assignment of the undecided atoms (true or false just after the instant)
+        either enables edges, which fire at once (priorities choose), or none: the run
+        then continues in the mode with each undecided function's sign just after entry
+        assumed (:meth:`ranges` uses it). Together the branches cover every parameter of
+        the box, so following all of them over-approximates the box's runs.
+        """
+        trees = [tree for (_, tree), v in zip(mode.edges, enabled) if v == _U]
+        out, seen = [], set()
+        for case in _cases(truth, trees, mode.atoms):
+            if case is None:
+                return self._fail("too many undecided atoms") or None
+            fire = [e for (e, tree) in mode.edges if _kleene(tree, case) == _T]
+            if fire:
+                key = tuple(sorted(e.id for e in fire))
+                if key not in seen:
+                    seen.add(key)
+                    out.append(self.choose(fire, Affine.constant(0.0, self.m), X, None))
+                continue
+            options = self.case_signs(mode, E, truth, case)
+            if options is None:
+                return None
+            for signs in options:   # none when the assignment contradicts the entry state
+                key = tuple(sorted(signs.items()))
+                if key not in seen:
+                    seen.add(key)
+                    out.append(("continue", signs))
+        return out or None
+
+    def case_signs(self, mode: _Mode, E: _Entry, truth, case) -> list | None:
+        """The possible just-after signs of the undecided functions under ``case``: a list
+        of dicts (function -> sign; empty when the assignment is impossible), or None when
+        some function may vanish identically along the flow (no sign just after).
+
+        Inequality atoms fix their function's sign; a function with only undecided
+        equality atoms may leave the instant on either side (one dict each)."""
+        signs = dict(E.assumed)
+        open_: set[int] = set()
+        for i, (f, op) in enumerate(mode.atoms):
+            if truth[i] != _U:
+                continue
+            if op in ("==", "!="):
+                open_.add(f)
+                continue
+            positive = (case[i] == _T) == (op in (">", ">="))
+            sgn = 1 if positive else -1
+            if signs.get(f, sgn) != sgn:
+                return []
+            signs[f] = sgn
+        options = [signs]
+        for f in sorted(open_ - set(signs)):
+            lo, hi = (0.0, 0.0) if E.zero[f] else (E.lo[f, 0], E.hi[f, 0])
+            nonzero = any(mode.atoms[i][0] == f and truth[i] == _U
+                          and (case[i] == _F) == (mode.atoms[i][1] == "==")
+                          for i in range(len(mode.atoms)))
+            # f(0) != 0: f leaves on the side it is on
+            sides = [sgn for sgn in (1, -1)
+                     if not nonzero or (hi > 0 if sgn > 0 else lo < 0)]
+            options = [{**o, f: sgn} for o in options for sgn in sides]
+        out = []
+        for o in options:
+            ok = True
+            for f, sgn in o.items():
+                if f in E.assumed:
+                    continue
+                lo, hi = (0.0, 0.0) if E.zero[f] else (E.lo[f, 0], E.hi[f, 0])
+                if (sgn > 0 and hi < 0) or (sgn < 0 and lo > 0):
+                    ok = False
+                    break
+                if all(E.lo[f, k] <= 0 <= E.hi[f, k]
+                       for k in range(1 if E.zero[f] else 0, E.lo.shape[1])):
+                    return None    # may be identically zero: neither sign just after
+            if ok:
+                out.append(o)
+        return out
+
     def ranges(self, E: _Entry, a: float, b: float):
         """Enclosure of every atom polynomial over tau in [a, b] (zero ones divided by tau)."""
         n, d = E.lo.shape
@@ -473,7 +591,34 @@ class _Runner:
             lo += p.min(axis=0)
             hi += p.max(axis=0)
         slack = 8 * ULP * (np.abs(lo) + np.abs(hi)) + 1e-300
-        return lo - slack, hi + slack
+        lo, hi = lo - slack, hi + slack
+        for f, sgn in E.assumed.items():
+            lo[f], hi[f] = self.assumed_range(E, f, sgn, a, b)
+        return lo, hi
+
+    @staticmethod
+    def assumed_range(E: _Entry, f: int, sgn: int, a: float, b: float):
+        """Range of function ``f`` over ``[a, b]`` (``(0, b]`` when a = 0) given that its
+        sign just after entry is ``sgn``: ``f = f(0) + tau * g(tau)`` with ``f(0)`` on
+        that side (or zero)."""
+        if abs(sgn) == 2:   # on that side for the whole visit
+            return (1e-300, math.inf) if sgn > 0 else (-math.inf, -1e-300)
+        lo0, hi0 = (0.0, 0.0) if E.zero[f] else (E.lo[f, 0], E.hi[f, 0])
+        lo0, hi0 = (max(lo0, 0.0), hi0) if sgn > 0 else (lo0, min(hi0, 0.0))
+        glo = ghi = 0.0
+        for k in range(1, E.lo.shape[1]):
+            ta, tb = a ** (k - 1), b ** (k - 1)
+            p = (E.lo[f, k] * ta, E.lo[f, k] * tb, E.hi[f, k] * ta, E.hi[f, k] * tb)
+            glo, ghi = glo + min(p), ghi + max(p)
+        slack = 8 * ULP * (abs(glo) + abs(ghi) + abs(lo0) + abs(hi0)) + 1e-300
+        glo, ghi = glo - slack, ghi + slack
+        if a == 0.0 and ((sgn > 0 and glo > 0) or (sgn < 0 and ghi < 0)):
+            # on its side at 0 and moving away: strictly on that side over (0, b]
+            return (1e-300, max(1e-300, hi0 + b * ghi)) if sgn > 0 else \
+                (min(-1e-300, lo0 + b * glo), -1e-300)
+        lo = lo0 + min(a * glo, b * glo) - slack
+        hi = hi0 + max(a * ghi, b * ghi) + slack
+        return lo, hi
 
     def atom_truth(self, mode: _Mode, E: _Entry, a: float, b: float | None) -> list[int]:
         """Kleene truth of each atom: at the instant ``a`` (b None) or over ``[a, b]``."""
@@ -482,6 +627,9 @@ class _Runner:
         if b is None:
             # inequality atoms just after a: a short piece decides them when it can
             lo, hi = self.ranges(E, a, a + 1e-12 * max(1.0, a))
+            if a == 0.0:
+                for f, sgn in E.assumed.items():
+                    lo[f], hi[f] = (1e-300, 1e-300) if sgn > 0 else (-1e-300, -1e-300)
             plo, phi_ = E.lo[:, 0].copy(), E.hi[:, 0].copy()
             plo[E.zero] = 0.0
             phi_[E.zero] = 0.0
@@ -547,7 +695,11 @@ class _Runner:
                 return self._fail("an edge that may fire has no trigger")
             if len(groups) > 1 and not self.branch:
                 return self._fail("two triggers cross in the same piece")
-            if all(_sign(*_poly_interval(E.forms[f], b)) == -signs[f] for f in groups):
+            vertices = {f: self.vertex(E, f, signs[f]) for f in groups} if self.branch \
+                else {}
+            if all(_sign(*_poly_interval(E.forms[f], b)) == -signs[f]
+                   or (vertices.get(f) is not None and vertices[f].interval()[1] <= b)
+                   for f in groups):
                 break
             if b >= t_left:
                 return self._fail("a trigger may cross after the horizon")
@@ -558,38 +710,144 @@ class _Runner:
         for f, edges in groups.items():
             forms, sa = E.forms[f], signs[f]
             dlo, dhi = self.derivative_range(forms, a, b)
-            if not (dlo > 0 or dhi < 0):
-                return self._fail("a trigger is not monotone where it crosses")
-            tau = _root(forms, a, b, sa, -sa, self.symbols)
-            if tau is None:
-                return self._fail("the crossing time cannot be enclosed")
+            crossed = _sign(*_poly_interval(forms, b)) == -sa
+            tau = None
+            unique = dlo > 0 or dhi < 0 or self.bends_across(forms, sa)
+            if crossed and unique:
+                tau = _root(forms, a, b, sa, -sa, self.symbols,
+                            from_zero=a == 0.0 and f in E.assumed)
+                if tau is None and self.branch:
+                    # the unique crossing lies in (a, c] for the earliest c past it
+                    c = b
+                    for _ in range(30):
+                        mid = 0.5 * (a + c)
+                        if mid <= a or _sign(*_poly_interval(forms, mid)) != -sa:
+                            break
+                        c = mid
+                    g = np.zeros(self.symbols + 1)
+                    g[self.symbols] = 0.5 * (c - a)
+                    tau = Affine(0.5 * (a + c), g, 0.0)
+            touch = vertices.get(f) if tau is None else None
+            if touch is not None:
+                # a trigger that turns back at its vertex: where it stays on its side
+                # it never crosses in this visit (one branch); elsewhere it crosses
+                # between a and the vertex, just after it on the other side (another)
+                top = touch.interval()[1]
+                events.append((({**E.assumed, f: 2 * sa},), None, None, f))
+                g = np.zeros(self.symbols + 1)
+                g[self.symbols] = 0.5 * (top - a)
+                tau = Affine(0.5 * (a + top), g, 0.0)
+            elif tau is None:
+                later = self.past_vertex(E, f, sa, a, b) if len(groups) == 1 else None
+                if later is not None:     # it turns before it crosses: scan on from there
+                    return ("advance", later)
+                return self._fail("a trigger is not monotone where it crosses"
+                                  if crossed and not unique else
+                                  "the crossing time cannot be enclosed")
             self.symbols = max(self.symbols, tau.g.shape[0])
             latest = max(latest, tau.interval()[1])
             Y = [_lift(v, self.m) for v in mode.phi(*X, tau)]
             facts = self.persistent(mode.id, E.facts) | {mode.uids[f]}
-            at = self.atom_truth(mode, self.entry(mode, Y, self.zero_vector(mode, facts)),
-                                 0.0, None)
+            EY = self.entry(mode, Y, self.zero_vector(mode, facts))
+            at = self.atom_truth(mode, EY, 0.0, None)
+            if touch is not None:
+                for i, (g_, op) in enumerate(mode.atoms):
+                    if g_ == f and op not in ("==", "!="):
+                        at[i] = _after(op, -sa)
             sure = [e for e, tree in edges if _kleene(tree, at) == _T]
-            maybe = [e for e, tree in edges if _kleene(tree, at) == _U]
+            maybe = [(e, tree) for e, tree in edges if _kleene(tree, at) == _U]
             if not sure and not maybe:
                 continue
-            if maybe and (not self.branch or not sure):
+            if not maybe:
+                outcomes = [sure]
+            elif not self.branch:
                 return self._fail("a guard is undecided at its trigger's crossing")
-            events.append((sure, maybe, tau, Y, f))
+            else:
+                # one branch per set of edges some assignment of the undecided atoms
+                # enables; an assignment enabling none would need the flow to go on
+                outcomes, seen = [], set()
+                for case in _cases(at, [tree for _, tree in maybe], mode.atoms):
+                    if case is None:
+                        return self._fail("too many atoms undecided at a crossing")
+                    fire = [e for e, tree in edges if _kleene(tree, case) == _T]
+                    if not fire:     # the flow goes on past the crossing, on that side
+                        sides = self.case_signs(mode, EY, at, case)
+                        if sides is None:
+                            return self._fail("a guard is undecided at its trigger's "
+                                              "crossing")
+                        for side in sides:
+                            key = ("continue",) + tuple(sorted(side.items()))
+                            if key not in seen:
+                                seen.add(key)
+                                outcomes.append(side)
+                        continue
+                    key = tuple(sorted(e.id for e in fire))
+                    if key not in seen:
+                        seen.add(key)
+                        outcomes.append(fire)
+            events.append((outcomes, tau, Y, f))
         if not events:
             return ("advance", latest) if latest > a else self._fail("no progress")
         # a branch whose event comes after another one for every parameter is not first
         out = []
-        for sure, maybe, tau, Y, f in events:
-            if any(other is not tau and (tau - other).interval()[0] > 0
-                   for _, _, other, _, _ in events):
+        for outcomes, tau, Y, f in events:
+            if tau is None:     # a trigger that never crosses: the visit again from entry
+                out.append(("continue", outcomes[0]))
                 continue
-            out.append(self.choose(sure, tau, Y, f))
-            best = resolve_priority(sure)[0]
-            rank = (best.priority is None, best.priority or 0)
-            out += [self.choose([e], tau, Y, f) for e in maybe
-                    if (e.priority is None, e.priority or 0) <= rank]
+            if any(other is not None and other is not tau and (tau - other).interval()[0] > 0
+                   for _, other, _, _ in events):
+                continue
+            # where this crossing comes first, the triggers of the other branches are
+            # still on their side (not those whose crossing enables nothing: they may
+            # have crossed already)
+            order = frozenset((mode.uids[g], signs[g] * mode.orient[g])
+                              for _, _, _, g in events if g != f)
+            for fire in outcomes:
+                if isinstance(fire, dict):
+                    out.append(("continue_at", fire, tau, Y, f, order))
+                else:
+                    ev = self.choose(fire, tau, Y, f)
+                    out.append(ev[:5] + (order,) if ev[0] == "event" else ev)
         return out
+
+    @staticmethod
+    def bends_across(forms, sign: int) -> bool:
+        """A parabola that starts on side ``sign`` and curves towards the other side:
+        (convex from below, concave from above): its sign changes once at most after the
+        start, so a crossing it has is unique even where it is not monotone."""
+        if len(forms) < 3 or any(c.interval() != (0.0, 0.0) for c in forms[3:]):
+            return False
+        lo, hi = forms[2].interval()
+        return (sign < 0 and lo > 0) or (sign > 0 and hi < 0)
+
+    def past_vertex(self, E: _Entry, f: int, sign: int, a: float, b: float) -> float | None:
+        """The latest vertex time of a parabola trigger that turns inside ``(a, b)``,
+        if it stays on its side ``sign`` until then (nothing it holds back fires
+        before), else None."""
+        forms = E.forms[f]
+        if len(forms) < 3 or any(c.interval() != (0.0, 0.0) for c in forms[3:]):
+            return None
+        lo, hi = forms[2].interval()
+        if lo <= 0 <= hi:
+            return None
+        vlo, vhi = (-forms[1] / (forms[2] * 2.0)).interval()
+        if not (a < vlo and vhi < b):
+            return None
+        rlo, rhi = self.ranges(E, a, vhi)
+        if (sign > 0 and rlo[f] > 0) or (sign < 0 and rhi[f] < 0):
+            return vhi
+        return None
+
+    def vertex(self, E: _Entry, f: int, sign: int) -> Affine | None:
+        """The vertex time of trigger ``f`` when it is a parabola turning back to the side
+        ``sign`` it starts on (so that past the vertex it never crosses), else None."""
+        forms = E.forms[f]
+        if len(forms) < 3 or sign == 0 or any(c.interval() != (0.0, 0.0) for c in forms[3:]):
+            return None
+        lo, hi = forms[2].interval()
+        if not ((sign > 0 and lo > 0) or (sign < 0 and hi < 0)):
+            return None
+        return -forms[1] / (forms[2] * 2.0)
 
     def _fail(self, why: str) -> None:
         self.why = why
@@ -605,7 +863,9 @@ class _Runner:
             functions = sorted({mode.atoms[i][0] for i in polarities(tree) if truth[i] == _U})
             chosen = None
             for f in functions:
-                if E.zero[f] and a == 0.0:
+                if a == 0.0 and f in E.assumed:
+                    signs[f] = int(np.sign(E.assumed[f]))
+                elif E.zero[f] and a == 0.0:
                     continue
                 if f not in signs:
                     signs[f] = _sign(*_poly_interval(E.forms[f], a))
@@ -639,7 +899,7 @@ class _Runner:
         best = resolve_priority(fire)
         if len(best) > 1:
             return "nondeterministic", ", ".join(e.id for e in best)
-        return "event", best[0], tau, Y, trigger
+        return "event", best[0], tau, Y, trigger, frozenset()
 
     # -- facts: functions exactly zero -------------------------------------------------
     def _span(self, h: sp.Expr, facts) -> bool:
@@ -722,6 +982,19 @@ class _Runner:
             self._persist[key] = frozenset(keep)
         return self._persist[key]
 
+    def carry(self, edge, sides: frozenset) -> frozenset:
+        """The known sides that hold after ``edge``: functions its reset leaves alone."""
+        out = set()
+        for u, side in sides:
+            key = (edge.id, u)
+            if key not in self._unchanged:
+                h = self.universe[u]
+                reset = {x: self.numeric(self.expand(edge.reset[x])) for x in edge.reset}
+                self._unchanged[key] = not reset or sp.expand(h.xreplace(reset) - h) == 0
+            if self._unchanged[key]:
+                out.add((u, side))
+        return frozenset(out)
+
     def after(self, edge, facts: frozenset) -> frozenset:
         """Facts at the entry of ``edge``'s target: functions whose value after the reset
         is a combination of the facts at the jump."""
@@ -753,6 +1026,37 @@ def _restrict(x: Affine, parent, box) -> Affine:
         g[i] *= scale
     slack = 4 * ULP * (abs(x.c) + float(np.abs(x.g).sum()))
     return Affine(c, g, x.r + slack)
+
+
+def _cases(truth: Sequence[int], trees, atoms, limit: int = 6):
+    """Every completion of ``truth`` on the undecided atoms of ``trees``.
+
+    The inequality atoms of one function take the values of one sign of it just after
+    the instant (+ or -), so that ``f > 0`` and ``f <= 0`` never hold together; each
+    undecided equality atom is true or false. Yields a single None when there are more
+    than ``limit`` such choices.
+    """
+    undecided = sorted({i for tree in trees for i in polarities(tree) if truth[i] == _U})
+    units: dict = {}
+    for i in undecided:
+        f, op = atoms[i]
+        key = ("eq", i) if op in ("==", "!=") else ("sign", f)
+        units.setdefault(key, []).append(i)
+    keys = list(units)
+    if len(keys) > limit:
+        yield None
+        return
+    for bits in range(1 << len(keys)):
+        case = list(truth)
+        for k, key in enumerate(keys):
+            on = bool(bits >> k & 1)
+            for i in units[key]:
+                op = atoms[i][1]
+                if key[0] == "eq":
+                    case[i] = _T if on else _F
+                else:    # on: the function is positive just after
+                    case[i] = _T if on == (op in (">", ">=")) else _F
+        yield case
 
 
 def _negate(v: int) -> int:
@@ -798,11 +1102,15 @@ def _horner(forms, tau):
     return out
 
 
-def _root(forms, a: float, b: float, sa: int, sb: int, new: int) -> Affine | None:
+def _root(forms, a: float, b: float, sa: int, sb: int, new: int,
+          from_zero: bool = False) -> Affine | None:
     """The crossing time as an affine function of the noise symbols, verified, or None.
 
     The atom's polynomial is monotone on ``[a, b]`` with signs ``sa`` at ``a`` and ``sb``
     at ``b`` for every parameter (checked by the caller), so its root there is unique.
+    ``from_zero``: ``a`` is 0 and the sign ``sa`` just after it is assumed (the value at
+    0 may be zero); the root then lies in ``(0, high]``, and the lower bound needs
+    checking only where it is positive.
 
     ``tc + d . eps`` is the implicit function's linearisation at the centre; its error
     bound ``rho`` becomes the coefficient of a new symbol (index ``new``), so that every
@@ -815,6 +1123,12 @@ def _root(forms, a: float, b: float, sa: int, sb: int, new: int) -> Affine | Non
     def p(t):
         return sum(ck * t ** k for k, ck in enumerate(c))
     lo, hi = a, b
+    if from_zero and np.sign(p(lo)) != sa:
+        lo = 0.5 * (a + b)
+        for _ in range(200):
+            if np.sign(p(lo)) == sa or lo <= 1e-300:
+                break
+            lo *= 0.5
     if np.sign(p(lo)) == np.sign(p(hi)):
         return None
     for _ in range(200):
@@ -832,19 +1146,27 @@ def _root(forms, a: float, b: float, sa: int, sb: int, new: int) -> Affine | Non
         return None
     d = -grad / slope
     rho = 4 * ULP * max(tc, 1e-300) + sum(f.r * tc ** k for k, f in enumerate(forms)) / abs(slope)
+    spread = float(np.abs(d).sum())
     for _ in range(80):
         low = Affine(tc - rho, d, 0.0)
         high = Affine(tc + rho, d, 0.0)
-        if _sign(*_horner(forms, low).interval()) == sa and \
-                _sign(*_horner(forms, high).interval()) == sb:
+        high_ok = _sign(*_horner(forms, high).interval()) == sb
+        if high_ok and _sign(*_horner(forms, low).interval()) == sa:
             g = np.zeros(max(new + 1, m))
             g[:m] = d
             g[new] += rho
             # the unique root in [a, b] lies between both bounds when they straddle it
-            spread = float(np.abs(d).sum())
-            if tc + spread - rho <= b and tc - spread + rho >= a:
+            # (from zero: in (0, high], and low holds the sign where it is positive)
+            if tc + spread - rho <= b and (from_zero or tc - spread + rho >= a):
                 return Affine(tc, g, 0.0)
             return None
+        if high_ok and from_zero and tc + rho + spread <= b:
+            # the root lies in (0, high]: half of high plus a new symbol of half its top
+            g = np.zeros(max(new + 1, m))
+            g[:m] = 0.5 * d
+            top = tc + rho + spread
+            g[new] += 0.5 * top
+            return Affine(0.5 * (tc + rho), g, 0.0)
         rho *= 2
         if rho > (b - a):
             return None
@@ -859,23 +1181,26 @@ def _explore(H: HybridAutomaton, bounds, root, max_boxes: int, options, progress
              ) -> tuple[list[BoxRun], int]:
     """Split-and-run over one root box (in this process; the runner is cached)."""
     key = (H.structure_key(), tuple(H.parameter_values.items()), tuple(bounds.items()),
-           options["t_end"], options["max_events"])
+           options["t_end"], options["max_events"], options["stop_at"])
     runner = _RUNNERS.get(key)
     if runner is None:
-        runner = _RUNNERS[key] = _Runner(H, bounds, options["t_end"], options["max_events"])
+        runner = _RUNNERS[key] = _Runner(H, bounds, options["t_end"], options["max_events"],
+                                         options["stop_at"])
     names = list(bounds)
     widths = np.array([hi - lo for lo, hi in bounds.values()], dtype=float)
     min_width, branch_width = options["min_width"], options["branch_width"]
     patience = options["patience"]
-    stack = [(list(root), 0, -1, None)]   # box, splits without progress, progress, start
+    # box, splits without progress, progress, start, parameters the last failure did not
+    # depend on (they do not keep a box from branching)
+    stack = [(list(root), 0, -1, None, frozenset())]
     done: list[BoxRun] = []
     count = 0
     while stack:
-        box, stale, before, start = stack.pop()
+        box, stale, before, start, idle = stack.pop()
         count += 1
         named = dict(zip(names, box))
         rel = np.array([hi - lo for lo, hi in box]) / np.where(widths > 0, widths, 1.0)
-        branch = bool(np.all(rel <= branch_width))
+        branch = all(r <= branch_width or k in idle for k, r in enumerate(rel))
         try:
             runs = runner.run(box, branch=branch, start=start)
         except _Unsupported as exc:
@@ -883,7 +1208,9 @@ def _explore(H: HybridAutomaton, bounds, root, max_boxes: int, options, progress
             break
         except _Undecided as exc:
             stale = 0 if runner.progress > before else stale + 1
-            split = _split_axis(box, widths, exc.weights, min_width) \
+            # wide boxes halve their widest side until they may branch; narrow ones the
+            # parameter the undecided functions depend on most
+            split = _split_axis(box, widths, exc.weights, min_width, by_weight=branch) \
                 if exc.split and stale <= patience else None
             if split is None or count + len(stack) >= max_boxes:
                 why = exc.reason if stale <= patience else \
@@ -896,8 +1223,12 @@ def _explore(H: HybridAutomaton, bounds, root, max_boxes: int, options, progress
                 left[split], right[split] = (lo, mid), (mid, hi)
                 progress_now = max(runner.progress, before)
                 resume = runner.resume_point(split) or start
-                stack += [(right, stale, progress_now, resume),
-                          (left, stale, progress_now, resume)]
+                w = exc.weights
+                idle_now = frozenset(k for k in range(len(box))
+                                     if w is not None and k < len(w) and w[k] == 0
+                                     and np.any(w[:len(box)] > 0))
+                stack += [(right, stale, progress_now, resume, idle_now),
+                          (left, stale, progress_now, resume, idle_now)]
         else:
             unique = tuple(dict.fromkeys((edges, status) for edges, status, _ in runs))
             done.append(BoxRun(named, unique, True, branch and len(unique) > 1))
@@ -934,7 +1265,7 @@ def validated_runs(H: HybridAutomaton, *, free: Mapping[str, tuple[float, float]
                    max_events: int = DEFAULT_MAX_EVENTS, min_width: float = 1e-9,
                    branch_width: float = DEFAULT_BRANCH_WIDTH,
                    patience: int = DEFAULT_PATIENCE, workers: int | None = None,
-                   progress=None) -> ValidatedRuns:
+                   stop_at: Sequence[str] = (), progress=None) -> ValidatedRuns:
     """Run ``H`` over the box ``free`` (name -> (low, high)) with validated enclosures.
 
     Parameters
@@ -960,6 +1291,10 @@ def validated_runs(H: HybridAutomaton, *, free: Mapping[str, tuple[float, float]
     workers : int, optional
         Processes: the initial box is cut into ``4 * workers`` pieces run in a process
         pool (each with ``max_boxes`` shared out). One process by default.
+    stop_at : sequence of str
+        Modes where runs stop (status ``stopped``), as if terminal: the edges that fire
+        then are those that can fire *before* a run first enters one of them (a proof
+        about the prefix of the runs, split from what happens after).
     progress : callable, optional
         Called with ``(boxes run, boxes waiting)`` after each box (after each piece with
         workers).
@@ -987,8 +1322,11 @@ def validated_runs(H: HybridAutomaton, *, free: Mapping[str, tuple[float, float]
         if isinstance(v, bool) or not isinstance(v, int) or v < 1:
             raise OptionError(f"{label} must be an integer >= 1, got {v!r}")
     bounds = {n: (float(free[n][0]), float(free[n][1])) for n in names}
+    for mode_id in stop_at:
+        H.mode(mode_id)
     options = {"t_end": float(t_end), "max_events": max_events, "min_width": min_width,
-               "branch_width": branch_width, "patience": patience}
+               "branch_width": branch_width, "patience": patience,
+               "stop_at": frozenset(stop_at)}
     roots = _chunks(list(bounds.values()), 1 if not workers or workers < 2 else 4 * workers)
     share = max(1, max_boxes // len(roots))
     done: list[BoxRun] = []
@@ -1019,17 +1357,21 @@ def validated_runs(H: HybridAutomaton, *, free: Mapping[str, tuple[float, float]
     done.sort(key=lambda b: tuple(b.box[n] for n in names))
     settings = {"t_end": t_end, "max_boxes": max_boxes, "max_events": max_events,
                 "min_width": min_width, "branch_width": branch_width, "patience": patience,
-                "boxes_run": count}
+                "stop_at": sorted(stop_at), "boxes_run": count}
     return ValidatedRuns(H.name, bounds, tuple(done), tuple(e.id for e in H.edges), settings)
 
 
-def _split_axis(box, widths, weights, min_width) -> int | None:
+def _split_axis(box, widths, weights, min_width, by_weight: bool = True) -> int | None:
+    """The parameter to halve: the one the undecided functions depend on most
+    (``by_weight``), else the widest (relative to the initial set) of those they depend
+    on at all; the widest when nothing is known."""
     w = np.array([hi - lo for lo, hi in box]) / np.where(widths > 0, widths, 1.0)
     ok = w > min_width
     if not ok.any():
         return None
-    if weights is not None and np.any(weights[ok] > 0):
-        score = np.where(ok, weights, -1.0)
+    if weights is not None and np.any(weights[:len(w)][ok] > 0):
+        weights = weights[:len(w)]
+        score = np.where(ok & (weights > 0), weights if by_weight else w, -1.0)
     else:
         score = np.where(ok, w, -1.0)
     return int(np.argmax(score))

@@ -40,6 +40,10 @@ def add_arguments(parser) -> None:
                              "edges no box fires are unreachable from the initial set")
     parser.add_argument("--max-boxes", type=int, default=DEFAULT_MAX_BOXES, metavar="N",
                         help=f"most boxes of the validated runs (default {DEFAULT_MAX_BOXES})")
+    parser.add_argument("--prove-until", action="append", default=[], metavar="MODE",
+                        help="with --prove: stop the validated runs where they first enter "
+                             "MODE (repeatable); the edges no box fires are then proved "
+                             "not to fire before it, not unreachable")
     parser.add_argument("--json", action="store_true", help="print JSON")
     progress = parser.add_mutually_exclusive_group()
     progress.add_argument("--progress", dest="progress", action="store_true", default=None,
@@ -85,10 +89,13 @@ def format_result(r: CrosscheckResult, *, seconds: float | None = None) -> str:
     if r.settings.get("prove_skipped"):
         lines.append(r.settings["prove_skipped"])
     if v is not None:
+        until = v.settings.get("stop_at") or ()
         lines.append(f"validated runs: {len(v.boxes)} boxes, "
                      f"{'complete' if v.complete else 'incomplete'} "
                      f"({100 * (1 - v.volume(decided=False)):.2f}% of the initial set decided), "
-                     f"{len(v.fired)} edges can fire, {len(v.never_fired)} proved unreachable")
+                     f"{len(v.fired)} edges can fire, {len(v.never_fired)} proved "
+                     + (f"not to fire before {' or '.join(until)}" if until else
+                        "unreachable"))
     p = r.coverage.percent()
     lines.append(f"coverage: modes {p['modes']}%, edges {p['edges']}%, conditions "
                  f"{p['conditions']}%, decisions {p['decisions']}%")
@@ -107,8 +114,13 @@ def run(args) -> int:
         raise UsageError("--dense must be at least 0")
     if args.max_boxes < 1:
         raise UsageError("--max-boxes must be at least 1")
+    if args.prove_until and not args.prove:
+        raise UsageError("--prove-until needs --prove")
     options = reach_options(args)
     H = load(args.model)
+    for mode_id in args.prove_until:
+        if mode_id not in {m.id for m in H.modes}:
+            raise UsageError(f"--prove-until: no mode '{mode_id}' in model '{H.name}'")
     values = apply_assignments(H, args.set)
     grid = _grid(H, args, values)
     base = {k: v for k, v in values.items()
@@ -117,7 +129,8 @@ def run(args) -> int:
     result = crosscheck(H, grid=grid, base=base, compare=args.compare, workers=args.workers,
                         progress=args.progress, dense=args.dense, t_end=args.t_end,
                         reach_options=options, prove=args.prove,
-                        prove_options={"max_boxes": args.max_boxes})
+                        prove_options={"max_boxes": args.max_boxes,
+                                       "stop_at": tuple(args.prove_until)})
     seconds = time.perf_counter() - start
     if args.json:
         print_json(result.to_dict())

@@ -3,6 +3,7 @@ import math
 import random
 
 import numpy as np
+import sympy as sp
 import pytest
 from hypothesis import given, settings, strategies as st
 
@@ -233,3 +234,100 @@ def test_the_whole_initial_set_reaches_sigma13_by_two_prefixes(synchronizer):
         trace = simulate(H, parameters=point, t_end=1.0)
         edges = [e.edge for e in trace.events]
         assert tuple(edges[:edges.index("g40") + 1]) in prefixes
+
+
+@settings(max_examples=12, deadline=None)
+@given(ceiling=st.floats(0.02, 0.2), threshold=st.floats(0.5, 3.0),
+       restitution=st.floats(0.2, 0.8), centre=st.floats(0.5, 2.5),
+       width=st.floats(0.005, 0.5))
+def test_decided_boxes_contain_the_simulated_runs_of_random_throws(
+        ceiling, threshold, restitution, centre, width):
+    # a ceiling the apex may touch, bounces that may stop at a threshold speed: boxes
+    # straddle every kind of boundary the branching handles
+    b, h, v, v0 = _falling("throw", "v0", "top", "rest")
+    b.edge("hit", "fly", "top", guard=h >= ceiling)
+    b.edge("bounce", "fly", "fly", guard=(h <= 0) & (v < -threshold),
+           reset={v: -restitution * v}, priority=1)
+    b.edge("stop", "fly", "rest", guard=(h <= 0) & (v >= -threshold), reset={v: 0},
+           priority=1)
+    b.initial("fly", {h: 0, v: v0})
+    H = b.build()
+    box = (centre - width / 2, centre + width / 2)
+    r = validated_runs(H, free={"v0": box}, t_end=5.0, max_boxes=200)
+    for p in np.linspace(*box, 9):
+        inside = [bx for bx in r.boxes if bx.box["v0"][0] <= p <= bx.box["v0"][1]]
+        if not all(bx.decided for bx in inside):
+            continue
+        trace = simulate(H, parameters={"v0": float(p)}, t_end=5.0)
+        edges = tuple(e.edge for e in trace.events)
+        assert any(edges == e for bx in inside for e, _ in bx.runs), (p, edges)
+
+
+def _toy(name, variables, flows, edges, initial, terminal=("B", "C")):
+    """A small automaton: ``flows(s)`` maps modes to flows (the first is initial),
+    ``edges(s)`` lists (id, source, target, guard, reset, priority); ``s`` holds the
+    variables and the free parameter ``p``."""
+    from types import SimpleNamespace
+    b = ModelBuilder(name)
+    s = SimpleNamespace(**{n: b.variable(n) for n in variables})
+    s.p = b.parameter("p", 0.0)
+    modes = flows(s)
+    for mode, flow in modes.items():
+        b.mode(mode, flow=flow)
+    for mode in terminal:
+        b.mode(mode, flow={getattr(s, n): 0 for n in variables}, terminal=True)
+    for eid, source, target, guard, reset, priority in edges(s):
+        b.edge(eid, source, target, guard=guard, reset=reset, priority=priority)
+    b.initial(next(iter(modes)), initial(s))
+    return b.build()
+
+
+# found in review: each one a box the validated runs once decided without a run it has
+TOYS = {
+    # a parabola that touches h = 0.05 near its apex; 'down' needs it to come back to it
+    "touch": (_toy("touch", "hv", lambda s: {"A": {s.h: s.v, s.v: -9.81}},
+                   lambda s: [("down", "A", "B", sp.Eq(s.h, 0.05) & (s.h <= 0.05), {}, None),
+                              ("land", "A", "C", (s.h <= 0) & (s.v < 0), {}, None)],
+                   lambda s: {s.h: 0, s.v: s.p}), (0.9, 1.1), 1.0),
+    # undecided atoms of a guard another atom keeps false
+    "decided": (_toy("decided", "xyc", lambda s: {"A": {s.x: -1, s.y: -1, s.c: 1}},
+                     lambda s: [("e1", "A", "B", s.x >= 0, {}, None),
+                                ("e2", "A", "C", (s.y > 0) & (s.y < 0.0005) & (s.c >= 0.001),
+                                 {}, None)],
+                     lambda s: {s.x: s.p, s.y: -s.p, s.c: 0}), (-0.1, 0.1), 0.002),
+    # a guard that holds just after its trigger crossed without enabling it
+    "window": (_toy("window", "xc", lambda s: {"A": {s.x: 1, s.c: 1}},
+                    lambda s: [("win", "A", "B", (s.x >= 1) & ((s.x - 1) ** 2 - 1e-4 >= 0)
+                                & (0.6 * s.x + 0.4 * s.c - 1.02 <= 0), {}, None)],
+                    lambda s: {s.x: s.p, s.c: 0}), (-0.1, 0.0), 3.0),
+    # != holds just after an instant where its function leaves zero
+    "unequal": (_toy("unequal", "xc", lambda s: {"A": {s.x: 1, s.c: 1}},
+                     lambda s: [("moving", "A", "B", sp.Ne(s.x, 0), {}, 1),
+                                ("clock", "A", "C", s.c >= 0, {}, 2)],
+                     lambda s: {s.x: 0, s.c: s.p}), (0.5, 0.6), 3.0),
+    # a function that is zero all along the flow for one parameter
+    "still": (_toy("still", "yc", lambda s: {"A": {s.y: 0, s.c: 1}},
+                   lambda s: [("still", "A", "B", (s.y >= 0) & (s.y <= 0), {}, 1),
+                              ("off", "A", "C", (s.y > 0) | (s.y < 0), {}, 2)],
+                   lambda s: {s.y: s.p, s.c: 0}), (-0.1, 0.1), 1.0),
+    # an event that lies beyond the horizon for part of the box
+    "horizon": (_toy("horizon", "xc", lambda s: {"A": {s.x: 1, s.c: 0}, "B": {s.x: 0, s.c: 1}},
+                     lambda s: [("e1", "A", "B", s.x >= s.p, {s.c: 0}, None),
+                                ("e2", "B", "C", s.c >= 1, {}, None)],
+                     lambda s: {s.x: 0, s.c: 0}, terminal=("C",)), (0.9, 1.1), 2.0),
+}
+
+
+@pytest.mark.parametrize("name", sorted(TOYS))
+def test_every_decided_box_holds_the_sequence_of_every_run_in_it(name):
+    H, box, t_end = TOYS[name]
+    r = validated_runs(H, free={"p": box}, t_end=t_end, max_boxes=400)
+    fired = set()
+    for p in np.linspace(*box, 201):
+        trace = simulate(H, parameters={"p": float(p)}, t_end=t_end)
+        edges = tuple(e.edge for e in trace.events)
+        fired |= set(edges)
+        inside = [b for b in r.boxes if b.box["p"][0] <= p <= b.box["p"][1]]
+        if all(b.decided for b in inside):
+            assert any(edges == e for b in inside for e, _ in b.runs), (p, edges)
+    assert not fired & set(r.never_fired)

@@ -47,6 +47,7 @@ Example
 """
 from __future__ import annotations
 
+import itertools
 import logging
 import math
 from collections.abc import Mapping, Sequence
@@ -341,7 +342,7 @@ class _Runner:
         self.checkpoints = []
         if start is None:
             X, facts = self.initial(box)
-            stack = [(X, self.mode(self.H.initial_mode), facts, (), 0.0, None, frozenset())]
+            stack = [(X, self.mode(self.H.initial_mode), facts, (), (0.0, 0.0), None, frozenset())]
         else:
             parent, X, mode, facts, edges, t, symbols, sides = start
             X = [_restrict(x, parent, box) for x in X]
@@ -362,7 +363,7 @@ class _Runner:
                 if len(edges) >= self.max_events or steps > 4 * self.max_events:
                     raise _Undecided(f"more than {self.max_events} transitions (Zeno?)",
                                      split=False)
-                found = self.next_event(mode, X, facts, self.t_end - t, assumed, sides)
+                found = self.next_event(mode, X, facts, self.t_end - t[0], assumed, sides)
                 if found[0] == "horizon":
                     leaves.append((edges, "horizon", ""))
                     break
@@ -381,7 +382,7 @@ class _Runner:
                         _, signs, tau, Y, trigger, order = ev
                         kept = self.persistent(mode.id, facts) | {mode.uids[trigger]}
                         nexts.append(([_lift(v, self.m) for v in Y], mode, kept, edges,
-                                      t + max(0.0, tau.interval()[0]), signs, order))
+                                      self.later(t, tau, edges, leaves), signs, order))
                         continue
                     _, edge, tau, Y, trigger, order = ev
                     instant = tau.radius == 0 and tau.c == 0
@@ -393,12 +394,22 @@ class _Runner:
                     if trigger is not None:
                         kept = kept | {mode.uids[trigger]}
                     nexts.append((post, target, self.after(edge, kept), edges + (edge.id,),
-                                  t + max(0.0, tau.interval()[0]), None, carried))
+                                  self.later(t, tau, edges, leaves), None, carried))
                 if not nexts:
                     break
                 stack += nexts[1:]
                 X, mode, facts, edges, t, assumed, sides = nexts[0]
         return leaves
+
+    def later(self, t: tuple, tau: Affine, edges: tuple, leaves: list) -> tuple:
+        """The time window after an event ``tau`` past ``t`` (lowest, highest over the
+        box); where it may lie beyond the horizon the run may also end before the event,
+        with ``edges`` (a leaf)."""
+        lo, hi = tau.interval()
+        out = (t[0] + max(0.0, lo), t[1] + max(0.0, hi))
+        if out[1] > self.t_end and (edges, "horizon", "") not in leaves:
+            leaves.append((edges, "horizon", ""))
+        return out
 
     def resume_point(self, axis: int) -> tuple | None:
         """The latest checkpoint of the last run whose state does not depend on free
@@ -505,7 +516,8 @@ class _Runner:
         """
         trees = [tree for (_, tree), v in zip(mode.edges, enabled) if v == _U]
         out, seen = [], set()
-        for case in _cases(truth, trees, mode.atoms):
+        vanish = self.may_vanish(E)
+        for case in _cases(truth, trees, mode.atoms, vanish):
             if case is None:
                 return self._fail("too many undecided atoms") or None
             fire = [e for (e, tree) in mode.edges if _kleene(tree, case) == _T]
@@ -515,7 +527,7 @@ class _Runner:
                     seen.add(key)
                     out.append(self.choose(fire, Affine.constant(0.0, self.m), X, None))
                 continue
-            options = self.case_signs(mode, E, truth, case)
+            options = self.case_signs(mode, E, truth, case, vanish)
             if options is None:
                 return None
             for signs in options:   # none when the assignment contradicts the entry state
@@ -525,7 +537,8 @@ class _Runner:
                     out.append(("continue", signs))
         return out or None
 
-    def case_signs(self, mode: _Mode, E: _Entry, truth, case) -> list | None:
+    def case_signs(self, mode: _Mode, E: _Entry, truth, case,
+                   vanish: frozenset = frozenset()) -> list | None:
         """The possible just-after signs of the undecided functions under ``case``: a list
         of dicts (function -> sign; empty when the assignment is impossible), or None when
         some function may vanish identically along the flow (no sign just after).
@@ -535,7 +548,7 @@ class _Runner:
         signs = dict(E.assumed)
         open_: set[int] = set()
         for i, (f, op) in enumerate(mode.atoms):
-            if truth[i] != _U:
+            if truth[i] != _U or case[i] == _U:    # decided, or not in the case
                 continue
             if op in ("==", "!="):
                 open_.add(f)
@@ -543,13 +556,15 @@ class _Runner:
             positive = (case[i] == _T) == (op in (">", ">="))
             sgn = 1 if positive else -1
             if signs.get(f, sgn) != sgn:
-                return []
+                # both signs: the function vanishing along the flow, which no sign
+                # just after describes
+                return None if f in vanish else []
             signs[f] = sgn
         options = [signs]
         for f in sorted(open_ - set(signs)):
             lo, hi = (0.0, 0.0) if E.zero[f] else (E.lo[f, 0], E.hi[f, 0])
             nonzero = any(mode.atoms[i][0] == f and truth[i] == _U
-                          and (case[i] == _F) == (mode.atoms[i][1] == "==")
+                          and mode.atoms[i][1] == "==" and case[i] == _F
                           for i in range(len(mode.atoms)))
             # f(0) != 0: f leaves on the side it is on
             sides = [sgn for sgn in (1, -1)
@@ -571,6 +586,14 @@ class _Runner:
             if ok:
                 out.append(o)
         return out
+
+    @staticmethod
+    def may_vanish(E: _Entry) -> frozenset:
+        """Functions that may be identically zero along the flow for some parameter of the
+        box (every coefficient's enclosure holds 0)."""
+        n, d = E.lo.shape
+        return frozenset(f for f in range(n) if f not in E.assumed and all(
+            E.lo[f, k] <= 0 <= E.hi[f, k] for k in range(1 if E.zero[f] else 0, d)))
 
     def ranges(self, E: _Entry, a: float, b: float):
         """Enclosure of every atom polynomial over tau in [a, b] (zero ones divided by tau)."""
@@ -642,6 +665,10 @@ class _Runner:
             if identically_zero[f]:
                 out.append(_T if op in ("<=", ">=", "==") else _F)
                 continue
+            if op == "!=" and b is None:
+                # just after the instant, as in hybrid.guards: nonzero there
+                out.append(_T if (lo[f] > 0 or hi[f] < 0) else _U)
+                continue
             if op in ("==", "!="):
                 if b is None:
                     if E.zero[f]:
@@ -706,7 +733,7 @@ class _Runner:
             b = min(a + 2 * (b - a), t_left)
         else:
             return self._fail("a trigger does not cross")
-        events, latest = [], a
+        events = []
         for f, edges in groups.items():
             forms, sa = E.forms[f], signs[f]
             dlo, dhi = self.derivative_range(forms, a, b)
@@ -728,6 +755,7 @@ class _Runner:
                     g[self.symbols] = 0.5 * (c - a)
                     tau = Affine(0.5 * (a + c), g, 0.0)
             touch = vertices.get(f) if tau is None else None
+            base: dict = {}
             if touch is not None:
                 # a trigger that turns back at its vertex: where it stays on its side
                 # it never crosses in this visit (one branch); elsewhere it crosses
@@ -737,6 +765,7 @@ class _Runner:
                 g = np.zeros(self.symbols + 1)
                 g[self.symbols] = 0.5 * (top - a)
                 tau = Affine(0.5 * (a + top), g, 0.0)
+                base = {f: -sa}
             elif tau is None:
                 later = self.past_vertex(E, f, sa, a, b) if len(groups) == 1 else None
                 if later is not None:     # it turns before it crosses: scan on from there
@@ -745,33 +774,30 @@ class _Runner:
                                   if crossed and not unique else
                                   "the crossing time cannot be enclosed")
             self.symbols = max(self.symbols, tau.g.shape[0])
-            latest = max(latest, tau.interval()[1])
             Y = [_lift(v, self.m) for v in mode.phi(*X, tau)]
             facts = self.persistent(mode.id, E.facts) | {mode.uids[f]}
             EY = self.entry(mode, Y, self.zero_vector(mode, facts))
+            EY.assumed = dict(base)
             at = self.atom_truth(mode, EY, 0.0, None)
-            if touch is not None:
-                for i, (g_, op) in enumerate(mode.atoms):
-                    if g_ == f and op not in ("==", "!="):
-                        at[i] = _after(op, -sa)
             sure = [e for e, tree in edges if _kleene(tree, at) == _T]
             maybe = [(e, tree) for e, tree in edges if _kleene(tree, at) == _U]
-            if not sure and not maybe:
-                continue
             if not maybe:
-                outcomes = [sure]
+                # the edges that hold fire; if none does, the visit goes on from the
+                # crossing (the trigger now on its other side)
+                outcomes = [sure] if sure else [dict(base)]
             elif not self.branch:
                 return self._fail("a guard is undecided at its trigger's crossing")
             else:
                 # one branch per set of edges some assignment of the undecided atoms
-                # enables; an assignment enabling none would need the flow to go on
+                # enables; an assignment enabling none goes on past the crossing
                 outcomes, seen = [], set()
-                for case in _cases(at, [tree for _, tree in maybe], mode.atoms):
+                vanish = self.may_vanish(EY)
+                for case in _cases(at, [tree for _, tree in maybe], mode.atoms, vanish):
                     if case is None:
                         return self._fail("too many atoms undecided at a crossing")
                     fire = [e for e, tree in edges if _kleene(tree, case) == _T]
-                    if not fire:     # the flow goes on past the crossing, on that side
-                        sides = self.case_signs(mode, EY, at, case)
+                    if not fire:
+                        sides = self.case_signs(mode, EY, at, case, vanish)
                         if sides is None:
                             return self._fail("a guard is undecided at its trigger's "
                                               "crossing")
@@ -787,7 +813,7 @@ class _Runner:
                         outcomes.append(fire)
             events.append((outcomes, tau, Y, f))
         if not events:
-            return ("advance", latest) if latest > a else self._fail("no progress")
+            return self._fail("no progress")
         # a branch whose event comes after another one for every parameter is not first
         out = []
         for outcomes, tau, Y, f in events:
@@ -1028,13 +1054,15 @@ def _restrict(x: Affine, parent, box) -> Affine:
     return Affine(c, g, x.r + slack)
 
 
-def _cases(truth: Sequence[int], trees, atoms, limit: int = 6):
+def _cases(truth: Sequence[int], trees, atoms, vanish: frozenset = frozenset(),
+           limit: int = 6):
     """Every completion of ``truth`` on the undecided atoms of ``trees``.
 
     The inequality atoms of one function take the values of one sign of it just after
-    the instant (+ or -), so that ``f > 0`` and ``f <= 0`` never hold together; each
-    undecided equality atom is true or false. Yields a single None when there are more
-    than ``limit`` such choices.
+    the instant (+ or -), so that ``f > 0`` and ``f <= 0`` never hold together; a function
+    in ``vanish`` (it may be zero all along the flow) also takes the values of that case
+    (``<=`` and ``>=`` true, ``<`` and ``>`` false). Each undecided equality atom is true or
+    false. Yields a single None when there are more than ``limit`` such choices.
     """
     undecided = sorted({i for tree in trees for i in polarities(tree) if truth[i] == _U})
     units: dict = {}
@@ -1046,16 +1074,19 @@ def _cases(truth: Sequence[int], trees, atoms, limit: int = 6):
     if len(keys) > limit:
         yield None
         return
-    for bits in range(1 << len(keys)):
+    choices = [(True, False) if key[0] == "eq" else
+               ((1, -1, 0) if key[1] in vanish else (1, -1)) for key in keys]
+    for values in itertools.product(*choices):
         case = list(truth)
-        for k, key in enumerate(keys):
-            on = bool(bits >> k & 1)
+        for key, value in zip(keys, values):
             for i in units[key]:
                 op = atoms[i][1]
                 if key[0] == "eq":
-                    case[i] = _T if on else _F
-                else:    # on: the function is positive just after
-                    case[i] = _T if on == (op in (">", ">=")) else _F
+                    case[i] = _T if value else _F
+                elif value == 0:
+                    case[i] = _T if op in ("<=", ">=") else _F
+                else:
+                    case[i] = _T if (value > 0) == (op in (">", ">=")) else _F
         yield case
 
 
@@ -1157,10 +1188,11 @@ def _root(forms, a: float, b: float, sa: int, sb: int, new: int,
             g[new] += rho
             # the unique root in [a, b] lies between both bounds when they straddle it
             # (from zero: in (0, high], and low holds the sign where it is positive)
-            if tc + spread - rho <= b and (from_zero or tc - spread + rho >= a):
+            positive = not from_zero or tc + rho - spread > 0   # high(p) > 0 for every p
+            if tc + spread - rho <= b and positive and (from_zero or tc - spread + rho >= a):
                 return Affine(tc, g, 0.0)
             return None
-        if high_ok and from_zero and tc + rho + spread <= b:
+        if high_ok and from_zero and tc + rho + spread <= b and tc + rho - spread > 0:
             # the root lies in (0, high]: half of high plus a new symbol of half its top
             g = np.zeros(max(new + 1, m))
             g[:m] = 0.5 * d
@@ -1222,7 +1254,9 @@ def _explore(H: HybridAutomaton, bounds, root, max_boxes: int, options, progress
                 left, right = list(box), list(box)
                 left[split], right[split] = (lo, mid), (mid, hi)
                 progress_now = max(runner.progress, before)
-                resume = runner.resume_point(split) or start
+                # a checkpoint that depends on the split parameter would keep its remainder:
+                # the halves then start again from the initial state
+                resume = runner.resume_point(split)
                 w = exc.weights
                 idle_now = frozenset(k for k in range(len(box))
                                      if w is not None and k < len(w) and w[k] == 0

@@ -762,6 +762,10 @@ class _Runner:
                 # between a and the vertex, just after it on the other side (another)
                 top = touch.interval()[1]
                 events.append((({**E.assumed, f: 2 * sa},), None, None, f))
+                kiss = self.touching(mode, E, X, f, sa, touch, edges)
+                if kiss is None:
+                    return None
+                events += kiss
                 g = np.zeros(self.symbols + 1)
                 g[self.symbols] = 0.5 * (top - a)
                 tau = Affine(0.5 * (a + top), g, 0.0)
@@ -863,6 +867,33 @@ class _Runner:
         if (sign > 0 and rlo[f] > 0) or (sign < 0 and rhi[f] < 0):
             return vhi
         return None
+
+    def touching(self, mode: _Mode, E: _Entry, X, f: int, sa: int, touch: Affine,
+                 edges) -> list | None:
+        """Events where trigger ``f`` just touches zero at its vertex and goes back to its
+        side ``sa``: the edges of its group that some assignment enables at that instant
+        (assignments that enable none are the branch where it never crosses). None
+        when that cannot be decided."""
+        self.symbols = max(self.symbols, touch.g.shape[0])
+        Y = [_lift(v, self.m) for v in mode.phi(*X, touch)]
+        facts = self.persistent(mode.id, E.facts) | {mode.uids[f]}
+        EY = self.entry(mode, Y, self.zero_vector(mode, facts))
+        EY.assumed = {f: sa}
+        at = self.atom_truth(mode, EY, 0.0, None)
+        if all(_kleene(tree, at) == _F for _, tree in edges):
+            return []
+        if not self.branch:
+            return self._fail("a trigger may touch zero and enable an edge there")
+        outcomes, seen = [], set()
+        for case in _cases(at, [tree for _, tree in edges], mode.atoms, self.may_vanish(EY)):
+            if case is None:
+                return self._fail("too many atoms undecided at a touch")
+            fire = [e for e, tree in edges if _kleene(tree, case) == _T]
+            key = tuple(sorted(e.id for e in fire))
+            if fire and key not in seen:
+                seen.add(key)
+                outcomes.append(fire)
+        return [(outcomes, touch, Y, f)] if outcomes else []
 
     def vertex(self, E: _Entry, f: int, sign: int) -> Affine | None:
         """The vertex time of trigger ``f`` when it is a parabola turning back to the side

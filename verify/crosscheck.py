@@ -521,14 +521,13 @@ def _explain(H, cov: Coverage, reach: ReachResult, confirmed, missed,
         else:
             out[e] = {"kind": "undecided", "message": "no run, witness or proof reaches it "
                       "within the bounds"}
-            if until and e in validated.never_fired:
-                out[e]["before"] = {"modes": list(until), "proof": "validated_runs",
-                                    "boxes": len(validated.boxes)}
-                out[e]["message"] += (f"; validated runs over {len(validated.boxes)} boxes "
-                                      f"prove it cannot fire before a run first enters "
-                                      f"{' or '.join(until)}")
-            elif until:
-                pass
+            if until:
+                if e in validated.never_fired:
+                    out[e]["before"] = {"modes": list(until), "proof": "validated_runs",
+                                        "boxes": len(validated.boxes)}
+                    out[e]["message"] += (f"; validated runs over {len(validated.boxes)} "
+                                          "boxes prove it cannot fire before a run first "
+                                          f"enters {' or '.join(until)}")
             elif validated is not None and e in validated.fired:
                 boxes = sum(1 for b in validated.boxes
                             if any(e in edges for edges, _ in b.runs))

@@ -515,27 +515,40 @@ class _Runner:
         the box, so following all of them over-approximates the box's runs.
         """
         trees = [tree for (_, tree), v in zip(mode.edges, enabled) if v == _U]
+        found = self.outcomes(mode, E, truth, trees, mode.edges, "entry")
+        if not found:
+            return None
+        zero = Affine.constant(0.0, self.m)
+        return [("continue", o) if isinstance(o, dict) else self.choose(o, zero, X, None)
+                for o in found]
+
+    def outcomes(self, mode: _Mode, E: _Entry, truth, trees, edges, where: str,
+                 fire_only: bool = False) -> list | None:
+        """The distinct outcomes of every assignment of the atoms of ``trees`` undecided in
+        ``truth`` (:func:`_cases`): the list of ``edges`` it enables, or, where it enables
+        none, the signs just after the instant to assume (dicts; left out with
+        ``fire_only``). None, with the reason, when that cannot be decided."""
         out, seen = [], set()
         vanish = self.may_vanish(E)
         for case in _cases(truth, trees, mode.atoms, vanish):
             if case is None:
-                return self._fail("too many undecided atoms") or None
-            fire = [e for (e, tree) in mode.edges if _kleene(tree, case) == _T]
+                return self._fail(f"too many atoms undecided at {where}")
+            fire = [e for e, tree in edges if _kleene(tree, case) == _T]
             if fire:
-                key = tuple(sorted(e.id for e in fire))
-                if key not in seen:
-                    seen.add(key)
-                    out.append(self.choose(fire, Affine.constant(0.0, self.m), X, None))
+                options = [fire]
+            elif fire_only:
                 continue
-            options = self.case_signs(mode, E, truth, case, vanish)
-            if options is None:
-                return None
-            for signs in options:   # none when the assignment contradicts the entry state
-                key = tuple(sorted(signs.items()))
+            else:
+                options = self.case_signs(mode, E, truth, case, vanish)
+                if options is None:
+                    return self._fail(f"a guard is undecided at {where}")
+            for o in options:   # no sign options: the assignment contradicts the state
+                key = tuple(sorted(o.items())) if isinstance(o, dict) else \
+                    tuple(sorted(e.id for e in o))
                 if key not in seen:
                     seen.add(key)
-                    out.append(("continue", signs))
-        return out or None
+                    out.append(o)
+        return out
 
     def case_signs(self, mode: _Mode, E: _Entry, truth, case,
                    vanish: frozenset = frozenset()) -> list | None:
@@ -751,9 +764,7 @@ class _Runner:
                         if mid <= a or _sign(*_poly_interval(forms, mid)) != -sa:
                             break
                         c = mid
-                    g = np.zeros(self.symbols + 1)
-                    g[self.symbols] = 0.5 * (c - a)
-                    tau = Affine(0.5 * (a + c), g, 0.0)
+                    tau = _interval_time(a, c, self.symbols)
             touch = vertices.get(f) if tau is None else None
             base: dict = {}
             if touch is not None:
@@ -766,9 +777,7 @@ class _Runner:
                 if kiss is None:
                     return None
                 events += kiss
-                g = np.zeros(self.symbols + 1)
-                g[self.symbols] = 0.5 * (top - a)
-                tau = Affine(0.5 * (a + top), g, 0.0)
+                tau = _interval_time(a, top, self.symbols)
                 base = {f: -sa}
             elif tau is None:
                 later = self.past_vertex(E, f, sa, a, b) if len(groups) == 1 else None
@@ -794,27 +803,10 @@ class _Runner:
             else:
                 # one branch per set of edges some assignment of the undecided atoms
                 # enables; an assignment enabling none goes on past the crossing
-                outcomes, seen = [], set()
-                vanish = self.may_vanish(EY)
-                for case in _cases(at, [tree for _, tree in maybe], mode.atoms, vanish):
-                    if case is None:
-                        return self._fail("too many atoms undecided at a crossing")
-                    fire = [e for e, tree in edges if _kleene(tree, case) == _T]
-                    if not fire:
-                        sides = self.case_signs(mode, EY, at, case, vanish)
-                        if sides is None:
-                            return self._fail("a guard is undecided at its trigger's "
-                                              "crossing")
-                        for side in sides:
-                            key = ("continue",) + tuple(sorted(side.items()))
-                            if key not in seen:
-                                seen.add(key)
-                                outcomes.append(side)
-                        continue
-                    key = tuple(sorted(e.id for e in fire))
-                    if key not in seen:
-                        seen.add(key)
-                        outcomes.append(fire)
+                outcomes = self.outcomes(mode, EY, at, [tree for _, tree in maybe], edges,
+                                         "its trigger's crossing")
+                if outcomes is None:
+                    return None
             events.append((outcomes, tau, Y, f))
         if not events:
             return self._fail("no progress")
@@ -884,15 +876,10 @@ class _Runner:
             return []
         if not self.branch:
             return self._fail("a trigger may touch zero and enable an edge there")
-        outcomes, seen = [], set()
-        for case in _cases(at, [tree for _, tree in edges], mode.atoms, self.may_vanish(EY)):
-            if case is None:
-                return self._fail("too many atoms undecided at a touch")
-            fire = [e for e, tree in edges if _kleene(tree, case) == _T]
-            key = tuple(sorted(e.id for e in fire))
-            if fire and key not in seen:
-                seen.add(key)
-                outcomes.append(fire)
+        outcomes = self.outcomes(mode, EY, at, [tree for _, tree in edges], edges,
+                                 "a touch", fire_only=True)
+        if outcomes is None:
+            return None
         return [(outcomes, touch, Y, f)] if outcomes else []
 
     def vertex(self, E: _Entry, f: int, sign: int) -> Affine | None:
@@ -1162,6 +1149,14 @@ def _horner(forms, tau):
     for c in reversed(forms[:-1]):
         out = out * tau + c
     return out
+
+
+def _interval_time(lo: float, hi: float, new: int) -> Affine:
+    """An event time known only to lie in ``[lo, hi]``: a new noise symbol (index
+    ``new``) of its own."""
+    g = np.zeros(new + 1)
+    g[new] = 0.5 * (hi - lo)
+    return Affine(0.5 * (lo + hi), g, 0.0)
 
 
 def _root(forms, a: float, b: float, sa: int, sb: int, new: int,

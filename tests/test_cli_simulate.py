@@ -62,6 +62,16 @@ def test_simulate_plot_writes_the_figure(tmp_path, capsys, suffix, magic):
      "--prove-until needs --prove"),
     (["crosscheck", "water_tank", "--grid", "w=0.6:0.7:2", "--prove", "--prove-until",
       "tank9"], "no mode 'tank9'"),
+    (["crosscheck", "water_tank", "--grid", "w=0.6:0.7:2", "--journal", "p.jsonl"],
+     "--journal needs --prove"),
+    (["crosscheck", "water_tank", "--grid", "w=0.6:0.7:2", "--prove", "--resume"],
+     "--resume needs --journal"),
+    (["crosscheck", "water_tank", "--grid", "w=0.6:0.7:2", "--prove", "--cells", "4"],
+     "--cells needs --journal"),
+    (["crosscheck", "water_tank", "--grid", "w=0.6:0.7:2", "--prove", "--journal", "p.jsonl",
+      "--cells", "0"], "--cells must be at least 1"),
+    (["crosscheck", "water_tank", "--grid", "w=0.6:0.7:2", "--prove", "--journal",
+      "no/such/dir/p.jsonl"], "its directory does not exist"),
 ])
 def test_bad_input_is_one_line_on_stderr_with_status_2(capsys, argv, message):
     code, out, err = run(capsys, *argv)

@@ -50,7 +50,9 @@ from __future__ import annotations
 import itertools
 import logging
 import math
+import os
 from collections.abc import Mapping, Sequence
+from concurrent.futures import Executor
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -194,6 +196,15 @@ class _Mode:
         for e in H.out_edges(mode_id):
             self.edges.append((e, table.add(runs.expand(e.guard), where=f"edge '{e.id}'")))
         self.atoms = [(a.function, a.op) for a in table.atoms]
+        # the atoms as arrays, for deciding all of them over a piece at once
+        self.atom_function = np.array([f for f, _ in self.atoms], dtype=int)
+        ops = [op for _, op in self.atoms]
+        self.atom_less = np.array([op in ("<", "<=") for op in ops], dtype=bool)
+        self.atom_greater = np.array([op in (">", ">=") for op in ops], dtype=bool)
+        self.atom_eq = np.array([op == "==" for op in ops], dtype=bool)
+        self.atom_ne = np.array([op == "!=" for op in ops], dtype=bool)
+        self.atom_closed = np.array([op in ("<=", ">=", "==") for op in ops], dtype=bool)
+        self.guard_cache: dict[tuple, list[int]] = {}
         self.functions = list(table.functions)
         self.uids = [runs.uid(f) for f in self.functions]
         # +1 where the function is its universe entry, -1 where it is the negative
@@ -468,7 +479,7 @@ class _Runner:
         if any(v == _T for v in enabled):
             fire = [e for (e, _), v in zip(mode.edges, enabled) if v == _T]
             return "events", [self.choose(fire, Affine.constant(0.0, self.m), X, None)]
-        a, h = 0.0, 1e-9
+        a, h = 0.0, self.first_step(E, t_left)
         while a < t_left:
             # gallop to the first piece on which some guard may hold
             b = min(a + h, t_left)
@@ -601,6 +612,28 @@ class _Runner:
         return out
 
     @staticmethod
+    def first_step(E: _Entry, t_left: float) -> float:
+        """Length of the first piece the scan tries: about half the time before which no
+        atom function that is nonzero just after entry can reach zero, bounding its
+        higher-order terms. Only a starting length: every piece is still checked."""
+        if E.shifted is None or not E.lo.size:
+            return 1e-9
+        slo, shi = E.shifted
+        margin = np.where(slo[:, 0] > 0, slo[:, 0], np.where(shi[:, 0] < 0, -shi[:, 0], 0.0))
+        d = slo.shape[1]
+        best = t_left
+        with np.errstate(over="ignore", divide="ignore", invalid="ignore"):
+            for k in range(1, d):
+                size = np.maximum(np.abs(slo[:, k]), np.abs(shi[:, k]))
+                ok = (margin > 0) & (size > 0)
+                if ok.any():
+                    best = min(best, float(np.min((margin[ok] / ((d - 1) * size[ok]))
+                                                  ** (1.0 / k))))
+        if not math.isfinite(best):
+            best = t_left
+        return float(min(max(0.5 * best, 1e-9), max(t_left, 1e-9)))
+
+    @staticmethod
     def may_vanish(E: _Entry) -> frozenset:
         """Functions that may be identically zero along the flow for some parameter of the
         box (every coefficient's enclosure holds 0)."""
@@ -621,11 +654,12 @@ class _Runner:
             E.shifted = (slo, shi)
         shifted_lo, shifted_hi = E.shifted
         for k in range(d):
+            # 0 <= a <= b, so tau**k runs over [a**k, b**k]: each term's extremes are at
+            # an end, chosen by the sign of the coefficient bound
             ta, tb = a ** k, b ** k
-            p = np.stack([shifted_lo[:, k] * ta, shifted_lo[:, k] * tb,
-                          shifted_hi[:, k] * ta, shifted_hi[:, k] * tb])
-            lo += p.min(axis=0)
-            hi += p.max(axis=0)
+            clo, chi = shifted_lo[:, k], shifted_hi[:, k]
+            lo += np.where(clo >= 0, clo * ta, clo * tb)
+            hi += np.where(chi >= 0, chi * tb, chi * ta)
         slack = 8 * ULP * (np.abs(lo) + np.abs(hi)) + 1e-300
         lo, hi = lo - slack, hi + slack
         for f, sgn in E.assumed.items():
@@ -670,8 +704,7 @@ class _Runner:
             plo[E.zero] = 0.0
             phi_[E.zero] = 0.0
         else:
-            lo, hi = self.ranges(E, a, b)
-            plo = phi_ = None
+            return self._piece_truth(mode, E, *self.ranges(E, a, b))
         identically_zero = E.zero & mode.exact_zero[:, 1:].all(axis=1)
         out = []
         for f, op in mode.atoms:
@@ -699,8 +732,31 @@ class _Runner:
             out.append(v)
         return out
 
-    def guards(self, mode: _Mode, truth: list[int]) -> list[int]:
-        return [_kleene(tree, truth) for _, tree in mode.edges]
+    @staticmethod
+    def _piece_truth(mode: _Mode, E: _Entry, lo: np.ndarray, hi: np.ndarray) -> tuple:
+        """Kleene truth of each atom over a piece whose function ranges are ``lo, hi``
+        (the rules of :meth:`atom_truth`, for all atoms at once)."""
+        f = mode.atom_function
+        pos, neg = lo[f] > 0, hi[f] < 0
+        out = np.full(len(f), _U)
+        out[mode.atom_less & neg] = _T
+        out[mode.atom_less & pos] = _F
+        out[mode.atom_greater & pos] = _T
+        out[mode.atom_greater & neg] = _F
+        out[mode.atom_eq & (pos | neg)] = _F
+        out[mode.atom_ne & (pos | neg)] = _T
+        zero = (E.zero & mode.exact_zero[:, 1:].all(axis=1))[f]
+        out[zero] = np.where(mode.atom_closed[zero], _T, _F)
+        return tuple(out.tolist())
+
+    def guards(self, mode: _Mode, truth) -> list[int]:
+        key = tuple(truth)
+        found = mode.guard_cache.get(key)
+        if found is None:
+            found = [_kleene(tree, key) for _, tree in mode.edges]
+            if len(mode.guard_cache) < 100_000:
+                mode.guard_cache[key] = found
+        return list(found)
 
     @staticmethod
     def undecided_edges(mode: _Mode, enabled) -> str:
@@ -1268,7 +1324,10 @@ def _explore(H: HybridAutomaton, bounds, root, max_boxes: int, options, progress
             stale = 0 if runner.progress > before else stale + 1
             # wide boxes halve their widest side until they may branch; narrow ones the
             # parameter the undecided functions depend on most
-            split = _split_axis(box, widths, exc.weights, min_width, by_weight=branch) \
+            # halfway through its patience a narrow box stops trusting the weights and
+            # halves its widest relevant side instead
+            split = _split_axis(box, widths, exc.weights, min_width,
+                                by_weight=branch and 2 * stale <= patience) \
                 if exc.split and stale <= patience else None
             if split is None or count + len(stack) >= max_boxes:
                 why = exc.reason if stale <= patience else \
@@ -1325,7 +1384,9 @@ def validated_runs(H: HybridAutomaton, *, free: Mapping[str, tuple[float, float]
                    max_events: int = DEFAULT_MAX_EVENTS, min_width: float = 1e-9,
                    branch_width: float = DEFAULT_BRANCH_WIDTH,
                    patience: int = DEFAULT_PATIENCE, workers: int | None = None,
-                   stop_at: Sequence[str] = (), progress=None) -> ValidatedRuns:
+                   stop_at: Sequence[str] = (), progress=None, cells: int | None = None,
+                   journal: str | os.PathLike | None = None, resume: bool = False,
+                   executor: Executor | None = None) -> ValidatedRuns:
     """Run ``H`` over the box ``free`` (name -> (low, high)) with validated enclosures.
 
     Parameters
@@ -1355,9 +1416,22 @@ def validated_runs(H: HybridAutomaton, *, free: Mapping[str, tuple[float, float]
         Modes where runs stop (status ``stopped``), as if terminal: the edges that fire
         then are those that can fire *before* a run first enters one of them (a proof
         about the prefix of the runs, split from what happens after).
-    progress : callable, optional
+    progress : callable or bool, optional
         Called with ``(boxes run, boxes waiting)`` after each box (after each piece with
-        workers).
+        workers; ``(cells done, cells left)`` with cells). With cells, True or None on a
+        terminal shows a progress bar.
+    cells : int, optional
+        Cut the initial box into this many equal pieces along each free parameter and
+        explore each on its own, with ``max_boxes`` boxes *per cell*
+        (:mod:`verify.cells`); the default with a journal is
+        :data:`verify.cells.DEFAULT_CELLS`.
+    journal : path, optional
+        JSONL file receiving one line per finished cell (overwritten unless ``resume``).
+    resume : bool
+        Read the cells already in ``journal`` back instead of running them again.
+    executor : concurrent.futures.Executor, optional
+        With cells, where they run (a Dask cluster's, say); else a process pool of
+        ``workers``.
 
     Returns
     -------
@@ -1387,6 +1461,18 @@ def validated_runs(H: HybridAutomaton, *, free: Mapping[str, tuple[float, float]
     options = {"t_end": float(t_end), "max_events": max_events, "min_width": min_width,
                "branch_width": branch_width, "patience": patience,
                "stop_at": frozenset(stop_at)}
+    settings = {"t_end": t_end, "max_boxes": max_boxes, "max_events": max_events,
+                "min_width": min_width, "branch_width": branch_width, "patience": patience,
+                "stop_at": sorted(stop_at)}
+    if cells is not None or journal is not None or resume:
+        from .cells import DEFAULT_CELLS, run_cells
+        done, count, extra = run_cells(
+            H, bounds, DEFAULT_CELLS if cells is None else cells, max_boxes, options,
+            journal=journal, resume=resume, workers=workers, executor=executor,
+            progress=progress)
+        settings.update(extra, boxes_run=count)
+        return ValidatedRuns(H.name, bounds, tuple(done), tuple(e.id for e in H.edges),
+                             settings)
     roots = _chunks(list(bounds.values()), 1 if not workers or workers < 2 else 4 * workers)
     share = max(1, max_boxes // len(roots))
     done: list[BoxRun] = []
@@ -1415,9 +1501,7 @@ def validated_runs(H: HybridAutomaton, *, free: Mapping[str, tuple[float, float]
                 if progress:
                     progress(count, 0)
     done.sort(key=lambda b: tuple(b.box[n] for n in names))
-    settings = {"t_end": t_end, "max_boxes": max_boxes, "max_events": max_events,
-                "min_width": min_width, "branch_width": branch_width, "patience": patience,
-                "stop_at": sorted(stop_at), "boxes_run": count}
+    settings["boxes_run"] = count
     return ValidatedRuns(H.name, bounds, tuple(done), tuple(e.id for e in H.edges), settings)
 
 

@@ -6,10 +6,14 @@ input. ``--json`` prints :meth:`verify.crosscheck.CrosscheckResult.to_dict`.
 """
 from __future__ import annotations
 
+import contextlib
+import os
 import time
 
 from hybrid.grid import apply_assignments, grid_from_mapping, parse_grid
+from hybrid.sweeps import dask_executor
 from verify.crosscheck import DENSE_SAMPLES, CrosscheckResult, crosscheck
+from verify.cells import DEFAULT_CELLS
 from verify.validated import DEFAULT_MAX_BOXES
 
 from .cmd_reach import add_reach_arguments, reach_options
@@ -44,6 +48,17 @@ def add_arguments(parser) -> None:
                         help="with --prove: stop the validated runs where they first enter "
                              "MODE (repeatable); the edges no box fires are then proved "
                              "not to fire before it, not unreachable")
+    parser.add_argument("--journal", metavar="FILE",
+                        help="with --prove: explore the initial set cell by cell and write "
+                             "one JSON line per finished cell to FILE (see --resume)")
+    parser.add_argument("--cells", type=int, metavar="N",
+                        help=f"with --journal: cells along each free parameter (default "
+                             f"{DEFAULT_CELLS}); --max-boxes is then per cell")
+    parser.add_argument("--resume", action="store_true",
+                        help="with --journal: keep the cells already in FILE, run the rest")
+    parser.add_argument("--dask", metavar="ADDRESS|local",
+                        help="with --journal: run the cells on a Dask cluster (scheduler "
+                             "address, or 'local')")
     parser.add_argument("--json", action="store_true", help="print JSON")
     progress = parser.add_mutually_exclusive_group()
     progress.add_argument("--progress", dest="progress", action="store_true", default=None,
@@ -90,7 +105,9 @@ def format_result(r: CrosscheckResult, *, seconds: float | None = None) -> str:
         lines.append(r.settings["prove_skipped"])
     if v is not None:
         until = v.settings.get("stop_at") or ()
-        lines.append(f"validated runs: {len(v.boxes)} boxes, "
+        cells = (f" in {v.settings['cells_total']} cells ({v.settings['cells_resumed']} "
+                 f"read from {v.settings['journal']})") if v.settings.get("cells") else ""
+        lines.append(f"validated runs: {len(v.boxes)} boxes{cells}, "
                      f"{'complete' if v.complete else 'incomplete'} "
                      f"({100 * (1 - v.volume(decided=False)):.2f}% of the initial set decided), "
                      f"{len(v.fired)} edges can fire, {len(v.never_fired)} proved "
@@ -116,6 +133,16 @@ def run(args) -> int:
         raise UsageError("--max-boxes must be at least 1")
     if args.prove_until and not args.prove:
         raise UsageError("--prove-until needs --prove")
+    if args.journal is not None and not args.prove:
+        raise UsageError("--journal needs --prove")
+    for flag, value in (("--cells", args.cells), ("--resume", args.resume or None),
+                        ("--dask", args.dask)):
+        if value is not None and args.journal is None:
+            raise UsageError(f"{flag} needs --journal")
+    if args.cells is not None and args.cells < 1:
+        raise UsageError("--cells must be at least 1")
+    if args.journal is not None and not os.path.isdir(os.path.dirname(args.journal) or "."):
+        raise UsageError(f"--journal {args.journal}: its directory does not exist")
     options = reach_options(args)
     H = load(args.model)
     for mode_id in args.prove_until:
@@ -126,11 +153,16 @@ def run(args) -> int:
     base = {k: v for k, v in values.items()
             if k not in grid.names and v != H.parameter_values[k]}
     start = time.perf_counter()
-    result = crosscheck(H, grid=grid, base=base, compare=args.compare, workers=args.workers,
-                        progress=args.progress, dense=args.dense, t_end=args.t_end,
-                        reach_options=options, prove=args.prove,
-                        prove_options={"max_boxes": args.max_boxes,
-                                       "stop_at": tuple(args.prove_until)})
+    with (dask_executor(args.dask, workers=args.workers or 2) if args.dask
+          else contextlib.nullcontext(None)) as executor:
+        cells = {"journal": args.journal, "cells": args.cells, "resume": args.resume,
+                 "progress": args.progress, "executor": executor}
+        result = crosscheck(H, grid=grid, base=base, compare=args.compare,
+                            workers=args.workers, progress=args.progress, dense=args.dense,
+                            t_end=args.t_end, reach_options=options, prove=args.prove,
+                            prove_options={"max_boxes": args.max_boxes,
+                                           "stop_at": tuple(args.prove_until),
+                                           **(cells if args.journal is not None else {})})
     seconds = time.perf_counter() - start
     if args.json:
         print_json(result.to_dict())

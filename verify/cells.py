@@ -1,0 +1,217 @@
+"""Validated runs cell by cell, journaled: a long proof that survives being stopped.
+
+:func:`verify.validated.validated_runs` with ``cells`` cuts the initial box into a grid
+(``cells`` pieces along each free parameter) and explores every cell on its own, with
+``max_boxes`` boxes per cell. Each finished cell becomes one JSON line of ``journal``,
+flushed at once; with ``resume`` the cells already decided in the journal are read back
+instead of run again (cells left undecided run again, with a larger ``max_boxes`` say), so a
+proof of many CPU hours can be stopped (or killed) and continued, on this machine or on a
+Dask cluster (``executor``). The result is the same
+:class:`verify.validated.ValidatedRuns` as without cells: the union of the cells' boxes.
+
+A journal line holds the cell's index and box, a ``key`` naming the model (structure and
+parameter values), the initial box and the options (a journal of another proof is
+refused), the distinct runs of its boxes, and each box with the runs it takes::
+
+    {"index": 7, "key": "...", "cell": [[100.0, 103.125], [-0.065, -0.063]],
+     "boxes_run": 31, "seconds": 4.2, "runs": [[["g1", "g2", ...], "terminal"], ...],
+     "boxes": [[[[100.0, 101.5625], [-0.065, -0.063]], [0], true, false, ""], ...]}
+
+Example
+-------
+>>> import tempfile, os
+>>> from hybrid.registry import load_model
+>>> from verify.validated import validated_runs
+>>> H = load_model("water_tank")
+>>> path = os.path.join(tempfile.mkdtemp(), "proof.jsonl")
+>>> r = validated_runs(H, free={"w": (0.6, 0.7)}, t_end=4.0, cells=4, journal=path)
+>>> again = validated_runs(H, free={"w": (0.6, 0.7)}, t_end=4.0, cells=4, journal=path,
+...                        resume=True)
+>>> r.complete, again.settings["cells_resumed"], again.never_fired == r.never_fired
+(True, 4, True)
+"""
+from __future__ import annotations
+
+import contextlib
+import hashlib
+import itertools
+import json
+import logging
+import os
+import sys
+import time
+from collections.abc import Mapping, Sequence
+from concurrent.futures import FIRST_COMPLETED, Executor, ProcessPoolExecutor, wait
+from pathlib import Path
+from typing import Any
+
+from hybrid.automaton import HybridAutomaton
+from hybrid.errors import OptionError
+from hybrid.sweeps import model_reference, read_results
+
+from .validated import BoxRun, _explore, _explore_job
+
+__all__ = ["run_cells", "cell_boxes", "journal_key", "DEFAULT_CELLS"]
+
+log = logging.getLogger(__name__)
+
+DEFAULT_CELLS = 64
+"""Cells along each free parameter when a journal is asked for without a count."""
+
+
+def cell_boxes(bounds: Mapping[str, tuple[float, float]], cells: int) -> list[list]:
+    """The grid of ``cells`` equal pieces along each parameter, in row-major order.
+
+    >>> cell_boxes({"a": (0.0, 1.0), "b": (0.0, 2.0)}, 2)[1]
+    [(0.0, 0.5), (1.0, 2.0)]
+    """
+    axes = []
+    for lo, hi in bounds.values():
+        step = (hi - lo) / cells
+        edges = [lo + k * step for k in range(cells)] + [hi]
+        axes.append([(edges[k], edges[k + 1]) for k in range(cells)] if hi > lo
+                    else [(lo, hi)])
+    return [list(c) for c in itertools.product(*axes)]
+
+
+def journal_key(H: HybridAutomaton, bounds, cells: int, options: Mapping[str, Any]) -> str:
+    """A digest of everything a cell's result depends on: a journal line written under
+    another key belongs to another proof."""
+    text = repr((H.structure_key(), sorted(H.parameter_values.items()),
+                 sorted(bounds.items()), cells,
+                 sorted((k, sorted(v) if isinstance(v, frozenset) else v)
+                        for k, v in options.items())))
+    return hashlib.sha256(text.encode()).hexdigest()[:16]
+
+
+def _line(index: int, key: str, cell, boxes: Sequence[BoxRun], count: int,
+          seconds: float) -> str:
+    runs: dict[tuple, int] = {}
+    rows = []
+    for b in boxes:
+        ids = [runs.setdefault(r, len(runs)) for r in b.runs]
+        rows.append([[list(v) for v in b.box.values()], ids, b.decided, b.branched, b.reason])
+    return json.dumps({"index": index, "key": key, "cell": [list(c) for c in cell],
+                       "boxes_run": count, "seconds": round(seconds, 3),
+                       "runs": [[list(e), s] for e, s in runs],
+                       "boxes": rows}, separators=(",", ":"))
+
+
+def _boxes(row: Mapping[str, Any], names: Sequence[str]) -> list[BoxRun]:
+    runs = [(tuple(e), s) for e, s in row["runs"]]
+    return [BoxRun(dict(zip(names, (tuple(v) for v in box))), tuple(runs[i] for i in ids),
+                   decided, branched, reason)
+            for box, ids, decided, branched, reason in row["boxes"]]
+
+
+def _read(path: Path, key: str, cells: list) -> dict[int, Mapping[str, Any]]:
+    done: dict[int, Mapping[str, Any]] = {}
+    for row in read_results(path, repair=True):
+        i = row["index"]
+        if row.get("key") != key or not 0 <= i < len(cells) or \
+                [tuple(c) for c in row.get("cell", ())] != [tuple(c) for c in cells[i]]:
+            raise OptionError(f"{path}: cell {i} belongs to another proof (other model, "
+                              "initial set, cells or options); use another journal")
+        if all(b[2] for b in row["boxes"]) or i not in done:
+            done[i] = row       # a later complete line of a cell supersedes an undecided one
+    # cells left undecided are run again (with more boxes, or a better engine)
+    return {i: row for i, row in done.items() if all(b[2] for b in row["boxes"])}
+
+
+def _bar(total: int, initial: int, progress, name: str):
+    enabled = sys.stderr.isatty() if progress is None else bool(progress)
+    if not enabled or callable(progress):
+        return contextlib.nullcontext(None)
+    from tqdm import tqdm
+    return tqdm(total=total, initial=initial, desc=f"{name} cells", unit="cell",
+                file=sys.stderr)
+
+
+def run_cells(H: HybridAutomaton, bounds: Mapping[str, tuple[float, float]], cells: int,
+              max_boxes: int, options: Mapping[str, Any], *, journal=None,
+              resume: bool = False, workers: int | None = None,
+              executor: Executor | None = None, progress=None
+              ) -> tuple[list[BoxRun], int, dict[str, Any]]:
+    """Explore every cell (in parallel, journaled); the boxes, the boxes run and the
+    settings to report. Called by :func:`verify.validated.validated_runs`."""
+    if isinstance(cells, bool) or not isinstance(cells, int) or cells < 1:
+        raise OptionError(f"cells must be an integer >= 1, got {cells!r}")
+    if resume and journal is None:
+        raise OptionError("resume needs a journal")
+    grid = cell_boxes(bounds, cells)
+    key = journal_key(H, bounds, cells, options)
+    path = Path(journal) if journal is not None else None
+    if path is not None and not path.parent.exists():
+        raise OptionError(f"{path}: directory {path.parent} does not exist")
+    done = _read(path, key, grid) if resume and path is not None and path.exists() else {}
+    todo = [i for i in range(len(grid)) if i not in done]
+    names = list(bounds)
+    rows: dict[int, list[BoxRun]] = {i: _boxes(r, names) for i, r in done.items()}
+    count = sum(int(r["boxes_run"]) for r in done.values())
+    seconds = sum(float(r["seconds"]) for r in done.values())
+    parallel = executor is not None or (workers or 1) > 1
+    reference = model_reference(H) if parallel else None
+    if parallel and reference is None:
+        log.info("model '%s' has no reference for worker processes: one process", H.name)
+    fh = open(path, "a" if done else "w", encoding="utf-8") if path is not None else None
+    try:
+        with _bar(len(grid), len(done), progress, H.name) as bar:
+            def collect(i: int, boxes: list[BoxRun], n: int, took: float) -> None:
+                nonlocal count, seconds
+                rows[i], count, seconds = boxes, count + n, seconds + took
+                if fh is not None:
+                    fh.write(_line(i, key, grid[i], boxes, n, took) + "\n")
+                    fh.flush()
+                if bar is not None:
+                    bar.update(1)
+                if callable(progress):
+                    progress(len(rows), len(grid) - len(rows))
+
+            if reference is None:
+                for i in todo:
+                    start = time.perf_counter()
+                    boxes, n = _explore(H, dict(bounds), grid[i], max_boxes, options, None)
+                    collect(i, boxes, n, time.perf_counter() - start)
+            else:
+                _distribute(H, reference, dict(bounds), grid, todo, max_boxes, options,
+                            executor, workers or os.cpu_count() or 1, collect)
+    finally:
+        if fh is not None:
+            fh.close()
+    boxes = [b for i in sorted(rows) for b in rows[i]]
+    settings = {"cells": cells, "cells_total": len(grid), "cells_resumed": len(done),
+                "journal": str(path) if path is not None else None,
+                "cell_seconds": round(seconds, 1)}
+    return boxes, count, settings
+
+
+def _timed_job(reference, values, bounds, cell, max_boxes, options):
+    start = time.perf_counter()
+    boxes, n = _explore_job(reference, values, bounds, cell, max_boxes, options)
+    return boxes, n, time.perf_counter() - start
+
+
+def _distribute(H, reference, bounds, grid, todo, max_boxes, options, executor, n_workers,
+                collect) -> None:
+    own = executor is None
+    if own:
+        executor = ProcessPoolExecutor(n_workers)
+    values = dict(H.parameter_values)
+    try:
+        pending: dict = {}
+        queue = iter(todo)
+        for i in itertools.islice(queue, 2 * n_workers):
+            pending[executor.submit(_timed_job, reference, values, bounds, grid[i],
+                                    max_boxes, options)] = i
+        while pending:
+            finished, _ = wait(pending, return_when=FIRST_COMPLETED)
+            for f in finished:
+                i = pending.pop(f)
+                boxes, n, took = f.result()
+                collect(i, boxes, n, took)
+                for j in itertools.islice(queue, 1):
+                    pending[executor.submit(_timed_job, reference, values, bounds, grid[j],
+                                            max_boxes, options)] = j
+    finally:
+        if own:
+            executor.shutdown(wait=True, cancel_futures=True)

@@ -6,6 +6,7 @@ Usage::
     python benchmarks/bench_validated.py --whole --max-boxes 12000 --workers 2
     python benchmarks/bench_validated.py --whole --stop-at S13    # until the clutch gear
     python benchmarks/bench_validated.py --line 100               # Fs = 100 N, every dtheta0
+    python benchmarks/bench_validated.py --cell 70                # one cell of the journaled proof
 
 The whole initial set is Fs in [100, 300] N and dtheta0 in [-pi/N, pi/N]. Prints the
 boxes run, whether every box was decided, the share of the initial set left undecided,
@@ -33,7 +34,12 @@ def main() -> None:
                         help="stop the runs where they first enter MODE")
     parser.add_argument("--line", type=float, metavar="FS",
                         help="Fs fixed at FS newtons, every tooth position")
+    parser.add_argument("--cell", type=int, metavar="INDEX",
+                        help="one cell of the 64 x 64 grid of the whole set that `hybrid "
+                             "crosscheck --prove --journal` explores (dtheta0 major, Fs minor)")
     args = parser.parse_args()
+    if args.cell is not None:
+        return _cell(args.cell, args.max_boxes)
     H = load_model("amt_synchronizer")
     N = H.parameter_values["N"]
     whole = {"Fs": (100.0, 300.0), "dtheta0": (-math.pi / N, math.pi / N)}
@@ -60,6 +66,26 @@ def main() -> None:
     reasons = collections.Counter(b.reason.split(" near ")[0] for b in r.undecided)
     for reason, n in reasons.most_common(5):
         print(f"    {n:>6} undecided: {reason}")
+
+
+def _cell(index: int, max_boxes: int) -> None:
+    from verify.cells import DEFAULT_CELLS, cell_boxes
+    from verify.validated import (DEFAULT_BRANCH_WIDTH, DEFAULT_MAX_EVENTS, DEFAULT_PATIENCE,
+                                  _explore)
+    H = load_model("amt_synchronizer")
+    N = H.parameter_values["N"]
+    bounds = {"dtheta0": (-math.pi / N, math.pi / N), "Fs": (100.0, 300.0)}
+    cell = cell_boxes(bounds, DEFAULT_CELLS)[index]
+    options = {"t_end": 100.0, "max_events": DEFAULT_MAX_EVENTS, "min_width": 1e-9,
+               "branch_width": DEFAULT_BRANCH_WIDTH, "patience": DEFAULT_PATIENCE,
+               "stop_at": frozenset()}
+    start = time.perf_counter()
+    boxes, count = _explore(H, bounds, cell, max_boxes, options, None)
+    took = time.perf_counter() - start
+    area = math.prod(hi - lo for lo, hi in cell)
+    left = sum(math.prod(hi - lo for lo, hi in b.box.values()) for b in boxes if not b.decided)
+    print(f"cell {index} {dict(zip(bounds, cell))}: boxes run {count}, complete "
+          f"{left == 0}, undecided share {100 * left / area:.2f} %, {took:.0f} s")
 
 
 if __name__ == "__main__":

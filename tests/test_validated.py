@@ -331,3 +331,41 @@ def test_every_decided_box_holds_the_sequence_of_every_run_in_it(name):
         if all(b.decided for b in inside):
             assert any(edges == e for b in inside for e, _ in b.runs), (p, edges)
     assert not fired & set(r.never_fired)
+
+
+def _atom_rule(op, lo, hi, zero):
+    """One atom over a piece, the rules of hybrid.guards written out (Kleene: 1, 0, 2)."""
+    if zero:
+        return 1 if op in ("<=", ">=", "==") else 0
+    pos, neg = lo > 0, hi < 0
+    if op in ("<", "<="):
+        return 1 if neg else 0 if pos else 2
+    if op in (">", ">="):
+        return 1 if pos else 0 if neg else 2
+    off = 0 if (pos or neg) else 2          # "==" is false where the range excludes 0
+    return off if op == "==" else (2 if off == 2 else 1)
+
+
+@settings(max_examples=200, deadline=None)
+@given(st.lists(st.tuples(st.sampled_from(["<", "<=", ">", ">=", "==", "!="]),
+                          st.integers(0, 3)), min_size=1, max_size=12),
+       st.lists(st.tuples(st.floats(-2, 2), st.floats(0, 2), st.booleans()),
+                min_size=4, max_size=4))
+def test_atoms_decided_together_follow_the_rules_one_by_one(atoms, ranges):
+    """The vectorised decision of a piece's atoms equals the atom-by-atom rules."""
+    from types import SimpleNamespace
+    from verify.validated import _Runner
+    lo = np.array([c - w for c, w, _ in ranges])
+    hi = np.array([c + w for c, w, _ in ranges])
+    zero = np.array([z for *_, z in ranges])
+    ops = [op for op, _ in atoms]
+    mode = SimpleNamespace(
+        atom_function=np.array([f for _, f in atoms]),
+        atom_less=np.array([op in ("<", "<=") for op in ops]),
+        atom_greater=np.array([op in (">", ">=") for op in ops]),
+        atom_eq=np.array([op == "==" for op in ops]), atom_ne=np.array([op == "!=" for op in ops]),
+        atom_closed=np.array([op in ("<=", ">=", "==") for op in ops]),
+        exact_zero=np.ones((4, 3), dtype=bool))
+    E = SimpleNamespace(zero=zero)
+    got = _Runner._piece_truth(mode, E, lo, hi)
+    assert list(got) == [_atom_rule(op, lo[f], hi[f], zero[f]) for op, f in atoms]

@@ -38,6 +38,7 @@ import itertools
 import json
 import logging
 import os
+import random
 import sys
 import time
 from collections.abc import Mapping, Sequence
@@ -51,7 +52,7 @@ from hybrid.sweeps import model_reference, read_results
 
 from .validated import BoxRun, _explore, _explore_job
 
-__all__ = ["run_cells", "cell_boxes", "journal_key", "DEFAULT_CELLS"]
+__all__ = ["run_cells", "cell_boxes", "journal_key", "journal_summary", "DEFAULT_CELLS"]
 
 log = logging.getLogger(__name__)
 
@@ -144,7 +145,10 @@ def run_cells(H: HybridAutomaton, bounds: Mapping[str, tuple[float, float]], cel
     if path is not None and not path.parent.exists():
         raise OptionError(f"{path}: directory {path.parent} does not exist")
     done = _read(path, key, grid) if resume and path is not None and path.exists() else {}
+    # in a fixed shuffled order, so that the cells done so far are a fair sample of the
+    # set and the progress bar's rate predicts the rest
     todo = [i for i in range(len(grid)) if i not in done]
+    random.Random(0).shuffle(todo)
     names = list(bounds)
     rows: dict[int, list[BoxRun]] = {i: _boxes(r, names) for i, r in done.items()}
     count = sum(int(r["boxes_run"]) for r in done.values())
@@ -215,3 +219,48 @@ def _distribute(H, reference, bounds, grid, todo, max_boxes, options, executor, 
     finally:
         if own:
             executor.shutdown(wait=True, cancel_futures=True)
+
+
+def journal_summary(path: str | os.PathLike) -> dict[str, Any]:
+    """What a journal holds so far: cells decided and undecided, boxes, CPU seconds, the
+    edges the decided cells fire, the commonest reasons a box stayed undecided.
+
+    >>> import tempfile
+    >>> from hybrid.registry import load_model
+    >>> from verify.validated import validated_runs
+    >>> path = os.path.join(tempfile.mkdtemp(), "p.jsonl")
+    >>> _ = validated_runs(load_model("water_tank"), free={"w": (0.6, 0.7)}, t_end=4.0,
+    ...                    cells=2, journal=path)
+    >>> s = journal_summary(path)
+    >>> s["cells"], s["decided"], s["fired"]
+    (2, 2, ['to_tank2'])
+    """
+    latest: dict[int, Mapping[str, Any]] = {}
+    for row in read_results(path):
+        i = row["index"]
+        if i not in latest or all(b[2] for b in row["boxes"]):
+            latest[i] = row
+    decided = [r for r in latest.values() if all(b[2] for b in r["boxes"])]
+    reasons: dict[str, int] = {}
+    for r in latest.values():
+        for b in r["boxes"]:
+            if not b[2]:
+                why = b[4].split(" near ")[0]
+                reasons[why] = reasons.get(why, 0) + 1
+    fired = sorted({e for r in decided for edges, _ in r["runs"] for e in edges})
+    return {"cells": len(latest), "decided": len(decided),
+            "undecided": len(latest) - len(decided),
+            "boxes_run": sum(int(r["boxes_run"]) for r in latest.values()),
+            "seconds": round(sum(float(r["seconds"]) for r in latest.values()), 1),
+            "fired": fired,
+            "reasons": sorted(reasons.items(), key=lambda kv: -kv[1])[:5]}
+
+
+if __name__ == "__main__":    # python -m verify.cells JOURNAL: its summary as JSON
+    if len(sys.argv) != 2:
+        sys.exit("usage: python -m verify.cells JOURNAL")
+    try:
+        print(json.dumps(journal_summary(sys.argv[1]), indent=1))
+    except (OSError, OptionError) as exc:
+        print(f"python -m verify.cells: {exc}", file=sys.stderr)
+        sys.exit(2)

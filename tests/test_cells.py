@@ -103,3 +103,16 @@ def test_cells_left_undecided_run_again_on_resume(tmp_path):
     assert again.settings["cells_resumed"] == 3 and _summary(again) == _summary(full)
     lines = path.read_text().splitlines()
     assert len(lines) == 5 and json.loads(lines[-1])["index"] == rows[1]["index"]
+
+
+def test_crosscheck_refuses_another_proofs_journal_before_any_run(tmp_path, capsys):
+    from reports.cli import main
+    path = tmp_path / "p.jsonl"
+    _tank(cells=4, journal=path)                     # t_end 4: another proof than t_end 5
+    before = path.read_bytes()
+    argv = ["crosscheck", "water_tank", "--grid", "w=0.6:0.7:2", "--t-end", "5",
+            "--workers", "1", "--prove", "--journal", str(path), "--cells", "4", "--resume"]
+    assert main(argv) == 2
+    err = capsys.readouterr().err
+    assert "another proof" in err and len(err.strip().splitlines()) == 1
+    assert path.read_bytes() == before

@@ -50,9 +50,11 @@ from hybrid.automaton import HybridAutomaton
 from hybrid.errors import OptionError
 from hybrid.sweeps import model_reference, read_results
 
-from .validated import BoxRun, _explore, _explore_job
+from .validated import (DEFAULT_BRANCH_WIDTH, DEFAULT_MAX_EVENTS, DEFAULT_PATIENCE, BoxRun,
+                        _explore, _explore_job, _options)
 
-__all__ = ["run_cells", "cell_boxes", "journal_key", "journal_summary", "DEFAULT_CELLS"]
+__all__ = ["run_cells", "cell_boxes", "check_journal", "journal_key", "journal_summary",
+           "DEFAULT_CELLS"]
 
 log = logging.getLogger(__name__)
 
@@ -187,6 +189,25 @@ def run_cells(H: HybridAutomaton, bounds: Mapping[str, tuple[float, float]], cel
                 "journal": str(path) if path is not None else None,
                 "cell_seconds": round(seconds, 1)}
     return boxes, count, settings
+
+
+def check_journal(H: HybridAutomaton, free: Mapping[str, tuple[float, float]], *,
+                  journal, cells: int | None = None, t_end: float = 100.0,
+                  max_events: int = DEFAULT_MAX_EVENTS, min_width: float = 1e-9,
+                  branch_width: float = DEFAULT_BRANCH_WIDTH,
+                  patience: int = DEFAULT_PATIENCE, stop_at: Sequence[str] = (),
+                  **_other) -> int:
+    """The cells of ``journal`` a resumed proof with these options would read back:
+    raises :class:`hybrid.errors.OptionError` at once for a journal of another proof
+    (before a caller spends time on anything else). 0 when the file does not exist."""
+    path = Path(journal)
+    if not path.exists():
+        return 0
+    bounds = {n: (float(lo), float(hi)) for n, (lo, hi) in free.items()}
+    cells = DEFAULT_CELLS if cells is None else cells
+    options = _options(t_end, max_events, min_width, branch_width, patience, stop_at)
+    grid = cell_boxes(bounds, cells)
+    return len(_read(path, journal_key(H, bounds, cells, options), grid))
 
 
 def _timed_job(reference, values, bounds, cell, max_boxes, options):

@@ -262,6 +262,11 @@ def crosscheck(H: HybridAutomaton, *, grid: Grid | Sequence[str],
     if not (isinstance(dense, int) and dense >= 0):
         raise OptionError(f"dense must be an integer >= 0, got {dense!r}")
     G = _grid(H, grid, base)
+    if prove and (prove_options or {}).get("resume") and (prove_options or {}).get("journal"):
+        from .cells import check_journal     # a journal of another proof: refused at once
+        check_journal(H.with_parameters(base) if base else H,
+                      {a.name: (float(min(a.values)), float(max(a.values))) for a in G.axes},
+                      t_end=t_end, **dict(prove_options))
     base = {k: v for k, v in (base or {}).items() if k not in G.names}
     result = sweep(H, G, base=base, workers=workers, engine=engines[0], t_end=t_end,
                    progress=progress)

@@ -32,7 +32,8 @@ undecided at an instant (one sign per function; an assignment that enables nothi
 continues the visit with those signs assumed), over a parabola that may touch zero at its
 vertex (never crosses / crosses before it); each branch over-approximates the parameters
 where it happens. ``stop_at`` ends the runs at their first entry into given modes, for a
-proof about the runs up to there. When every box reaches a
+proof about the runs up to there. ``cells`` and ``journal`` explore the box as a grid of
+cells, one JSON line per finished cell, resumable (:mod:`verify.cells`). When every box reaches a
 terminal mode (or the horizon), the edges that fired in some box are all the edges that
 can fire from the initial set: **every other edge is proved unreachable**, with no bound
 on the number of transitions. The proof is for the exact semantics of the automaton
@@ -1428,7 +1429,7 @@ def validated_runs(H: HybridAutomaton, *, free: Mapping[str, tuple[float, float]
     journal : path, optional
         JSONL file receiving one line per finished cell (overwritten unless ``resume``).
     resume : bool
-        Read the cells already in ``journal`` back instead of running them again.
+        Read the cells ``journal`` holds decided back instead of running them again.
     executor : concurrent.futures.Executor, optional
         With cells, where they run (a Dask cluster's, say); else a process pool of
         ``workers``.
@@ -1458,9 +1459,7 @@ def validated_runs(H: HybridAutomaton, *, free: Mapping[str, tuple[float, float]
     bounds = {n: (float(free[n][0]), float(free[n][1])) for n in names}
     for mode_id in stop_at:
         H.mode(mode_id)
-    options = {"t_end": float(t_end), "max_events": max_events, "min_width": min_width,
-               "branch_width": branch_width, "patience": patience,
-               "stop_at": frozenset(stop_at)}
+    options = _options(t_end, max_events, min_width, branch_width, patience, stop_at)
     settings = {"t_end": t_end, "max_boxes": max_boxes, "max_events": max_events,
                 "min_width": min_width, "branch_width": branch_width, "patience": patience,
                 "stop_at": sorted(stop_at)}
@@ -1503,6 +1502,13 @@ def validated_runs(H: HybridAutomaton, *, free: Mapping[str, tuple[float, float]
     done.sort(key=lambda b: tuple(b.box[n] for n in names))
     settings["boxes_run"] = count
     return ValidatedRuns(H.name, bounds, tuple(done), tuple(e.id for e in H.edges), settings)
+
+
+def _options(t_end, max_events, min_width, branch_width, patience, stop_at) -> dict:
+    """The options a box run depends on (what a journal's key records)."""
+    return {"t_end": float(t_end), "max_events": max_events, "min_width": min_width,
+            "branch_width": branch_width, "patience": patience,
+            "stop_at": frozenset(stop_at)}
 
 
 def _split_axis(box, widths, weights, min_width, by_weight: bool = True) -> int | None:

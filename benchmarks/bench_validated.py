@@ -71,14 +71,13 @@ def main() -> None:
 def _cell(index: int, max_boxes: int) -> None:
     from verify.cells import DEFAULT_CELLS, cell_boxes
     from verify.validated import (DEFAULT_BRANCH_WIDTH, DEFAULT_MAX_EVENTS, DEFAULT_PATIENCE,
-                                  _explore)
+                                  _explore, _options)
     H = load_model("amt_synchronizer")
     N = H.parameter_values["N"]
     bounds = {"dtheta0": (-math.pi / N, math.pi / N), "Fs": (100.0, 300.0)}
     cell = cell_boxes(bounds, DEFAULT_CELLS)[index]
-    options = {"t_end": 100.0, "max_events": DEFAULT_MAX_EVENTS, "min_width": 1e-9,
-               "branch_width": DEFAULT_BRANCH_WIDTH, "patience": DEFAULT_PATIENCE,
-               "stop_at": frozenset()}
+    options = _options(100.0, DEFAULT_MAX_EVENTS, 1e-9, DEFAULT_BRANCH_WIDTH,
+                       DEFAULT_PATIENCE, ())
     start = time.perf_counter()
     boxes, count = _explore(H, bounds, cell, max_boxes, options, None)
     took = time.perf_counter() - start

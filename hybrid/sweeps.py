@@ -30,13 +30,14 @@ Example
 from __future__ import annotations
 
 import contextlib
+import itertools
 import json
 import logging
 import os
 import pickle
 import sys
 import threading
-from collections.abc import Iterable, Iterator, Mapping, Sequence
+from collections.abc import Callable, Iterable, Iterator, Mapping, Sequence
 from concurrent.futures import FIRST_COMPLETED, Executor, ProcessPoolExecutor, wait
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -51,7 +52,7 @@ from .registry import load_model
 from .simulation import check_run_options, parameter_vector, simulate
 
 __all__ = ["sweep", "SweepResult", "dask_executor", "read_results", "model_reference",
-           "worker_model"]
+           "worker_model", "progress_bar", "run_unordered"]
 
 log = logging.getLogger(__name__)
 
@@ -231,12 +232,63 @@ def _batches(todo: Sequence[tuple], size: int) -> Iterator[Sequence[tuple]]:
         yield todo[start:start + size]
 
 
-def _progress_bar(total: int, initial: int, progress: bool | None, name: str):
+def progress_bar(total: int, initial: int, progress: bool | None, name: str,
+                 unit: str = "run"):
+    """A tqdm bar on stderr counting ``unit``s, shown when ``progress`` is true or, when it
+    is None, when stderr is a terminal; else a context that yields None.
+
+    >>> with progress_bar(3, 0, False, "demo") as bar:
+    ...     bar is None
+    True
+    """
     enabled = sys.stderr.isatty() if progress is None else bool(progress)
     if not enabled:
         return contextlib.nullcontext(None)
     from tqdm import tqdm
-    return tqdm(total=total, initial=initial, desc=name, unit="run", file=sys.stderr)
+    return tqdm(total=total, initial=initial, desc=name, unit=unit, file=sys.stderr)
+
+
+def run_unordered(calls: Iterable[tuple[Any, Callable, tuple]],
+                  collect: Callable[[Any, Any], None], *, executor: Executor | None = None,
+                  workers: int = 1, window: int | None = None) -> None:
+    """Run ``fn(*args)`` for each ``(tag, fn, args)`` of ``calls`` on ``executor`` (or on a
+    process pool of ``workers`` made here and shut down after), keeping at most
+    ``window`` (default ``4 * workers``) submitted at a time, and call
+    ``collect(tag, result)`` in the calling process as each finishes.
+
+    The pool forks while the caller has a single thread (workers inherit what it loaded
+    and compiled) and spawns otherwise.
+
+    >>> from concurrent.futures import ThreadPoolExecutor
+    >>> got = []
+    >>> with ThreadPoolExecutor(2) as ex:
+    ...     run_unordered(((k, pow, (k, 2)) for k in range(4)),
+    ...                   lambda k, r: got.append((k, r)), executor=ex)
+    >>> sorted(got)
+    [(0, 0), (1, 1), (2, 4), (3, 9)]
+    """
+    own = executor is None
+    if own:
+        import multiprocessing
+        method = "fork" if threading.active_count() == 1 else "spawn"
+        executor = ProcessPoolExecutor(max_workers=workers,
+                                       mp_context=multiprocessing.get_context(method))
+    window = window or 4 * workers
+    queue = iter(calls)
+    pending: dict = {}
+    try:
+        def fill() -> None:
+            for tag, fn, args in itertools.islice(queue, max(0, window - len(pending))):
+                pending[executor.submit(fn, *args)] = tag
+        fill()
+        while pending:
+            finished, _ = wait(pending, return_when=FIRST_COMPLETED)
+            for f in finished:
+                collect(pending.pop(f), f.result())
+            fill()
+    finally:
+        if own:
+            executor.shutdown(wait=True, cancel_futures=True)
 
 
 def sweep(model: HybridAutomaton | str, points: Grid | Iterable[Mapping[str, Any]], *,
@@ -305,7 +357,7 @@ def sweep(model: HybridAutomaton | str, points: Grid | Iterable[Mapping[str, Any
     rows = dict(done)
     fh = open(path, "a" if done else "w", encoding="utf-8") if path is not None else None
     try:
-        with _progress_bar(len(items), len(done), progress, H.name) as bar:
+        with progress_bar(len(items), len(done), progress, H.name) as bar:
             def collect(lines: list[tuple[int, str]]) -> None:
                 if fh is not None:
                     fh.write("".join(text + "\n" for _, text in lines))
@@ -329,29 +381,10 @@ def sweep(model: HybridAutomaton | str, points: Grid | Iterable[Mapping[str, Any
 
 def _distribute(H, reference, todo, size, options, executor, n_workers, collect) -> None:
     target = _transport(H, reference)  # loaded here and compiled: forked workers inherit
-    own = executor is None
-    if own:
-        import multiprocessing
-        method = "fork" if threading.active_count() == 1 else "spawn"
-        executor = ProcessPoolExecutor(max_workers=n_workers,
-                                       mp_context=multiprocessing.get_context(method))
-    try:
-        pending = set()
-        batches = _batches(todo, size)
-        window = 4 * n_workers
-        for batch in batches:
-            pending.add(executor.submit(_run_batch, target, list(batch), options))
-            if len(pending) >= window:
-                finished, pending = wait(pending, return_when=FIRST_COMPLETED)
-                for f in finished:
-                    collect(f.result())
-        while pending:
-            finished, pending = wait(pending, return_when=FIRST_COMPLETED)
-            for f in finished:
-                collect(f.result())
-    finally:
-        if own:
-            executor.shutdown(wait=True, cancel_futures=True)
+    calls = ((None, _run_batch, (target, list(batch), options))
+             for batch in _batches(todo, size))
+    run_unordered(calls, lambda _, lines: collect(lines), executor=executor,
+                  workers=n_workers, window=4 * n_workers)
 
 
 @contextlib.contextmanager

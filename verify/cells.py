@@ -42,13 +42,13 @@ import random
 import sys
 import time
 from collections.abc import Mapping, Sequence
-from concurrent.futures import FIRST_COMPLETED, Executor, ProcessPoolExecutor, wait
+from concurrent.futures import Executor
 from pathlib import Path
 from typing import Any
 
 from hybrid.automaton import HybridAutomaton
 from hybrid.errors import OptionError
-from hybrid.sweeps import model_reference, read_results
+from hybrid.sweeps import model_reference, progress_bar, read_results, run_unordered
 
 from .validated import (DEFAULT_BRANCH_WIDTH, DEFAULT_MAX_EVENTS, DEFAULT_PATIENCE, BoxRun,
                         _explore, _explore_job, _options)
@@ -121,15 +121,6 @@ def _read(path: Path, key: str, cells: list) -> dict[int, Mapping[str, Any]]:
     return {i: row for i, row in done.items() if all(b[2] for b in row["boxes"])}
 
 
-def _bar(total: int, initial: int, progress, name: str):
-    enabled = sys.stderr.isatty() if progress is None else bool(progress)
-    if not enabled or callable(progress):
-        return contextlib.nullcontext(None)
-    from tqdm import tqdm
-    return tqdm(total=total, initial=initial, desc=f"{name} cells", unit="cell",
-                file=sys.stderr)
-
-
 def run_cells(H: HybridAutomaton, bounds: Mapping[str, tuple[float, float]], cells: int,
               max_boxes: int, options: Mapping[str, Any], *, journal=None,
               resume: bool = False, workers: int | None = None,
@@ -143,9 +134,7 @@ def run_cells(H: HybridAutomaton, bounds: Mapping[str, tuple[float, float]], cel
         raise OptionError("resume needs a journal")
     grid = cell_boxes(bounds, cells)
     key = journal_key(H, bounds, cells, options)
-    path = Path(journal) if journal is not None else None
-    if path is not None and not path.parent.exists():
-        raise OptionError(f"{path}: directory {path.parent} does not exist")
+    path = _journal_path(journal) if journal is not None else None
     done = _read(path, key, grid) if resume and path is not None and path.exists() else {}
     # in a fixed shuffled order, so that the cells done so far are a fair sample of the
     # set and the progress bar's rate predicts the rest
@@ -161,7 +150,8 @@ def run_cells(H: HybridAutomaton, bounds: Mapping[str, tuple[float, float]], cel
         log.info("model '%s' has no reference for worker processes: one process", H.name)
     fh = open(path, "a" if done else "w", encoding="utf-8") if path is not None else None
     try:
-        with _bar(len(grid), len(done), progress, H.name) as bar:
+        with (contextlib.nullcontext(None) if callable(progress) else
+              progress_bar(len(grid), len(done), progress, f"{H.name} cells", "cell")) as bar:
             def collect(i: int, boxes: list[BoxRun], n: int, took: float) -> None:
                 nonlocal count, seconds
                 rows[i], count, seconds = boxes, count + n, seconds + took
@@ -191,17 +181,26 @@ def run_cells(H: HybridAutomaton, bounds: Mapping[str, tuple[float, float]], cel
     return boxes, count, settings
 
 
+def _journal_path(journal) -> Path:
+    path = Path(journal)
+    if not path.parent.exists():
+        raise OptionError(f"{path}: its directory does not exist")
+    return path
+
+
 def check_journal(H: HybridAutomaton, free: Mapping[str, tuple[float, float]], *,
-                  journal, cells: int | None = None, t_end: float = 100.0,
+                  journal, resume: bool = False, cells: int | None = None,
+                  t_end: float = 100.0,
                   max_events: int = DEFAULT_MAX_EVENTS, min_width: float = 1e-9,
                   branch_width: float = DEFAULT_BRANCH_WIDTH,
                   patience: int = DEFAULT_PATIENCE, stop_at: Sequence[str] = (),
                   **_other) -> int:
-    """The cells of ``journal`` a resumed proof with these options would read back:
-    raises :class:`hybrid.errors.OptionError` at once for a journal of another proof
-    (before a caller spends time on anything else). 0 when the file does not exist."""
-    path = Path(journal)
-    if not path.exists():
+    """The cells of ``journal`` a proof with these options would read back (with
+    ``resume``): raises :class:`hybrid.errors.OptionError` at once for a journal in no
+    directory or, resuming, of another proof (before a caller spends time on anything
+    else). 0 when nothing would be read."""
+    path = _journal_path(journal)
+    if not resume or not path.exists():
         return 0
     bounds = {n: (float(lo), float(hi)) for n, (lo, hi) in free.items()}
     cells = DEFAULT_CELLS if cells is None else cells
@@ -218,70 +217,8 @@ def _timed_job(reference, values, bounds, cell, max_boxes, options):
 
 def _distribute(H, reference, bounds, grid, todo, max_boxes, options, executor, n_workers,
                 collect) -> None:
-    own = executor is None
-    if own:
-        executor = ProcessPoolExecutor(n_workers)
     values = dict(H.parameter_values)
-    try:
-        pending: dict = {}
-        queue = iter(todo)
-        for i in itertools.islice(queue, 2 * n_workers):
-            pending[executor.submit(_timed_job, reference, values, bounds, grid[i],
-                                    max_boxes, options)] = i
-        while pending:
-            finished, _ = wait(pending, return_when=FIRST_COMPLETED)
-            for f in finished:
-                i = pending.pop(f)
-                boxes, n, took = f.result()
-                collect(i, boxes, n, took)
-                for j in itertools.islice(queue, 1):
-                    pending[executor.submit(_timed_job, reference, values, bounds, grid[j],
-                                            max_boxes, options)] = j
-    finally:
-        if own:
-            executor.shutdown(wait=True, cancel_futures=True)
-
-
-def journal_summary(path: str | os.PathLike) -> dict[str, Any]:
-    """What a journal holds so far: cells decided and undecided, boxes, CPU seconds, the
-    edges the decided cells fire, the commonest reasons a box stayed undecided.
-
-    >>> import tempfile
-    >>> from hybrid.registry import load_model
-    >>> from verify.validated import validated_runs
-    >>> path = os.path.join(tempfile.mkdtemp(), "p.jsonl")
-    >>> _ = validated_runs(load_model("water_tank"), free={"w": (0.6, 0.7)}, t_end=4.0,
-    ...                    cells=2, journal=path)
-    >>> s = journal_summary(path)
-    >>> s["cells"], s["decided"], s["fired"]
-    (2, 2, ['to_tank2'])
-    """
-    latest: dict[int, Mapping[str, Any]] = {}
-    for row in read_results(path):
-        i = row["index"]
-        if i not in latest or all(b[2] for b in row["boxes"]):
-            latest[i] = row
-    decided = [r for r in latest.values() if all(b[2] for b in r["boxes"])]
-    reasons: dict[str, int] = {}
-    for r in latest.values():
-        for b in r["boxes"]:
-            if not b[2]:
-                why = b[4].split(" near ")[0]
-                reasons[why] = reasons.get(why, 0) + 1
-    fired = sorted({e for r in decided for edges, _ in r["runs"] for e in edges})
-    return {"cells": len(latest), "decided": len(decided),
-            "undecided": len(latest) - len(decided),
-            "boxes_run": sum(int(r["boxes_run"]) for r in latest.values()),
-            "seconds": round(sum(float(r["seconds"]) for r in latest.values()), 1),
-            "fired": fired,
-            "reasons": sorted(reasons.items(), key=lambda kv: -kv[1])[:5]}
-
-
-if __name__ == "__main__":    # python -m verify.cells JOURNAL: its summary as JSON
-    if len(sys.argv) != 2:
-        sys.exit("usage: python -m verify.cells JOURNAL")
-    try:
-        print(json.dumps(journal_summary(sys.argv[1]), indent=1))
-    except (OSError, OptionError) as exc:
-        print(f"python -m verify.cells: {exc}", file=sys.stderr)
-        sys.exit(2)
+    calls = ((i, _timed_job, (reference, values, bounds, grid[i], max_boxes, options))
+             for i in todo)
+    run_unordered(calls, lambda i, result: collect(i, *result), executor=executor,
+                  workers=n_workers, window=2 * n_workers)

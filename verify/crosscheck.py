@@ -262,11 +262,11 @@ def crosscheck(H: HybridAutomaton, *, grid: Grid | Sequence[str],
     if not (isinstance(dense, int) and dense >= 0):
         raise OptionError(f"dense must be an integer >= 0, got {dense!r}")
     G = _grid(H, grid, base)
-    if prove and (prove_options or {}).get("resume") and (prove_options or {}).get("journal"):
+    free = {a.name: (float(min(a.values)), float(max(a.values))) for a in G.axes}
+    if prove and (prove_options or {}).get("journal") is not None:
         from .cells import check_journal     # a journal of another proof: refused at once
-        check_journal(H.with_parameters(base) if base else H,
-                      {a.name: (float(min(a.values)), float(max(a.values))) for a in G.axes},
-                      t_end=t_end, **dict(prove_options))
+        check_journal(H.with_parameters(base) if base else H, free, t_end=t_end,
+                      **dict(prove_options))
     base = {k: v for k, v in (base or {}).items() if k not in G.names}
     result = sweep(H, G, base=base, workers=workers, engine=engines[0], t_end=t_end,
                    progress=progress)
@@ -284,7 +284,6 @@ def crosscheck(H: HybridAutomaton, *, grid: Grid | Sequence[str],
                    "run cannot follow to its end")
     elif prove:
         model = H.with_parameters(base) if base else H
-        free = {a.name: (float(min(a.values)), float(max(a.values))) for a in G.axes}
         validated = validated_runs(model, free=free, t_end=t_end,
                                    **{"workers": workers, **dict(prove_options or {})})
     conditions = FloatConditions(H, rtol=rtol, time_tol=time_tol)

@@ -1488,17 +1488,17 @@ def validated_runs(H: HybridAutomaton, *, free: Mapping[str, tuple[float, float]
         part, count = _explore(H, bounds, roots[0], max_boxes, options, progress)
         done += part
     else:
-        from concurrent.futures import ProcessPoolExecutor
+        from hybrid.sweeps import run_unordered
         values = dict(H.parameter_values)
-        with ProcessPoolExecutor(workers) as pool:
-            jobs = [pool.submit(_explore_job, reference, values, bounds, root, share, options)
-                    for root in roots]
-            for job in jobs:
-                part, n = job.result()
-                done += part
-                count += n
-                if progress:
-                    progress(count, 0)
+
+        def collect(_, result) -> None:
+            nonlocal count
+            done.extend(result[0])
+            count += result[1]
+            if progress:
+                progress(count, 0)
+        run_unordered(((None, _explore_job, (reference, values, bounds, root, share, options))
+                       for root in roots), collect, workers=workers, window=len(roots))
     done.sort(key=lambda b: tuple(b.box[n] for n in names))
     settings["boxes_run"] = count
     return ValidatedRuns(H.name, bounds, tuple(done), tuple(e.id for e in H.edges), settings)

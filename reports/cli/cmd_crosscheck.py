@@ -7,7 +7,6 @@ input. ``--json`` prints :meth:`verify.crosscheck.CrosscheckResult.to_dict`.
 from __future__ import annotations
 
 import contextlib
-import os
 import time
 
 from hybrid.grid import apply_assignments, grid_from_mapping, parse_grid
@@ -141,8 +140,6 @@ def run(args) -> int:
             raise UsageError(f"{flag} needs --journal")
     if args.cells is not None and args.cells < 1:
         raise UsageError("--cells must be at least 1")
-    if args.journal is not None and not os.path.isdir(os.path.dirname(args.journal) or "."):
-        raise UsageError(f"--journal {args.journal}: its directory does not exist")
     options = reach_options(args)
     H = load(args.model)
     for mode_id in args.prove_until:

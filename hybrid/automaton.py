@@ -37,7 +37,8 @@ import networkx as nx
 import sympy as sp
 
 from .errors import ModelError, Problem, StructureError
-from .expressions import CONSTANTS, FUNCTIONS, KEYWORDS, NAME_PATTERN, is_condition
+from .expressions import (CONSTANTS, FUNCTIONS, KEYWORDS, NAME_PATTERN, check_size,
+                          is_condition)
 
 __all__ = [
     "Variable",
@@ -50,6 +51,9 @@ __all__ = [
 ]
 
 Number = int | float
+
+ANALYSIS_NAME = r"[A-Za-z0-9][A-Za-z0-9_.-]{0,63}"
+"""What an analysis name looks like (it becomes part of a report's file names)."""
 
 
 def _frozen_map(mapping: Mapping | None) -> Mapping:
@@ -247,6 +251,9 @@ class HybridAutomaton:
             raise StructureError(name, problems)
         self._modes = {m.id: m for m in self.modes}
         self._edges = {e.id: e for e in self.edges}
+        self._out: dict[str, list[Edge]] = {m.id: [] for m in self.modes}
+        for e in self.edges:
+            self._out[e.source].append(e)
 
     # -- lookup ------------------------------------------------------------------------
     def __repr__(self) -> str:
@@ -272,7 +279,7 @@ class HybridAutomaton:
     def out_edges(self, mode_id: str) -> tuple[Edge, ...]:
         """Edges leaving ``mode_id``, self-loops included, in declaration order."""
         self.mode(mode_id)
-        return tuple(e for e in self.edges if e.source == mode_id)
+        return tuple(self._out[mode_id])
 
     @property
     def state_symbols(self) -> tuple[sp.Symbol, ...]:
@@ -594,11 +601,51 @@ def _validate(H: HybridAutomaton) -> list[Problem]:  # noqa: C901 - a flat list 
             add(Problem("initial condition", f"no initial value for variable '{v.name}'",
                         v.name))
 
-    # analyses
+    if not problems:
+        problems.extend(_size_problems(H))
+
+    # analyses (their names become file names of a report's figures)
     param_names = {p.name for p in H.parameters}
+    duplicates("analysis", [a.name for a in H.analyses if isinstance(a.name, str)])
     for a in H.analyses:
+        if not isinstance(a.name, str) or not re.fullmatch(ANALYSIS_NAME, a.name):
+            add(Problem(f"analysis {a.name!r}", "name must be 1-64 ASCII letters, digits, "
+                        "'_', '-' or '.', starting with a letter or digit (it names files)"))
         for name in a.grid:
             if name not in param_names:
                 add(Problem(f"analysis '{a.name}'", f"grid over unknown parameter '{name}'",
                             name))
     return problems
+
+
+def _size_problems(H: HybridAutomaton) -> list[Problem]:
+    """Expressions that are too large once auxiliaries are expanded (see
+    :func:`hybrid.expressions.check_size`): a chain of auxiliaries that use each other
+    twice doubles at each link, and would exhaust time and memory downstream."""
+    memo: dict = {}
+    out = []
+    too_large: set[sp.Symbol] = set()  # reported once, where the growth starts
+
+    def check(where: str, what: str, expr) -> bool:
+        if expr is None or expr.free_symbols & too_large:
+            return expr is not None
+        problem = check_size(H.expand(expr), memo)
+        if problem is not None:
+            out.append(Problem(where, f"{what} is too large: {problem}"))
+        return problem is not None
+
+    for a in H.auxiliaries:
+        if check(f"auxiliary '{a.name}'", "its expansion", a.expr):
+            too_large.add(a.symbol)
+    for m in H.modes:
+        for x, f in m.flow.items():
+            check(f"mode '{m.id}'", f"the flow of '{x}'", f)
+        check(f"mode '{m.id}'", "the invariant", m.invariant)
+    for e in H.edges:
+        check(f"edge '{e.id}'", "the guard", e.guard)
+        for x, r in e.reset.items():
+            check(f"edge '{e.id}'", f"the reset of '{x}'", r)
+        check(f"edge '{e.id}'", "the impulse", e.impulse)
+    for x, value in H.initial.items():
+        check("initial condition", f"the value of '{x}'", value)
+    return out

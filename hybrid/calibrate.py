@@ -40,6 +40,7 @@ Example
 from __future__ import annotations
 
 import math
+import re
 import tomllib
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
@@ -51,10 +52,11 @@ from scipy.optimize import least_squares
 
 from .automaton import HybridAutomaton
 from .errors import ModelError
+from .io import read_text
 from .simulation import simulate
 
-__all__ = ["Target", "CalibrationSpec", "CalibrationResult", "load_targets", "calibrate",
-           "observe"]
+__all__ = ["Target", "CalibrationSpec", "CalibrationResult", "load_targets", "check_spec",
+           "calibrate", "observe", "MAX_TARGETS_BYTES"]
 
 MISSING_PENALTY = 100.0
 """Residual (in units of ``scale``, before weighting) of a target whose event never happens."""
@@ -101,42 +103,177 @@ class CalibrationResult:
                 "success": self.success, "message": self.message, "nfev": self.nfev}
 
 
+MAX_TARGETS_BYTES = 1024 * 1024
+"""Largest targets file accepted (1 MiB)."""
+
+_TABLES = {"calibration": "options", "fit": "parameters to fit", "target": "targets",
+           "fixed": "fixed parameter values"}
+_OPTION_KEYS = {"t_end", "engine"}
+_FIT_KEYS = {"low", "high", "start"}
+_TARGET_KEYS = {"name", "edges", "occurrence", "quantity", "value", "scale", "weight"}
+
+
+class _Spec:
+    """Reads the decoded TOML of a targets file; every error names the file and the key."""
+
+    def __init__(self, path: Path):
+        self.path = path
+
+    def fail(self, where: str, message: str):
+        raise ModelError(f"{self.path}: {where}: {message}")
+
+    def table(self, value: Any, where: str, keys: set[str] | None = None) -> dict:
+        if not isinstance(value, dict):
+            self.fail(where, f"expected a table, got {_kind(value)}")
+        unknown = sorted(set(value) - keys) if keys is not None else []
+        if unknown:
+            self.fail(where, f"unknown key {unknown[0]!r} (allowed: {', '.join(sorted(keys))})")
+        return value
+
+    def number(self, value: Any, where: str, *, positive: bool = False) -> float:
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            self.fail(where, f"expected a number, got {_kind(value)}")
+        if not math.isfinite(value) or abs(value) > 1e300:
+            self.fail(where, f"expected a finite number, got {value!r}")
+        if positive and not value > 0:
+            self.fail(where, f"must be positive, got {value!r}")
+        return float(value)
+
+    def integer(self, value: Any, where: str, *, minimum: int) -> int:
+        if isinstance(value, bool) or not isinstance(value, int):
+            self.fail(where, f"expected an integer, got {_kind(value)}")
+        if value < minimum:
+            self.fail(where, f"must be at least {minimum}, got {value}")
+        return value
+
+    def string(self, value: Any, where: str) -> str:
+        if not isinstance(value, str) or not value:
+            self.fail(where, f"expected a non-empty string, got {_kind(value)}")
+        return value
+
+    def strings(self, value: Any, where: str) -> tuple[str, ...]:
+        if not isinstance(value, list) or not value:
+            self.fail(where, f"expected a non-empty list of edge ids (edges = [\"g1\"]), "
+                      f"got {_kind(value)}")
+        return tuple(self.string(v, f"{where}[{i}]") for i, v in enumerate(value))
+
+
+def _kind(value: Any) -> str:
+    if isinstance(value, bool):
+        return f"the boolean {str(value).lower()}"
+    if isinstance(value, (int, float)):
+        return f"the number {value!r}"
+    if isinstance(value, str):
+        return f"the string {value[:40]!r}" if value else "an empty string"
+    if isinstance(value, list):
+        return "an empty list" if not value else "a list"
+    if isinstance(value, dict):
+        return "a table"
+    return type(value).__name__
+
+
 def load_targets(path: str | Path) -> CalibrationSpec:
-    """Read a targets file (see the module docstring); errors name the file and the key."""
+    """Read a targets file (see the module docstring); errors name the file and the key.
+
+    Every key is checked for its type and range before anything runs: numbers finite,
+    ``scale`` positive, ``occurrence`` an integer of at least 1, ``edges`` a list of ids,
+    ``low < high`` and ``start`` between them, no key the format does not define.
+
+    Raises
+    ------
+    ModelError
+        One line naming the file and the key.
+    """
     path = Path(path)
+    text = read_text(path, max_bytes=MAX_TARGETS_BYTES, what="targets file")
     try:
-        data = tomllib.loads(path.read_text(encoding="utf-8"))
-    except FileNotFoundError:
-        raise ModelError(f"{path}: no such file") from None
+        data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise ModelError(f"{path}: not valid TOML: {exc}") from None
-    unknown = set(data) - {"calibration", "fit", "target", "fixed"}
+    r = _Spec(path)
+    unknown = sorted(set(data) - set(_TABLES))
     if unknown:
-        raise ModelError(f"{path}: unknown table {sorted(unknown)[0]!r}")
-    options = data.get("calibration", {})
+        r.fail(unknown[0], f"unknown table (allowed: {', '.join(_TABLES)})")
+    options = r.table(data.get("calibration", {}), "calibration", _OPTION_KEYS)
+    t_end = r.number(options.get("t_end", 1.0), "calibration.t_end", positive=True)
+    engine = r.string(options.get("engine", "exact"), "calibration.engine")
     fit, start = {}, {}
-    for name, spec in data.get("fit", {}).items():
-        try:
-            low, high, first = float(spec["low"]), float(spec["high"]), float(spec["start"])
-        except (KeyError, TypeError, ValueError):
-            raise ModelError(f"{path}: fit.{name} needs numbers low, high and start") from None
+    for name, spec in r.table(data.get("fit", {}), "fit").items():
+        where = f"fit.{name}"
+        spec = r.table(spec, where, _FIT_KEYS)
+        missing = sorted(_FIT_KEYS - set(spec))
+        if missing:
+            r.fail(where, f"missing key {missing[0]!r} (needs low, high and start)")
+        low, high, first = (r.number(spec[k], f"{where}.{k}") for k in ("low", "high", "start"))
+        if not low < high:
+            r.fail(where, f"low {low:g} must be below high {high:g}")
         if not low <= first <= high:
-            raise ModelError(f"{path}: fit.{name}: start {first} outside [{low}, {high}]")
+            r.fail(where, f"start {first} outside [{low}, {high}]")
         fit[name], start[name] = (low, high), first
+    fixed = {name: r.number(value, f"fixed.{name}")
+             for name, value in r.table(data.get("fixed", {}), "fixed").items()}
+    entries = data.get("target", [])
+    if not isinstance(entries, list):
+        r.fail("target", "expected [[target]] tables")
     targets = []
-    for i, t in enumerate(data.get("target", [])):
-        where = f"{path}: target[{i}]"
-        try:
-            targets.append(Target(str(t["name"]), tuple(t["edges"]), int(t.get("occurrence", 1)),
-                                  str(t["quantity"]), float(t["value"]), float(t["scale"]),
-                                  float(t.get("weight", 1.0))))
-        except (KeyError, TypeError, ValueError) as exc:
-            raise ModelError(f"{where}: missing or bad key {exc}") from None
+    for i, t in enumerate(entries):
+        where = f"target[{i}]"
+        t = r.table(t, where, _TARGET_KEYS)
+        missing = sorted({"name", "edges", "quantity", "value", "scale"} - set(t))
+        if missing and not (missing == ["edges"] and str(t.get("quantity", "")).startswith(
+                "metric.")):
+            r.fail(where, f"missing key {missing[0]!r}")
+        targets.append(Target(
+            r.string(t["name"], f"{where}.name"),
+            r.strings(t["edges"], f"{where}.edges") if "edges" in t else (),
+            r.integer(t.get("occurrence", 1), f"{where}.occurrence", minimum=1),
+            _quantity(r, t["quantity"], f"{where}.quantity"),
+            r.number(t["value"], f"{where}.value"),
+            r.number(t["scale"], f"{where}.scale", positive=True),
+            r.number(t.get("weight", 1.0), f"{where}.weight")))
+        if targets[-1].weight < 0:
+            r.fail(f"{where}.weight", f"must be at least 0, got {targets[-1].weight:g}")
     if not targets:
         raise ModelError(f"{path}: no [[target]] entries")
-    return CalibrationSpec(tuple(targets), fit, start, float(options.get("t_end", 1.0)),
-                           str(options.get("engine", "exact")),
-                           {k: float(v) for k, v in data.get("fixed", {}).items()})
+    return CalibrationSpec(tuple(targets), fit, start, t_end, engine, fixed)
+
+
+_QUANTITY = re.compile(r"t|impulse|(pre|post|metric)\.[A-Za-z_][A-Za-z0-9_]*")
+
+
+def _quantity(r: _Spec, value: Any, where: str) -> str:
+    text = r.string(value, where)
+    if not _QUANTITY.fullmatch(text):
+        r.fail(where, f"unknown quantity {text!r} (t, pre.VAR, post.VAR, impulse, "
+               "metric.NAME)")
+    return text
+
+
+def check_spec(H: HybridAutomaton, spec: CalibrationSpec) -> None:
+    """Check every name of ``spec`` against the model before anything runs.
+
+    Raises
+    ------
+    ModelError
+        An unknown edge, variable, metric or parameter, or an unknown engine.
+    """
+    from .simulation import check_run_options
+    check_run_options(t_end=spec.t_end, engine=spec.engine)
+    edges = {e.id for e in H.edges}
+    for t in spec.targets:
+        for edge in t.edges:
+            if edge not in edges:
+                raise ModelError(f"target {t.name!r}: model '{H.name}' has no edge {edge!r}")
+        kind, _, name = t.quantity.partition(".")
+        if kind in ("pre", "post"):
+            H.variable(name)
+        elif kind == "metric" and name not in H.metrics:
+            raise ModelError(f"target {t.name!r}: model '{H.name}' has no metric {name!r} "
+                             f"(metrics: {', '.join(H.metrics) or 'none'})")
+        elif kind != "metric" and not t.edges:
+            raise ModelError(f"target {t.name!r}: {t.quantity!r} needs edges")
+    for name in (*spec.fit, *spec.start, *spec.fixed):
+        H.parameter(name)
 
 
 def observe(trace, target: Target) -> float | None:
@@ -182,6 +319,7 @@ def calibrate(H: HybridAutomaton, spec: CalibrationSpec, *, fit: Sequence[str] |
     Parameters left out of the fit keep their start value from the file if it gives one,
     else the model's default. Raises ``ModelError`` for unknown parameter names.
     """
+    check_spec(H, spec)
     names = list(spec.fit) if not fit else list(fit)
     for name in names:
         if name not in spec.fit:

@@ -32,18 +32,34 @@ from types import MappingProxyType
 import sympy as sp
 
 from .errors import ModelError
+from .expressions import MAX_DEGREE, MAX_NODES, MAX_TERMS, check_size
 
-__all__ = ["lie_derivative", "lie_series", "is_nilpotent", "ClosedForm", "closed_form",
+__all__ = ["lie_derivative", "expand_bounded", "ExpressionTooLarge", "MAX_DERIVED_DEGREE",
+           "KINK_ORDER", "lie_series", "is_nilpotent", "ClosedForm", "closed_form",
            "mode_closed_form", "MAX_ORDER", "TAU"]
 
 MAX_ORDER = 12
 """Highest Lie derivative tried before a flow is declared not nilpotent."""
+KINK_ORDER = 3
+"""Lie derivatives consulted to tell which side of a kink (``Abs``, ``Min``, ``Max``) the
+flow is on just after an instant where the kink's argument is zero."""
+MAX_DERIVED_DEGREE = 4 * MAX_DEGREE
+"""Largest total degree of a derived expression (a Lie derivative of a guard along a
+flow multiplies degrees); beyond it the expression is not expanded."""
 TAU = sp.Symbol("tau", real=True)
 """Default symbol of the time elapsed since mode entry."""
 
 
-def lie_derivative(expr: sp.Expr, flow: Mapping[sp.Symbol, sp.Expr]) -> sp.Expr:
+def lie_derivative(expr: sp.Expr, flow: Mapping[sp.Symbol, sp.Expr], *,
+                   kink_order: int = KINK_ORDER) -> sp.Expr:
     """``L_F expr = sum_x d(expr)/dx * F[x]`` over the variables of ``flow``.
+
+    ``Abs``, ``Min`` and ``Max`` of the state are piecewise polynomial. They are
+    differentiated piece by piece, choosing the piece the flow is in *just after* the
+    instant: ``Abs(g)`` is ``g`` where ``g > 0``, or ``g == 0`` and the first non-zero
+    Lie derivative of ``g`` (up to ``kink_order``) is positive; ``-g`` otherwise. So the
+    right-hand derivatives are exact at a kink too, as the just-after rule of
+    :mod:`hybrid.guards` needs, and no ``sign`` or ``DiracDelta`` appears.
 
     Example
     -------
@@ -51,8 +67,69 @@ def lie_derivative(expr: sp.Expr, flow: Mapping[sp.Symbol, sp.Expr]) -> sp.Expr:
     >>> x, v = sp.symbols("x v", real=True)
     >>> lie_derivative(x**2, {x: v, v: 0})
     2*v*x
+    >>> lie_derivative(sp.Abs(v), {x: v, v: -1}, kink_order=1)
+    -Piecewise((1, v > 0), (-1, True))
     """
+    state = set(flow)
+    if any(a.free_symbols & state for a in expr.atoms(sp.Abs, sp.Min, sp.Max)):
+        expr = _pieces(expr, flow, kink_order, {})
     return sp.Add(*[sp.diff(expr, x) * f for x, f in flow.items() if expr.has(x)])
+
+
+def _pieces(e: sp.Basic, flow: Mapping, order: int, memo: dict) -> sp.Basic:
+    """``e`` with every Abs/Min/Max of the state as a Piecewise of its just-after pieces
+    (innermost first)."""
+    if not e.args:
+        return e
+    hit = memo.get(e)
+    if hit is not None:
+        return hit
+    args = [_pieces(a, flow, order, memo) for a in e.args]
+    out = e.func(*args) if any(a is not b for a, b in zip(args, e.args)) else e
+    if isinstance(out, (sp.Abs, sp.Min, sp.Max)) and out.free_symbols & set(flow):
+        if isinstance(out, sp.Abs):
+            g = args[0]
+            out = sp.Piecewise((g, _positive_after(g, flow, order)), (-g, True))
+        else:
+            first, rest = args[0], args[1:]
+            other = rest[0] if len(rest) == 1 else _pieces(out.func(*rest), flow, order, memo)
+            gap = first - other if isinstance(out, sp.Max) else other - first
+            out = sp.Piecewise((first, _positive_after(gap, flow, order, ties=True)),
+                               (other, True))
+    memo[e] = out
+    return out
+
+
+def _positive_after(g: sp.Expr, flow: Mapping, order: int, *, ties: bool = False) -> sp.Basic:
+    """``g > 0`` just after the instant: ``g > 0``, or ``g == 0`` and the first non-zero
+    derivative along the flow (up to ``order``) is positive. Identically zero up to the
+    order counts as ``ties`` (either piece is then the same function)."""
+    if order <= 0:
+        return sp.Ge(g, 0) if ties else sp.Gt(g, 0)
+    rate = lie_derivative(g, flow, kink_order=order - 1)
+    if rate == 0:
+        return sp.Ge(g, 0) if ties else sp.Gt(g, 0)
+    return sp.Or(sp.Gt(g, 0), sp.And(sp.Eq(g, 0),
+                                       _positive_after(rate, flow, order - 1, ties=ties)))
+
+
+def expand_bounded(expr: sp.Expr, *, what: str) -> sp.Expr:
+    """``sympy.expand(expr)``, refused first when the result would exceed the size limits
+    of :mod:`hybrid.expressions` (total degree, terms, operations).
+
+    Raises
+    ------
+    ExpressionTooLarge
+        Naming ``what`` and the limit, before any expansion is attempted.
+    """
+    problem = check_size(expr, degree=MAX_DERIVED_DEGREE, terms=MAX_TERMS, nodes=MAX_NODES)
+    if problem is not None:
+        raise ExpressionTooLarge(f"{what} is too large: {problem}")
+    return sp.expand(expr)
+
+
+class ExpressionTooLarge(ModelError):
+    """An expression the toolkit derives (a Lie derivative) grows beyond the size limits."""
 
 
 def lie_series(expr: sp.Expr, flow: Mapping[sp.Symbol, sp.Expr], *,
@@ -73,16 +150,20 @@ def lie_series(expr: sp.Expr, flow: Mapping[sp.Symbol, sp.Expr], *,
     True
     """
     coeffs: list[sp.Expr] = []
-    current = sp.expand(expr)
-    for k in range(max_order + 2):
-        if current == 0:
-            while coeffs and coeffs[-1] == 0:
-                coeffs.pop()
-            return tuple(coeffs)
-        if k > max_order:
-            break
-        coeffs.append(current / factorial(k))
-        current = sp.expand(lie_derivative(current, flow))
+    try:
+        current = expand_bounded(expr, what="the expression")
+        for k in range(max_order + 2):
+            if current == 0:
+                while coeffs and coeffs[-1] == 0:
+                    coeffs.pop()
+                return tuple(coeffs)
+            if k > max_order:
+                break
+            coeffs.append(current / factorial(k))
+            current = expand_bounded(lie_derivative(current, flow),
+                                     what=f"Lie derivative {k + 1}")
+    except ExpressionTooLarge:
+        return None  # growing too fast to be a short polynomial in time
     return None
 
 

@@ -32,20 +32,22 @@ Example
 from __future__ import annotations
 
 import logging
+import math
 import weakref
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from functools import cached_property
 
 import sympy as sp
+from sympy.printing.pycode import PythonCodePrinter
 
 from .automaton import HybridAutomaton
-from .closed_form import MAX_ORDER, lie_series
+from .closed_form import MAX_ORDER, ExpressionTooLarge, lie_series
 from .guards import (JET_ORDER, TRUTH_TABLE, Atom, AtomTable, Tree, compile_tree, lie_jet,
                      polarities)
 
 __all__ = ["CompiledAutomaton", "CompiledMode", "CompiledEdge", "ExactForm",
-           "compile_automaton", "compile_key"]
+           "compile_automaton", "compile_key", "lambdify_real"]
 
 log = logging.getLogger(__name__)
 
@@ -54,10 +56,44 @@ _BY_ID: dict[int, tuple[weakref.ref, "CompiledAutomaton"]] = {}
 _CACHE_SIZE = 32
 
 
+class _RealPrinter(PythonCodePrinter):
+    """Python code whose powers stay real: a fractional power of a negative number raises
+    ``ValueError`` (``math.pow``), where Python's ``**`` would return a complex number."""
+
+    def _print_Pow(self, expr, rational=False):
+        e = expr.exp
+        if not e.is_Integer and e not in (sp.S.Half, -sp.S.Half):
+            return f"math.pow({self._print(expr.base)}, {self._print(e)})"
+        return super()._print_Pow(expr, rational=rational)
+
+
+def lambdify_real(args, exprs, *, modules: Sequence = (), cse: bool = False) -> Callable:
+    """``sympy.lambdify`` for the ``math`` module, safe for any model.
+
+    Arguments are renamed (``dummify``), so a state variable called ``abs``, ``min`` or
+    ``math`` cannot shadow the functions the generated code calls; fractional powers go
+    through ``math.pow``, so ``(-g)**(1/3)`` raises ``ValueError`` instead of returning a
+    complex number. ``modules`` are extra namespaces searched first.
+
+    Example
+    -------
+    >>> import sympy as sp
+    >>> x, m = sp.symbols("x min", real=True)
+    >>> f = lambdify_real([(x, m)], [sp.Min(x, 0) + m, x**sp.Rational(1, 3)])
+    >>> f((8.0, 1.0))
+    [1.0, 2.0]
+    """
+    namespaces = [*modules, {"math": math}, "math"]
+    printer = _RealPrinter({"fully_qualified_modules": False, "inline": True,
+                            "allow_unknown_functions": True,
+                            "user_functions": {k: k for m in modules for k in m}})
+    return sp.lambdify(args, exprs, modules=namespaces, printer=printer, dummify=True,
+                       cse=cse, docstring_limit=0)
+
+
 def _lambdify(state: Sequence[sp.Symbol], params: Sequence[sp.Symbol],
               exprs: Sequence[sp.Expr]) -> Callable:
-    return sp.lambdify((tuple(state), tuple(params)), tuple(exprs), modules="math",
-                       cse=True, docstring_limit=0)
+    return lambdify_real((tuple(state), tuple(params)), tuple(exprs), cse=True)
 
 
 @dataclass(frozen=True)
@@ -159,7 +195,12 @@ class CompiledAutomaton:
         self.initial = _lambdify((), self.params,
                                  [H.expand(H.initial[x]) for x in self.state])
         self.edges = tuple(self._edge(H, i, e) for i, e in enumerate(H.edges))
-        self.modes = tuple(self._mode(H, i, m, max_order) for i, m in enumerate(H.modes))
+        self._out: dict[int, list[CompiledEdge]] = {}
+        for e in self.edges:
+            self._out.setdefault(e.source, []).append(e)
+        self.mode_ids = tuple(m.id for m in H.modes)
+        self.modes = _LazyModes(lambda i: self._mode(H, i, H.modes[i], max_order),
+                                len(H.modes))
 
     def initial_state(self, p: Sequence[float]) -> tuple[float, ...]:
         """The model's initial state for parameter vector ``p``."""
@@ -169,18 +210,19 @@ class CompiledAutomaton:
     def _edge(self, H: HybridAutomaton, i: int, e) -> CompiledEdge:
         reset = None
         if e.reset:
-            reset = _lambdify(self.state, self.params,
-                              [H.expand(e.reset.get(x, x)) for x in self.state])
+            reset = _Deferred(lambda: _lambdify(
+                self.state, self.params, [H.expand(e.reset.get(x, x)) for x in self.state]))
         impulse = None
         if e.impulse is not None:
-            impulse = _lambdify(self.state, self.params, [H.expand(e.impulse)])
+            impulse = _Deferred(lambda: _lambdify(self.state, self.params,
+                                                  [H.expand(e.impulse)]))
         return CompiledEdge(i, e.id, self.mode_index[e.source], self.mode_index[e.target],
                             e.priority, reset, impulse)
 
     def _mode(self, H: HybridAutomaton, i: int, m, max_order: int) -> CompiledMode:
         flow = {x: H.expand(m.flow[x]) for x in self.state}
         table = AtomTable(self.state)
-        out = [e for e in self.edges if e.source == i]
+        out = self._out.get(i, [])
         guards = tuple(table.add(H.expand(H.edges[e.index].guard),
                                  where=f"edge '{e.id}'") for e in out)
         invariant = _inequalities(table.add(H.expand(m.invariant),
@@ -188,7 +230,10 @@ class CompiledAutomaton:
         functions = tuple(table.functions)
         derivs, scales = [], []
         for f in functions:
-            d, s = lie_jet(f, flow, self.jet_order)
+            try:
+                d, s = lie_jet(f, flow, self.jet_order)
+            except ExpressionTooLarge as exc:
+                raise ExpressionTooLarge(f"mode '{m.id}': {exc}") from None
             derivs.append(d)
             scales.append(s)
         jets = [e for d, s in zip(derivs, scales) for e in (*d, *s)]
@@ -227,6 +272,41 @@ class CompiledAutomaton:
             _lambdify(self.state, self.params, [c for s in series for c in s]), state_layout,
             _lambdify(self.state, self.params, [c for s in atom_series for c in s]),
             atom_layout, degree), ""
+
+
+class _Deferred:
+    """A generated function compiled on its first call (an edge's reset or impulse)."""
+
+    __slots__ = ("_make", "_fn")
+
+    def __init__(self, make: Callable[[], Callable]):
+        self._make, self._fn = make, None
+
+    def __call__(self, *args):
+        fn = self._fn
+        if fn is None:
+            fn = self._fn = self._make()
+            self._make = None
+        return fn(*args)
+
+
+class _LazyModes(Sequence):
+    """The compiled modes, each compiled on first use: a run compiles only the modes it
+    visits (a generated model of 10,000 modes starts at once)."""
+
+    def __init__(self, build: Callable[[int], "CompiledMode"], n: int):
+        self._build, self._items = build, [None] * n
+
+    def __len__(self) -> int:
+        return len(self._items)
+
+    def __getitem__(self, i):
+        if isinstance(i, slice):
+            return [self[k] for k in range(*i.indices(len(self)))]
+        item = self._items[i]
+        if item is None:
+            item = self._items[i] = self._build(i if i >= 0 else i + len(self))
+        return item
 
 
 def _layout(series: Sequence[Sequence]) -> tuple[tuple[int, int], ...]:

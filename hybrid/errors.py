@@ -81,12 +81,20 @@ class Problem:
         return f"{self.where}: {self.message}"
 
 
+MAX_SHOWN = 5
+"""Problems a :class:`StructureError`'s one-line message shows (``problems`` has all)."""
+
+
 class StructureError(ModelError):
     """Every structural problem found while building an automaton, collected at once."""
 
     def __init__(self, name: str, problems: list[Problem]):
         self.name = name
         self.problems = list(problems)
-        lines = "; ".join(str(p) for p in self.problems)
+        shown = [str(p) for p in self.problems[:MAX_SHOWN]]
+        if len(self.problems) > MAX_SHOWN:
+            shown.append(f"and {len(self.problems) - MAX_SHOWN} more (hybrid check lists "
+                         "them all)")
+        lines = "; ".join(shown)
         super().__init__(f"model '{name}' has {len(self.problems)} structural "
                          f"problem{'s' if len(self.problems) != 1 else ''}: {lines}")

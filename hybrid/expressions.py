@@ -38,6 +38,7 @@ Example
 """
 from __future__ import annotations
 
+import math
 import re
 from collections.abc import Mapping
 
@@ -47,8 +48,10 @@ from sympy.logic.boolalg import BooleanAtom, BooleanFalse, BooleanFunction, Bool
 
 from .errors import ParseError
 
-__all__ = ["parse_expr", "to_text", "is_condition", "FUNCTIONS", "CONSTANTS", "KEYWORDS",
-           "NAME_PATTERN", "MAX_TEXT", "MAX_DEPTH"]
+__all__ = ["parse_expr", "to_text", "is_condition", "expression_size", "check_size",
+           "constant_value",
+           "FUNCTIONS", "CONSTANTS", "KEYWORDS", "NAME_PATTERN", "MAX_TEXT", "MAX_DEPTH",
+           "MAX_EXPONENT", "MAX_INT_BITS", "MAX_DEGREE", "MAX_TERMS", "MAX_NODES"]
 
 MAX_TEXT = 20_000
 """Longest expression text accepted, in characters."""
@@ -59,6 +62,16 @@ MAX_EXPONENT = 64
 MAX_INT_BITS = 1024
 """Largest integer or fraction (numerator, denominator) a computed constant may reach, in
 bits: the range of a double (keeps ``((9**64)**64)**64`` from exhausting memory)."""
+MAX_DEGREE = 64
+"""Largest total degree of an expression, counting every symbol and irrational constant
+as a variable: ``(((h+1)**64)**64)**64`` is ``(h+1)**262144`` once sympy combines the
+powers, and is refused however short its text."""
+MAX_TERMS = 10_000
+"""Largest number of terms an expression may have once multiplied out (an upper bound:
+``(a+b+c+d)**20`` has 1,771 and passes, ``(a+b+c+d+e+f+g+h)**20`` about 3.1 million and
+does not)."""
+DOUBLE_MAX = 1.7976931348623157e308
+"""The largest finite double; constants beyond it are refused."""
 _NON_FINITE = (sp.zoo, sp.nan, sp.oo, sp.S.NegativeInfinity)
 
 FUNCTIONS: Mapping[str, tuple[object, int | None]] = {
@@ -107,6 +120,8 @@ class _Parser:
         self.tokens = self._tokenize(text)
         self.i = 0
         self.depth = 0
+        self.sizes: dict = {}   # memo of expression_size over the parsed subexpressions
+        self.floats: dict = {}  # memo of constant_value
 
     # -- tokens -----------------------------------------------------------------------
     def _tokenize(self, text: str) -> list[tuple[str, str, int]]:
@@ -214,7 +229,7 @@ class _Parser:
         while (op := self.accept("+", "-")) is not None:
             rhs = self.product()
             self._arith(expr, pos), self._arith(rhs, pos)
-            expr = expr + rhs if op == "+" else expr - rhs
+            expr = self._checked(expr + rhs if op == "+" else expr - rhs, pos)
         return expr
 
     def product(self):
@@ -228,14 +243,14 @@ class _Parser:
             self._arith(expr, pos), self._arith(rhs, pos)
             if op == "/" and isinstance(rhs, sp.Number) and rhs.is_zero:
                 raise ParseError("division by zero", self.text, op_pos)
-            expr = self._size(expr * rhs if op == "*" else expr / rhs, pos)
+            expr = self._checked(expr * rhs if op == "*" else expr / rhs, pos)
 
     def unary(self):
         pos = self.peek()[2]
         if (op := self.accept("-", "+")) is not None:
             with self.nested():
                 operand = self._arith(self.unary(), pos)
-            return -operand if op == "-" else operand
+            return self._checked(-operand, pos) if op == "-" else operand
         return self.power()
 
     def power(self):
@@ -249,7 +264,7 @@ class _Parser:
                 raise ParseError(f"exponent larger than {MAX_EXPONENT}", self.text, pos)
             if exponent.is_number and _bits(_coefficient(base)) * abs(exponent) > MAX_INT_BITS:
                 raise ParseError(f"power larger than 2**{MAX_INT_BITS}", self.text, pos)
-            return self._value(sp.Pow(base, exponent), pos)
+            return self._checked(sp.Pow(base, exponent), pos)
         return base
 
     def atom(self):
@@ -315,7 +330,7 @@ class _Parser:
             result = func(*args)
         except (TypeError, ValueError) as exc:  # e.g. Min of incomparable numbers
             raise ParseError(f"invalid arguments to {name} ({exc})", self.text, pos) from None
-        return self._value(result, pos)
+        return self._checked(result, pos)
 
     # -- type discipline --------------------------------------------------------------
     def _boolean(self, expr, pos):
@@ -328,21 +343,26 @@ class _Parser:
             raise ParseError("a condition cannot be used as a number", self.text, pos)
         return expr
 
-    def _size(self, expr, pos):
-        """Refuse a computed constant outside the range of a double."""
+    def _checked(self, expr, pos):
+        """Refuse a result that has no finite real value (``0**-1``, ``tan(pi/2)``,
+        ``sqrt(-1)``, ``exp(1000)``), a computed constant outside the range of a double,
+        or an expression beyond the size limits once sympy has combined it."""
+        # each node is checked as it is built, so an infinity can only be here or one below
+        if expr in _NON_FINITE or any(a in _NON_FINITE for a in expr.args):
+            raise ParseError("no finite value (division by zero?)", self.text, pos)
         coeff = _coefficient(expr)
         if _bits(coeff) > MAX_INT_BITS or (isinstance(coeff, sp.Float) and not coeff.is_zero
                                            and not 1e-300 < abs(coeff) < 1e300):
             raise ParseError("number outside the range of a double", self.text, pos)
+        problem = check_size(expr, self.sizes)
+        if problem is not None:
+            raise ParseError(f"expression too large: {problem}", self.text, pos)
+        if expr.is_number:
+            try:
+                constant_value(expr, self.floats)
+            except ValueError as exc:
+                raise ParseError(f"no finite real value: {exc}", self.text, pos) from None
         return expr
-
-    def _value(self, expr, pos):
-        """Refuse results with no finite real value (``0**-1``, ``tan(pi/2)``, ``sqrt(-1)``)."""
-        if expr.has(*_NON_FINITE):
-            raise ParseError("no finite value (division by zero?)", self.text, pos)
-        if expr.is_number and expr.is_extended_real is False:
-            raise ParseError("not a real number", self.text, pos)
-        return self._size(expr, pos)
 
 
 def _coefficient(expr) -> sp.Basic:
@@ -355,6 +375,183 @@ def _bits(number) -> int:
     if isinstance(number, sp.Rational):
         return max(abs(number.p).bit_length(), number.q.bit_length())
     return 0
+
+
+MAX_NODES = 100_000
+"""Largest expression tree accepted, in operations counted with repetition (an auxiliary
+used twice counts twice): twenty auxiliaries ``a_i = sin(a_(i-1)) + cos(a_(i-1))`` make
+a 2 KB file whose expansion has a million operations."""
+
+_BIG = 10**18  # counts are capped here: only the comparison with the limits matters
+
+
+def expression_size(expr: sp.Basic, memo: dict | None = None) -> tuple[int, int, int]:
+    """Upper bounds ``(degree, terms, nodes)`` of an expression multiplied out.
+
+    ``degree`` is the total degree, counting every symbol, irrational constant (``pi``,
+    ``sqrt(2)``) and function application (``sin(x)``) as one variable; ``terms`` bounds
+    the number of terms of the expanded polynomial; ``nodes`` is the size of the
+    expression tree with shared subexpressions counted at each use. Pass one ``memo``
+    dict to several calls to share the work (sizes are computed once per subexpression,
+    so a deeply shared expression costs time linear in its distinct parts).
+
+    Example
+    -------
+    >>> import sympy as sp
+    >>> h = sp.Symbol("h")
+    >>> expression_size((h + 1)**3)
+    (3, 4, 5)
+    >>> expression_size(((h + 1)**64)**64)[0]
+    4096
+    """
+    return _size_of(expr, {} if memo is None else memo)
+
+
+def _size_of(e: sp.Basic, memo: dict) -> tuple[int, int, int]:
+    hit = memo.get(e)
+    if hit is not None:
+        return hit
+    args = e.args
+    if not args:
+        out = (1, 1, 1) if isinstance(e, (sp.Symbol, sp.NumberSymbol)) else (0, 1, 1)
+    else:
+        sizes = [_size_of(a, memo) for a in args]
+        nodes = min(_BIG, 1 + sum(n for _, _, n in sizes))
+        if isinstance(e, sp.Add):
+            out = (max(d for d, _, _ in sizes), min(_BIG, sum(t for _, t, _ in sizes)), nodes)
+        elif isinstance(e, sp.Mul):
+            terms = 1
+            for _, t, _ in sizes:
+                terms = min(_BIG, terms * t)
+            out = (min(_BIG, sum(d for d, _, _ in sizes)), terms, nodes)
+        elif isinstance(e, sp.Pow) and isinstance(args[1], sp.Integer):
+            (d, t, _), n = sizes[0], abs(int(args[1]))
+            degree = min(_BIG, d * n)
+            if d == 0:
+                out = (0, 1, nodes)
+            else:
+                # at most every monomial of that degree in the base's variables
+                v = _variable_count(args[0])
+                bound = _monomials(degree, v)
+                power = _BIG if t > 1 and n * math.log2(t) > 60 else t ** n
+                out = (degree, min(bound, power), nodes)
+        elif isinstance(e, (Relational, BooleanFunction)):
+            out = (max(d for d, _, _ in sizes), min(_BIG, sum(t for _, t, _ in sizes)), nodes)
+        else:  # a function application or a non-integer power: one new variable
+            out = (1, 1, nodes)
+    memo[e] = out
+    return out
+
+
+def _variable_count(e: sp.Basic) -> int:
+    """Distinct symbols and irrational atoms of ``e`` (what a multiplied-out form uses)."""
+    atoms = e.atoms(sp.Symbol, sp.NumberSymbol, sp.Function)
+    powers = {a for a in e.atoms(sp.Pow) if not isinstance(a.exp, sp.Integer)}
+    return max(1, len(atoms) + len(powers))
+
+
+def _monomials(degree: int, variables: int) -> int:
+    """Monomials of total degree at most ``degree`` in ``variables`` variables (capped)."""
+    if degree >= _BIG:
+        return _BIG
+    out = 1
+    for k in range(1, variables + 1):  # comb(degree + v, v), built up with early capping
+        out = out * (degree + k) // k
+        if out >= _BIG:
+            return _BIG
+    return out
+
+
+def check_size(expr: sp.Basic, memo: dict | None = None, *,
+               degree: int = MAX_DEGREE, terms: int = MAX_TERMS,
+               nodes: int = MAX_NODES) -> str | None:
+    """Why ``expr`` exceeds the size limits, or None when it does not.
+
+    Example
+    -------
+    >>> import sympy as sp
+    >>> h = sp.Symbol("h")
+    >>> check_size((h + 1)**4096)
+    'total degree 4096 above 64'
+    """
+    d, t, n = expression_size(expr, memo)
+    if d > degree:
+        return f"total degree {d if d < _BIG else 'beyond 10**18'} above {degree}"
+    if t > terms:
+        count = f"{t:,}" if t < _BIG else "more than 10**18"
+        return f"{count} terms once multiplied out (at most {terms:,})"
+    if n > nodes:
+        count = f"{n:,}" if n < _BIG else "more than 10**18"
+        return f"{count} operations once auxiliaries are expanded (at most {nodes:,})"
+    return None
+
+
+_FLOAT_FUNCTIONS = {sp.sin: math.sin, sp.cos: math.cos, sp.tan: math.tan,
+                    sp.exp: math.exp, sp.Abs: abs}
+
+
+def constant_value(expr: sp.Basic, memo: dict | None = None) -> float:
+    """The value of a constant expression as a double, computed in floating point.
+
+    Every subexpression must be a finite real double: ``exp(1000)``, ``(-8)**(1/3)`` and
+    ``sqrt(-1)`` raise ``ValueError``. The value is computed from the leaves up in double
+    arithmetic (never by sympy's arbitrary precision), so a nest like
+    ``exp(exp(exp(10)))`` is refused at once instead of computing ``10**9565`` digits.
+
+    Example
+    -------
+    >>> import sympy as sp
+    >>> constant_value(sp.sqrt(2) * sp.pi)
+    4.442882938158366
+    >>> constant_value(sp.exp(sp.Integer(1000)))
+    Traceback (most recent call last):
+    ...
+    ValueError: exp(1000) overflows a double
+    """
+    return _float_of(expr, {} if memo is None else memo)
+
+
+def _float_of(e: sp.Basic, memo: dict) -> float:  # noqa: C901 - one case per node type
+    hit = memo.get(e)
+    if hit is not None:
+        return hit
+    try:
+        if isinstance(e, sp.Integer):
+            value = float(int(e))
+        elif isinstance(e, sp.Rational):
+            value = int(e.p) / int(e.q)
+        elif isinstance(e, sp.Float):
+            value = float(e)
+        elif e is sp.pi:
+            value = math.pi
+        elif e is sp.E:
+            value = math.e
+        elif isinstance(e, sp.Add):
+            value = math.fsum(_float_of(a, memo) for a in e.args)
+        elif isinstance(e, sp.Mul):
+            value = 1.0
+            for a in e.args:
+                value *= _float_of(a, memo)
+        elif isinstance(e, sp.Pow):
+            base, exponent = (_float_of(a, memo) for a in e.args)
+            if base < 0 and not isinstance(e.exp, sp.Integer):
+                raise ValueError(f"{e} is not a real number (a root of a negative number)")
+            if base == 0 and exponent < 0:
+                raise ValueError(f"{e} divides by zero")
+            value = math.pow(base, exponent)
+        elif type(e) in _FLOAT_FUNCTIONS:
+            value = _FLOAT_FUNCTIONS[type(e)](_float_of(e.args[0], memo))
+        elif isinstance(e, (sp.Min, sp.Max)):
+            values = [_float_of(a, memo) for a in e.args]
+            value = min(values) if isinstance(e, sp.Min) else max(values)
+        else:
+            raise ValueError(f"{e} is not a real number")
+    except OverflowError:
+        raise ValueError(f"{e} overflows a double") from None
+    if not (math.isfinite(value) and abs(value) <= DOUBLE_MAX):
+        raise ValueError(f"{e} overflows a double")
+    memo[e] = value
+    return value
 
 
 def parse_expr(text: str, names: Mapping[str, sp.Basic], *,

@@ -31,9 +31,14 @@ from .errors import ModelError, OptionError
 from .expressions import parse_expr
 
 __all__ = ["Axis", "Grid", "evaluate_value", "parse_assignment", "apply_assignments",
-           "parse_axis", "parse_grid", "grid_from_mapping"]
+           "parse_axis", "parse_grid", "grid_from_mapping", "MAX_GRID_POINTS"]
 
 Number = int | float
+
+MAX_GRID_POINTS = 100_000
+"""Most points a grid may have (the product of its axes' counts). A sweep keeps every
+run's result in memory, so a larger grid would exhaust it; the limit is checked before
+anything is allocated."""
 
 
 @dataclass(frozen=True)
@@ -153,7 +158,11 @@ def parse_axis(H: HybridAutomaton, text: str, values: Mapping[str, Number]) -> A
     if len(parts) != 3 or not _COUNT.fullmatch(parts[2]):
         raise OptionError(f"grid axis {text!r}: expected NAME=START:STOP:COUNT with an "
                           "integer COUNT")
-    count = int(parts[2])
+    digits = parts[2].strip().lstrip("0") or "0"
+    if len(digits) > len(str(MAX_GRID_POINTS)) or int(digits) > MAX_GRID_POINTS:
+        raise OptionError(f"grid axis {_short(text)}: COUNT above the maximum of "
+                          f"{MAX_GRID_POINTS:,} grid points")
+    count = int(digits)
     if count < 1:
         raise OptionError(f"grid axis {text!r}: COUNT must be at least 1")
     try:
@@ -166,10 +175,27 @@ def parse_axis(H: HybridAutomaton, text: str, values: Mapping[str, Number]) -> A
     return Axis(name, tuple(float(v) for v in np.linspace(start, stop, count)))
 
 
+def _count(text: str) -> int | None:
+    """The COUNT of an axis text, when it is a number no longer than the limit allows."""
+    count = text.rpartition(":")[2].strip()
+    digits = count.lstrip("0") or "0"
+    if not count.isdigit() or len(digits) > len(str(MAX_GRID_POINTS)):
+        return None  # parse_axis says what is wrong
+    return int(digits)
+
+
+def _short(text: str, width: int = 60) -> str:
+    return repr(text) if len(text) <= width else repr(text[:width - 3] + "...")
+
+
 def parse_grid(H: HybridAutomaton, texts: Sequence[str],
                values: Mapping[str, Number] | None = None) -> Grid:
     """A grid from several axis texts; a parameter may be swept once only."""
     values = dict(H.parameter_values) if values is None else values
+    counts = [_count(t) for t in texts]
+    if math.prod(c for c in counts if c is not None) > MAX_GRID_POINTS:
+        raise OptionError(f"the grid has {math.prod(counts):,} points, above the maximum of "
+                          f"{MAX_GRID_POINTS:,}; use fewer points per axis")
     axes = [parse_axis(H, t, values) for t in texts]
     seen = set()
     for a in axes:

@@ -367,12 +367,18 @@ def lie_jet(f: sp.Expr, flow: Mapping[sp.Symbol, sp.Expr], order: int = JET_ORDE
     >>> derivs, scales
     ((h, v, -g), (Abs(h), Abs(v)))
     """
-    from .closed_form import lie_derivative
+    from .closed_form import expand_bounded, lie_derivative
 
     derivs = [f]
-    for _ in range(order + 1):
-        derivs.append(sp.expand(lie_derivative(derivs[-1], flow)))
+    for k in range(order + 1):
+        derivs.append(expand_bounded(lie_derivative(derivs[-1], flow),
+                                     what=f"Lie derivative {k + 1} of {_short(f)}"))
     return tuple(derivs), tuple(term_scale(d) for d in derivs[:order + 1])
+
+
+def _short(expr: sp.Expr, width: int = 60) -> str:
+    text = str(expr)
+    return text if len(text) <= width else text[:width - 3] + "..."
 
 
 def resolve_priority(edges: Sequence) -> tuple:

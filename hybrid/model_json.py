@@ -19,7 +19,6 @@ from __future__ import annotations
 import json
 import math
 import os
-import tempfile
 from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
@@ -29,6 +28,7 @@ import sympy as sp
 from .automaton import Analysis, Auxiliary, Edge, HybridAutomaton, Mode, Parameter, Variable
 from .errors import ModelError, ParseError, StructureError
 from .expressions import parse_expr, to_text
+from .io import read_text, write_atomic
 
 __all__ = ["load", "loads", "dump", "dumps", "to_dict", "from_dict", "FORMAT", "VERSION",
            "MAX_BYTES", "MAX_NESTING"]
@@ -94,16 +94,7 @@ def dumps(H: HybridAutomaton) -> str:
 
 def dump(H: HybridAutomaton, path: str | os.PathLike) -> None:
     """Write the automaton to ``path`` atomically (no partial file on failure)."""
-    text = dumps(H)
-    path = Path(path)
-    fd, tmp = tempfile.mkstemp(dir=path.parent or ".", prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8") as fh:
-            fh.write(text)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+    write_atomic(path, dumps(H))
 
 
 # -- loading -----------------------------------------------------------------------------
@@ -112,6 +103,7 @@ class _Reader:
 
     def __init__(self, source: str):
         self.source = source
+        self._parsed: dict = {}  # generated models repeat their expressions many times
 
     def fail(self, where: str, message: str) -> None:
         raise ModelError(f"{self.source}: {where}: {message}")
@@ -150,10 +142,16 @@ class _Reader:
 
     def expr(self, text: Any, where: str, names: Mapping[str, sp.Basic], *, boolean: bool):
         text = self.string(text, where)
+        key = (text, boolean, id(names))
+        hit = self._parsed.get(key)
+        if hit is not None and hit[0] is names:
+            return hit[1]
         try:
-            return parse_expr(text, names, boolean=boolean)
+            expr = parse_expr(text, names, boolean=boolean)
         except ParseError as exc:
             self.fail(where, str(exc))
+        self._parsed[key] = (names, expr)
+        return expr
 
 
 def _check_nesting(text: str, source: str) -> None:
@@ -177,7 +175,11 @@ def _check_nesting(text: str, source: str) -> None:
 
 
 def loads(text: str, *, source: str = "<string>") -> HybridAutomaton:
-    """Build an automaton from JSON text; raises ``ModelError`` naming ``source``."""
+    """Build an automaton from JSON text; raises ``ModelError`` naming ``source``.
+
+    A leading byte-order mark (as some Windows editors write) is ignored.
+    """
+    text = text.removeprefix("\ufeff")
     if len(text.encode("utf-8", errors="replace")) > MAX_BYTES:
         raise ModelError(f"{source}: file larger than {MAX_BYTES // (1024 * 1024)} MiB")
     _check_nesting(text, source)
@@ -213,21 +215,12 @@ def _unique_keys(pairs: list[tuple[str, Any]]) -> dict[str, Any]:
 
 
 def load(path: str | os.PathLike) -> HybridAutomaton:
-    """Load a JSON model file (see docs/model-format.md)."""
-    path = Path(path)
-    try:
-        size = path.stat().st_size
-        if size > MAX_BYTES:
-            raise ModelError(f"{path}: file larger than {MAX_BYTES // (1024 * 1024)} MiB")
-        text = path.read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise ModelError(f"{path}: no such file") from None
-    except UnicodeDecodeError:
-        raise ModelError(f"{path}: not UTF-8 text") from None
-    except IsADirectoryError:
-        raise ModelError(f"{path}: is a directory") from None
-    except OSError as exc:
-        raise ModelError(f"{path}: cannot be read ({exc.strerror or exc})") from None
+    """Load a JSON model file (see docs/model-format.md).
+
+    The file must be a regular file of at most :data:`MAX_BYTES` bytes of UTF-8 (a
+    leading byte-order mark is allowed); :func:`hybrid.io.read_text` reads it.
+    """
+    text = read_text(path, max_bytes=MAX_BYTES, what="model file")
     return loads(text, source=str(path))
 
 

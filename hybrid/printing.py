@@ -12,6 +12,8 @@ bounce: fall → fall
 """
 from __future__ import annotations
 
+import functools
+
 import sympy as sp
 
 from .automaton import Edge, HybridAutomaton, Mode
@@ -20,15 +22,14 @@ from .errors import OptionError
 __all__ = ["pretty", "latex", "format_mode", "format_edge", "format_automaton"]
 
 
+@functools.lru_cache(maxsize=4096)
 def pretty(expr: sp.Basic) -> str:
-    """One-line Unicode rendering of an expression (``ω_slv ≥ x₁``)."""
-    return sp.pretty(expr, use_unicode=True, wrap_line=False, num_columns=10_000) \
-        if _one_line(expr) else sp.sstr(expr)
+    """One-line Unicode rendering of an expression (``ω_slv ≥ x₁``).
 
-
-def _one_line(expr: sp.Basic) -> bool:
+    Cached: a model that repeats an expression in many modes prints it once.
+    """
     text = sp.pretty(expr, use_unicode=True, wrap_line=False, num_columns=10_000)
-    return "\n" not in text
+    return text if "\n" not in text else sp.sstr(expr)
 
 
 def latex(expr: sp.Basic) -> str:

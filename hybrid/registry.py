@@ -26,6 +26,7 @@ import importlib
 import importlib.util
 import inspect
 import logging
+import stat
 import sys
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -35,6 +36,7 @@ from types import ModuleType
 
 from .automaton import HybridAutomaton
 from .errors import HybridError, ModelError, ModelNotFound
+from .io import file_kind
 
 __all__ = ["load_model", "available_models", "ModelInfo", "FILE_LOADERS", "GROUP"]
 
@@ -118,6 +120,9 @@ def _load_file(path: Path, variant: str | None, init: str | None = None) -> Hybr
     if not path.exists():
         raise ModelNotFound(f"{path}: no such file")
     if suffix == ".py":
+        mode = path.stat().st_mode
+        if not stat.S_ISREG(mode):
+            raise ModelError(f"{path}: not a regular file ({file_kind(mode)})")
         spec = importlib.util.spec_from_file_location(f"_hybrid_model_{path.stem}", path)
         if spec is None or spec.loader is None:
             raise ModelNotFound(f"{path}: cannot be imported")
@@ -151,7 +156,10 @@ def load_model(reference: str, *, init: str | None = None) -> HybridAutomaton:
     reference : str
         ``NAME`` or ``NAME:VARIANT`` of a registered model, or a path to a ``.py`` file
         defining ``build()`` (optionally ``file.py:VARIANT``) or to a model file
-        (``.json``, and the formats registered in :data:`FILE_LOADERS`).
+        (``.json``, and the formats registered in :data:`FILE_LOADERS`). A file whose
+        name contains ``:`` is found as it is: an existing file wins over the
+        ``NAME:VARIANT`` reading. A ``.py`` file is run as Python code: only name files
+        you trust.
     init : str, optional
         An initial condition for model files whose loader takes one (SpaceEx ``.xml``:
         the syntax of the ``.cfg``'s ``initially``); it replaces the file's own.
@@ -165,8 +173,12 @@ def load_model(reference: str, *, init: str | None = None) -> HybridAutomaton:
     """
     if not isinstance(reference, str) or not reference:
         raise ModelNotFound("empty model reference")
-    base, _, variant = reference.partition(":")
-    variant = variant or None
+    whole = Path(reference)
+    if ":" in reference and (whole.exists() or whole.is_symlink()):
+        base, variant = reference, None  # an existing file wins: "with:colon.json"
+    else:
+        base, _, variant = reference.partition(":")
+        variant = variant or None
     path = Path(base)
     if path.suffix.lower() in {".py", *FILE_LOADERS} or "/" in base or path.is_file():
         if init is not None and path.suffix.lower() == ".py":

@@ -34,6 +34,7 @@ import numpy as np
 from .automaton import HybridAutomaton
 from .compiled import CompiledAutomaton, compile_automaton
 from .engines import Tolerances, accumulation_time, get_engine
+from .engines.base import DomainError, domain_reason
 from .errors import HybridError, ModelError, OptionError
 from .guards import resolve_priority
 from .trace import Event, Trace, json_value
@@ -84,14 +85,14 @@ def _initial(C: CompiledAutomaton, H: HybridAutomaton, p, initial, mode):
     return tuple(x), C.mode_index[mode_id]
 
 
-def check_run_options(*, t_end: Any, max_events: Any, engine: Any) -> None:
-    """Raise ``OptionError`` for a bad horizon, event budget or engine name."""
+def check_run_options(*, t_end: Any, engine: Any, max_events: Any = 1) -> None:
+    """Raise ``OptionError`` for a bad horizon, event budget (at least 1) or engine name."""
     get_engine(engine)
     if isinstance(t_end, bool) or not isinstance(t_end, (int, float)) \
             or not math.isfinite(t_end) or t_end < 0:
         raise OptionError(f"t_end must be a finite number >= 0, got {t_end!r}")
-    if isinstance(max_events, bool) or not isinstance(max_events, int) or max_events < 0:
-        raise OptionError(f"max_events must be an integer >= 0, got {max_events!r}")
+    if isinstance(max_events, bool) or not isinstance(max_events, int) or max_events < 1:
+        raise OptionError(f"max_events must be an integer >= 1, got {max_events!r}")
 
 
 def _state_text(C: CompiledAutomaton, x) -> str:
@@ -172,7 +173,7 @@ class _Run:
     def loop(self, m: int, x: tuple) -> None:
         C = self.C
         self.t, self.x, self.mode = 0.0, x, m
-        self.modes.append(C.modes[m].id)
+        self.modes.append(C.mode_ids[m])
         while not self.status:
             mode = C.modes[self.mode]
             if mode.terminal:
@@ -187,9 +188,14 @@ class _Run:
             out = self.eng.segment(mode, self.t, self.x, self.p, self.t_end)
         except HybridError:
             raise
+        except DomainError as exc:
+            self.stop("error", f"mode '{mode.id}' at t={exc.t:.12g}: {exc.what} has "
+                               f"{domain_reason(exc.cause)} at {_state_text(self.C, exc.x)}")
+            self.t, self.x = exc.t, exc.x
+            return
         except _NUMERICAL_FAILURES as exc:
-            self.stop("error", f"mode '{mode.id}' from t={self.t:.12g}: "
-                               f"{type(exc).__name__}: {exc}")
+            self.stop("error", f"mode '{mode.id}' at t={self.t:.12g}: the model's functions "
+                               f"give {domain_reason(exc)} at {_state_text(self.C, self.x)}")
             return
         self.segments.extend(out.segments)
         if out.method == "numeric":
@@ -222,8 +228,8 @@ class _Run:
             post = tuple(map(float, edge.reset(pre, self.p))) if edge.reset else pre
             impulse = float(edge.impulse(pre, self.p)[0]) if edge.impulse else None
         except _NUMERICAL_FAILURES as exc:
-            self.stop("error", f"edge '{edge.id}' at t={out.t:.12g}: "
-                               f"{type(exc).__name__}: {exc} ({_state_text(C, pre)})")
+            self.stop("error", f"edge '{edge.id}' at t={out.t:.12g}: the reset or impulse "
+                               f"gives {domain_reason(exc)} at {_state_text(C, pre)}")
             return
         if not all(map(math.isfinite, post)):
             self.stop("error", f"edge '{edge.id}' at t={out.t:.12g}: the reset gives a "
@@ -233,7 +239,7 @@ class _Run:
         self.times.append(out.t)
         self.edge_ids.append(edge.id)
         self.x, self.mode = post, edge.target
-        target = C.modes[edge.target].id
+        target = C.mode_ids[edge.target]
         if target != self.modes[-1]:
             self.modes.append(target)
         self.check_zeno()
@@ -250,7 +256,7 @@ class _Run:
 
 def _trace(H, C: CompiledAutomaton, run: _Run, engine: str, p, x0, m0) -> Trace:
     names = C.variables
-    events = tuple(Event(t, e.id, C.modes[e.source].id, C.modes[e.target].id,
+    events = tuple(Event(t, e.id, C.mode_ids[e.source], C.mode_ids[e.target],
                          dict(zip(names, pre)), dict(zip(names, post)), imp)
                    for t, e, pre, post, imp in run.events)
     t_end = getattr(run, "t_zeno", run.t)
@@ -259,8 +265,8 @@ def _trace(H, C: CompiledAutomaton, run: _Run, engine: str, p, x0, m0) -> Trace:
         status=run.status, message=run.message, t_end=t_end, modes=tuple(run.modes),
         events=events, segments=tuple(run.segments), variables=names, units=C.units,
         labels={m: C.labels[m] for m in run.modes}, initial=dict(zip(names, x0)),
-        initial_mode=C.modes[m0].id, final=dict(zip(names, run.x)),
-        final_mode=C.modes[run.mode].id, numeric_modes=tuple(run.numeric))
+        initial_mode=C.mode_ids[m0], final=dict(zip(names, run.x)),
+        final_mode=C.mode_ids[run.mode], numeric_modes=tuple(run.numeric))
     metrics, errors = _metrics(H, trace)
     object.__setattr__(trace, "metrics", metrics)
     object.__setattr__(trace, "metric_errors", errors)

@@ -6,11 +6,15 @@ parameter of the run). Lines are appended and flushed as batches of runs complet
 calling process only; the text of a line depends only on the run, so a run gives the same
 bytes whichever process computed it.
 
-With ``resume=True`` the runs already in the file are skipped and a truncated last line
-(the sweep was killed mid-write) is cut off first: a sweep killed at any moment and
-resumed ends with every run exactly once and the same lines as an uninterrupted sweep
-(in completion order; sort by ``index`` to compare). A file written by a different sweep
-(other points) is refused.
+The output file is a journal (:mod:`hybrid.journal`): its first line is a header
+``{"journal": "sweep", "version": 1, "settings": {...}}`` that pins the model's structure,
+every parameter value, the engine, the horizon, the event budget, the tolerances and the
+points; it is locked while the sweep writes it. With ``resume=True`` the runs already in
+the file are skipped and a truncated last line (the sweep was killed mid-write) is cut off
+first: a sweep killed at any moment and resumed ends with every run exactly once and the
+same lines as an uninterrupted sweep (in completion order; sort by ``index`` to compare).
+A file of other settings, of other content, the model's own file or a file another sweep
+is writing is refused, and left untouched.
 
 Work runs on any :class:`concurrent.futures.Executor`: in the calling process for
 ``workers=1``, a local process pool by default, or a Dask cluster
@@ -30,6 +34,8 @@ Example
 from __future__ import annotations
 
 import contextlib
+import dataclasses
+import hashlib
 import itertools
 import json
 import logging
@@ -48,6 +54,7 @@ from .compiled import compile_automaton, compile_key
 from .engines import Tolerances
 from .errors import HybridError, OptionError
 from .grid import Grid
+from .journal import Journal, read_journal
 from .registry import load_model
 from .simulation import check_run_options, parameter_vector, simulate
 
@@ -55,6 +62,9 @@ __all__ = ["sweep", "SweepResult", "dask_executor", "read_results", "model_refer
            "worker_model", "progress_bar", "run_unordered"]
 
 log = logging.getLogger(__name__)
+
+JOURNAL_KIND = "sweep"
+"""The journal kind of a sweep's output file (:mod:`hybrid.journal`)."""
 
 _MODELS: dict[str, HybridAutomaton] = {}
 
@@ -163,42 +173,50 @@ def _transport(H: HybridAutomaton, reference: str | None) -> str | HybridAutomat
 
 
 # -- the output file ------------------------------------------------------------------
-def read_results(path: str | os.PathLike, *, repair: bool = False) -> list[dict[str, Any]]:
-    """The complete lines of a sweep file, parsed; a truncated last line is ignored.
+def read_results(path: str | os.PathLike) -> list[dict[str, Any]]:
+    """The runs of a sweep file (its complete lines after the header), parsed.
 
-    With ``repair=True`` the truncated tail is also cut off the file.
+    A truncated last line (a sweep killed mid-write) is ignored; nothing is changed.
 
     Raises
     ------
     OptionError
         A complete line that is not a JSON object with an integer ``index``.
     """
-    path = Path(path)
-    data = path.read_bytes()
-    end = data.rfind(b"\n") + 1
-    if repair and end < len(data):
-        log.info("%s: cutting off a truncated last line (%d bytes)", path, len(data) - end)
-        with open(path, "r+b") as fh:
-            fh.truncate(end)
-    out = []
-    for number, raw in enumerate(data[:end].splitlines(), 1):
-        try:
-            row = json.loads(raw)
-        except ValueError:
-            raise OptionError(f"{path}: line {number} is not JSON") from None
-        if not isinstance(row, dict) or not isinstance(row.get("index"), int):
+    _, rows = read_journal(path, kind=JOURNAL_KIND)
+    for number, row in enumerate(rows, 2):
+        if not isinstance(row.get("index"), int):
             raise OptionError(f"{path}: line {number} is not a sweep result (no index)")
-        out.append(row)
-    return out
+    return rows
 
 
-def _resume(path: Path, items: Sequence[tuple]) -> dict[int, dict]:
+def _settings(H: HybridAutomaton, items: Sequence[tuple], options: "_Options",
+              base: Mapping[str, Any]) -> dict[str, Any]:
+    """Everything a run's result depends on, for the journal's header."""
+    try:
+        from .model_json import dumps
+        text = dumps(H)
+    except (ValueError, HybridError):  # a .py model with expressions JSON cannot hold
+        text = repr(compile_key(H))
+    points = json.dumps([it[2] for it in items], sort_keys=True, allow_nan=False)
+    tol = options.tolerances if options.tolerances is not None else Tolerances()
+    return {"model": H.name, "variant": H.variant,
+            "structure": hashlib.sha256(text.encode("utf-8")).hexdigest()[:16],
+            "parameters": {k: v for k, v in sorted(base.items())},
+            "engine": options.engine, "t_end": options.t_end,
+            "max_events": options.max_events, "tolerances": dataclasses.asdict(tol),
+            "runs": len(items),
+            "points": hashlib.sha256(points.encode("utf-8")).hexdigest()[:16]}
+
+
+def _resume(path: Path, records: Sequence[dict], items: Sequence[tuple]) -> dict[int, dict]:
     done: dict[int, dict] = {}
-    for row in read_results(path, repair=True):
-        i = row["index"]
-        if not 0 <= i < len(items) or row.get("point") != json.loads(json.dumps(items[i][2])):
-            raise OptionError(f"{path}: run {i} does not belong to this sweep (different "
-                              "grid, samples or model); use another --out file")
+    for number, row in enumerate(records, 2):
+        i = row.get("index")
+        if not isinstance(i, int) or not 0 <= i < len(items) or \
+                row.get("point") != json.loads(json.dumps(items[i][2])):
+            raise OptionError(f"{path}: line {number} does not belong to this sweep "
+                              "(different grid, samples or model); use another --out file")
         if i in done:
             log.warning("%s: run %d appears twice; keeping the first", path, i)
             continue
@@ -296,7 +314,7 @@ def sweep(model: HybridAutomaton | str, points: Grid | Iterable[Mapping[str, Any
           resume: bool = False, executor: Executor | None = None, workers: int | None = None,
           engine: str = "exact", t_end: float = 100.0, max_events: int = 10_000,
           tolerances: Tolerances | None = None, progress: bool | None = None,
-          batch_size: int | None = None) -> SweepResult:
+          batch_size: int | None = None, force: bool = False) -> SweepResult:
     """Simulate ``model`` at every point; stream one JSON line per run to ``out``.
 
     Parameters
@@ -308,9 +326,15 @@ def sweep(model: HybridAutomaton | str, points: Grid | Iterable[Mapping[str, Any
     base : mapping, optional
         Parameter values common to every run (``--set``), under the points.
     out : path, optional
-        JSONL file; overwritten unless ``resume``.
+        The JSONL journal (:class:`hybrid.journal.Journal`): a header line pinning the
+        model, the parameter values, the engine, the horizon, the tolerances and the
+        points, then one line per run. An existing file is refused unless ``resume`` or
+        ``force``; so is the model's own file, and a file another sweep is writing.
     resume : bool
-        Skip the runs already in ``out`` (see the module docstring).
+        Skip the runs already in ``out`` (see the module docstring); a journal of other
+        settings is refused, naming the setting that differs.
+    force : bool
+        Overwrite an existing ``out`` instead of refusing it.
     executor : concurrent.futures.Executor, optional
         Where batches run; not shut down by ``sweep``.
     workers : int, optional
@@ -332,7 +356,8 @@ def sweep(model: HybridAutomaton | str, points: Grid | Iterable[Mapping[str, Any
     ModelError
         Unknown parameter names in the points or ``base``.
     OptionError
-        Bad options, or an ``out`` file from another sweep when resuming.
+        Bad options, or an ``out`` file that is not this sweep's journal (then it is left
+        untouched).
     """
     reference = model if isinstance(model, str) else None
     H = worker_model(model) if reference else model
@@ -347,35 +372,43 @@ def sweep(model: HybridAutomaton | str, points: Grid | Iterable[Mapping[str, Any
     items = _items(H, points, base)
     options = _Options(reference, engine, t_end, max_events, tolerances)
     path = Path(out) if out is not None else None
-    if path is not None and not path.parent.exists():
-        raise OptionError(f"{path}: directory {path.parent} does not exist")
-    done = _resume(path, items) if resume and path is not None and path.exists() else {}
+    journal = None
+    if path is not None:
+        base_values = dict(H.parameter_values, **(base or {}))
+        journal = Journal.open(path, kind=JOURNAL_KIND, resume=resume, force=force,
+                               settings=_settings(H, items, options, base_values),
+                               protect=[H.source] if H.source else [])
+    with journal if journal is not None else contextlib.nullcontext():
+        done = _resume(path, journal.records, items) if journal is not None else {}
+        if journal is not None:
+            journal.start()
+        return _run(H, reference, items, done, journal, options, executor, workers,
+                    progress, batch_size)
+
+
+def _run(H, reference, items, done, journal, options, executor, workers, progress,
+         batch_size) -> SweepResult:
     todo = [it for it in items if it[0] not in done]
     local = executor is None and (workers == 1 or len(todo) <= 1)
     n_workers = workers or os.cpu_count() or 1
     size = batch_size or max(1, min(100, -(-len(todo) // (4 * n_workers))))
     rows = dict(done)
-    fh = open(path, "a" if done else "w", encoding="utf-8") if path is not None else None
-    try:
-        with progress_bar(len(items), len(done), progress, H.name) as bar:
-            def collect(lines: list[tuple[int, str]]) -> None:
-                if fh is not None:
-                    fh.write("".join(text + "\n" for _, text in lines))
-                    fh.flush()
-                for i, text in lines:
-                    rows[i] = json.loads(text)
-                if bar is not None:
-                    bar.update(len(lines))
+    with progress_bar(len(items), len(done), progress, H.name) as bar:
+        def collect(lines: list[tuple[int, str]]) -> None:
+            if journal is not None:
+                journal.append(text for _, text in lines)
+            for i, text in lines:
+                rows[i] = json.loads(text)
+            if bar is not None:
+                bar.update(len(lines))
 
-            if local:
-                for batch in _batches(todo, size):
-                    collect(_run_batch(H, batch, options))
-            else:
-                _distribute(H, reference, todo, size, options, executor, n_workers, collect)
-    finally:
-        if fh is not None:
-            fh.close()
-    return SweepResult(tuple(rows[i] for i in sorted(rows)), str(path) if path else None,
+        if local:
+            for batch in _batches(todo, size):
+                collect(_run_batch(H, batch, options))
+        else:
+            _distribute(H, reference, todo, size, options, executor, n_workers, collect)
+    return SweepResult(tuple(rows[i] for i in sorted(rows)),
+                       str(journal.path) if journal is not None else None,
                        len(todo), len(done))
 
 

@@ -23,7 +23,7 @@ Example
 >>> out = pathlib.Path(tempfile.mkdtemp()) / "ball"
 >>> result = render_report("water_tank", out, progress=False, workers=1)
 >>> sorted(p.name for p in out.iterdir())
-['figures', 'index.html', 'report.json', 'report.md', 'sweep.jsonl']
+['.hybrid-report', 'figures', 'index.html', 'report.json', 'report.md', 'sweep.jsonl']
 >>> result.summary["default_run"]["status"]
 'zeno'
 """
@@ -50,6 +50,7 @@ import sympy as sp
 from hybrid.automaton import Analysis, HybridAutomaton
 from hybrid.errors import OptionError
 from hybrid.grid import grid_from_mapping
+from hybrid.io import current_umask
 from hybrid.registry import load_model
 from hybrid.simulation import check_run_options, simulate
 from hybrid.sweeps import sweep
@@ -59,7 +60,7 @@ from verify.check import DEFAULT_TIMEOUT, check
 from .analysis_figures import case_metric, coverage_counts
 
 __all__ = ["render_report", "collect", "write_files", "report_figures", "ReportOptions",
-           "ReportData", "AnalysisRuns", "ReportResult", "FILES", "DEFAULT_COMPARE"]
+           "ReportData", "AnalysisRuns", "ReportResult", "FILES", "MARKER", "DEFAULT_COMPARE"]
 
 log = logging.getLogger(__name__)
 
@@ -453,26 +454,66 @@ def _check_options(H: HybridAutomaton, options: ReportOptions, workers: Any) -> 
 
 
 # -- writing --------------------------------------------------------------------------------
-def _prepare(out_dir: Path) -> Path:
-    """A fresh temporary directory beside ``out_dir`` (checked to be replaceable)."""
+MARKER = ".hybrid-report"
+"""The file that marks a directory as a report directory (``hybrid report`` replaces only
+an empty directory or one with this file)."""
+
+_MARKER_TEXT = ("This directory was written by `hybrid report` (hybrid-verify); the next "
+                "report written here replaces it as a whole.\n")
+
+
+def _destination(out_dir: Path) -> Path:
+    """The report directory as an absolute path, checked to be replaceable.
+
+    ``.`` and symbolic links are resolved (the report goes where they point). A directory
+    that exists must be empty or marked by :data:`MARKER`: a user's own files are never
+    replaced.
+    """
+    if not str(out_dir) or out_dir.name in ("", ".", "..") or out_dir.is_symlink():
+        out_dir = out_dir.resolve()
+    else:
+        out_dir = out_dir.absolute()
     parent = out_dir.parent
     if not parent.is_dir():
         raise OptionError(f"{out_dir}: directory {parent} does not exist")
     if out_dir.exists():
         if not out_dir.is_dir():
             raise OptionError(f"{out_dir}: exists and is not a directory")
-        foreign = [p.name for p in out_dir.iterdir() if p.name not in FILES]
-        if foreign:
+        entries = sorted(p.name for p in out_dir.iterdir())
+        if entries and MARKER not in entries:
             raise OptionError(f"{out_dir}: not empty and not a report directory (holds "
-                              f"{', '.join(sorted(foreign)[:3])}); choose another directory")
-    tmp = Path(tempfile.mkdtemp(dir=parent, prefix=f".{out_dir.name}.", suffix=".tmp"))
-    umask = os.umask(0)
-    os.umask(umask)
-    tmp.chmod(0o777 & ~umask)  # mkdtemp's 0700 would hide the report from others
+                              f"{', '.join(entries[:3])}{', ...' if len(entries) > 3 else ''}"
+                              "); choose an empty or new directory")
+    cwd = Path.cwd().resolve()
+    if out_dir != cwd and out_dir in cwd.parents:
+        raise OptionError(f"{out_dir}: the current directory is inside it; run the report "
+                          "from elsewhere or choose another directory")
+    return out_dir
+
+
+def _prepare(out_dir: Path) -> Path:
+    """A fresh temporary directory beside ``out_dir`` (or inside it, when it is the
+    current directory, which cannot be replaced as a whole)."""
+    where = out_dir if out_dir == Path.cwd().resolve() else out_dir.parent
+    tmp = Path(tempfile.mkdtemp(dir=where, prefix=f".{out_dir.name}.", suffix=".tmp"))
+    tmp.chmod(0o777 & ~current_umask())  # mkdtemp's 0700 would hide the report from others
+    (tmp / MARKER).write_text(_MARKER_TEXT, encoding="utf-8")
     return tmp
 
 
 def _swap(tmp: Path, out_dir: Path) -> None:
+    """Put the new report in place of ``out_dir``: one rename of the whole directory, or,
+    for the current directory, one rename per entry (the old entries removed first)."""
+    if tmp.parent == out_dir:
+        trash = Path(tempfile.mkdtemp(dir=out_dir, prefix=".old.", suffix=".tmp"))
+        for entry in out_dir.iterdir():
+            if entry.name in (*FILES, MARKER):
+                os.replace(entry, trash / entry.name)
+        for entry in tmp.iterdir():
+            os.replace(entry, out_dir / entry.name)
+        tmp.rmdir()
+        shutil.rmtree(trash, ignore_errors=True)
+        return
     old = None
     if out_dir.exists():
         old = out_dir.with_name(f".{out_dir.name}.{os.getpid()}.old")
@@ -529,7 +570,7 @@ def write_files(data: ReportData, directory: Path) -> tuple[str, ...]:
     report_md.write(data, document, figures, directory)
     (directory / "index.html").write_text(html.render(data, document, figures),
                                           encoding="utf-8")
-    return tuple(sorted(p.name for p in directory.iterdir()))
+    return tuple(sorted(p.name for p in directory.iterdir() if p.name != MARKER))
 
 
 def render_report(model: HybridAutomaton | str, out_dir: str | os.PathLike, *,
@@ -546,7 +587,8 @@ def render_report(model: HybridAutomaton | str, out_dir: str | os.PathLike, *,
     model : HybridAutomaton or str
         The automaton or its reference (``NAME[:VARIANT]``, a file path).
     out_dir : path
-        The report directory: created, or replaced when it holds an earlier report.
+        The report directory: created, or replaced when it is empty or holds an earlier
+        report (marked by :data:`MARKER`); a directory with other files is refused.
     workers : int, optional
         Worker processes (default: the CPU count; 1 runs in this process).
     progress : bool, optional
@@ -583,8 +625,7 @@ def render_report(model: HybridAutomaton | str, out_dir: str | os.PathLike, *,
                             t_end=t_end, max_events=max_events, graph_engine=graph_engine,
                             variables=None if variables is None else tuple(variables),
                             compare=compare)
-    out_dir = Path(out_dir)
-    _prepare(out_dir).rmdir()  # the destination is usable: fail before any work
+    out_dir = _destination(Path(out_dir))  # the destination is usable: fail before any work
     begin = time.perf_counter()
     data = collect(model, options=options, workers=workers, progress=progress)
     tmp = _prepare(out_dir)

@@ -16,8 +16,8 @@ from collections.abc import Mapping
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from .markdown import (auxiliaries_table, edges_table, findings_table, modes_table,
-                       parameters_table, table)
+from .markdown import (auxiliaries_table, code, edges_table, escape, findings_table,
+                       modes_table, parameters_table, table)
 
 if TYPE_CHECKING:  # pragma: no cover
     from .report import ReportData
@@ -39,7 +39,8 @@ def _fmt(value: Any) -> str:
 def _figure(figures, name: str) -> list[str]:
     if name not in figures:
         return []
-    return [f"![{figures[name][0]}](figures/{name}.svg)", "", f"*{figures[name][0]}*", ""]
+    caption = escape(figures[name][0])
+    return [f"![{caption}](figures/{name}.svg)", "", f"*{caption}*", ""]
 
 
 def _summary(doc) -> list[str]:
@@ -61,13 +62,13 @@ def _summary(doc) -> list[str]:
     rows.append(["analyses", "; ".join(f'{a["name"]}: {a["runs"]} runs' for a in s["analyses"])
                  or "the model declares none"])
     out = [verdict_line(s), "", table(["", "result"], rows), ""]
-    out += [f"*{part}: {reason}*" for part, reason in s["unavailable"].items()]
+    out += [f"*{part}: {escape(reason)}*" for part, reason in s["unavailable"].items()]
     return out
 
 
 def _model(data: "ReportData", figures) -> list[str]:
     H = data.model
-    out = ["## The model", "", H.description, ""] + _figure(figures, "mode_graph")
+    out = ["## The model", "", escape(H.description), ""] + _figure(figures, "mode_graph")
     out += ["### Parameters", "", parameters_table(H), ""] if H.parameters else []
     out += ["### Auxiliary expressions", "", auxiliaries_table(H), ""] if H.auxiliaries else []
     return out + ["### Modes", "", modes_table(H), "", "### Edges", "", edges_table(H), ""]
@@ -75,7 +76,7 @@ def _model(data: "ReportData", figures) -> list[str]:
 
 def _witness(f: Mapping[str, Any]) -> str:
     w = f.get("witness") or {}
-    return ", ".join(f"{k} = {v:.6g}" for k, v in (w.get("state_float") or {}).items())
+    return escape(", ".join(f"{k} = {v:.6g}" for k, v in (w.get("state_float") or {}).items()))
 
 
 def _findings(data: "ReportData") -> list[str]:
@@ -97,15 +98,16 @@ def _findings(data: "ReportData") -> list[str]:
 def _reach(data: "ReportData", doc) -> list[str]:
     out = ["## Reachable mode sequences", ""]
     if data.reach is None:
-        return out + [f"*{data.unavailable.get('reach')}*", ""]
+        return out + [f"*{escape(data.unavailable.get('reach'))}*", ""]
     r = doc["summary"]["reach"]
     out += [f'{r["graph_paths"]} graph paths: {r["feasible"]} feasible, {r["infeasible"]} '
             f'infeasible, {r["unknown"]} unknown.', ""]
     sim = doc["simulated_sequences"]
-    sources = ["default run"] + [it.analysis.name for it in data.analyses]
+    sources = ["default run"] + [escape(it.analysis.name) for it in data.analyses]
     seqs = [s for s in data.reach.get("sequences") or []
             if s["status"] == "feasible" or " ".join(s.get("edges") or ()) in sim]
-    rows = ([" → ".join(s.get("modes") or ()), " ".join(s.get("edges") or ()), s["status"]]
+    rows = ([escape(" → ".join(s.get("modes") or ())), escape(" ".join(s.get("edges") or ())),
+             s["status"]]
             + [str(sim.get(" ".join(s.get("edges") or ()), {}).get(src, "")) for src in sources]
             for s in seqs)
     return out + ["Feasible or simulated sequences (all of them in report.json):", "",
@@ -116,39 +118,41 @@ def _reach(data: "ReportData", doc) -> list[str]:
 def _default_run(data: "ReportData", figures) -> list[str]:
     tr = data.default_run
     out = ["## Default run", "", f"{tr.engine} engine: **{tr.status}** at t = {tr.t_end:.9g} "
-           f"({tr.message}); modes {' → '.join(tr.modes)}.", ""]
+           f"({escape(tr.message)}); modes {escape(' → '.join(tr.modes))}.", ""]
     if tr.metrics:
-        out += [table(["metric", "value"], ([k, _fmt(v)] for k, v in tr.metrics.items())), ""]
+        out += [table(["metric", "value"], ([escape(k), escape(_fmt(v))]
+                                            for k, v in tr.metrics.items())), ""]
     out += _figure(figures, "trajectory")
     if tr.events:
         out += [table(["#", "t", "edge", "from → to", "impulse"],
-                      ([k, f"{e.t:.10g}", e.edge, f"{e.source} → {e.target}", _fmt(e.impulse)]
-                       for k, e in enumerate(tr.events, 1))), ""]
+                      ([k, f"{e.t:.10g}", code(e.edge), escape(f"{e.source} → {e.target}"),
+                        _fmt(e.impulse)] for k, e in enumerate(tr.events, 1))), ""]
     return out
 
 
 def _analyses(data: "ReportData", figures) -> list[str]:
     out = ["## Declared analyses", ""]
     if not data.analyses:
-        return out + [f"Model `{data.model.name}` declares no analyses; none were run.", ""]
+        return out + [f"Model {code(data.model.name)} declares no analyses; none were run.",
+                      ""]
     for item in data.analyses:
         a = item.analysis
-        grid = ", ".join(f"`{k} = {v}`" for k, v in a.grid.items())
-        out += [f"### {a.title}", "", f"{a.description}", "",
+        grid = ", ".join(code(f"{k} = {v}") for k, v in a.grid.items())
+        out += [f"### {escape(a.title)}", "", escape(a.description), "",
                 f"Grid {grid}: {len(item.indices)} runs; the case of each run is "
-                f"`{item.case}`.", ""] + _figure(figures, f"analysis-{a.name}")
+                f"{code(item.case)}.", ""] + _figure(figures, f"analysis-{a.name}")
     return out
 
 
 def _params(values: Mapping[str, Any] | None) -> str:
-    return ", ".join(f"{k} = {_fmt(v)}" for k, v in (values or {}).items())
+    return escape(", ".join(f"{k} = {_fmt(v)}" for k, v in (values or {}).items()))
 
 
 def _crosscheck(data: "ReportData", doc, figures) -> list[str]:
     out = ["## Cross-validation and coverage", ""]
     c, x = doc["summary"]["crosscheck"], data.crosscheck
     if x is None:
-        out += [f"*{data.unavailable.get('crosscheck')}*", ""]
+        out += [f"*{escape(data.unavailable.get('crosscheck'))}*", ""]
     else:
         out += [f'{c["runs"]} runs: **{c["contradictions"]} contradictions**, '
                 f'**{c["engine_disagreements"]} engine disagreements** on '
@@ -159,11 +163,11 @@ def _crosscheck(data: "ReportData", doc, figures) -> list[str]:
         if bad:
             out += [table(["kind", "run", "parameters", "what"],
                           ([b.get("kind", "engines"), b.get("run"), _params(b.get("point")),
-                            b.get("message") or b.get("reason")] for b in bad)), ""]
+                            escape(b.get("message") or b.get("reason"))] for b in bad)), ""]
         seqs = x.get("simulated_sequences") or []
         if seqs:
             out += [table(["simulated sequence", "runs", "reachability", "first run"],
-                          ([" ".join(q["edges"]), q["runs"], q["status"],
+                          ([escape(" ".join(q["edges"])), q["runs"], q["status"],
                             _params(q.get("example"))] for q in seqs)), ""]
         cov = x.get("coverage") or {}
         pct = ", ".join(f"{k} {v:.4g} %" for k, v in (cov.get("percent") or {}).items())
@@ -172,12 +176,13 @@ def _crosscheck(data: "ReportData", doc, figures) -> list[str]:
         why = cov.get("explanations") or {}
         if why:
             out += [table(["edge never taken", "verdict", "explanation"],
-                          ([f"`{e}`", v.get("kind"), v.get("message")] for e, v in why.items())),
+                          ([code(e), escape(v.get("kind")), escape(v.get("message"))]
+                           for e, v in why.items())),
                     ""]
     out += _figure(figures, "coverage")
     never = [e for e, cell in data.coverage["edges"].items() if not any(cell.values())]
     if never:
-        out += [f"Edges no run of the report took: {', '.join(f'`{e}`' for e in never)}.", ""]
+        out += [f"Edges no run of the report took: {', '.join(code(e) for e in never)}.", ""]
     return out
 
 
@@ -186,7 +191,7 @@ def render(data: "ReportData", document: Mapping[str, Any],
     """The Markdown text (figures referenced as ``figures/NAME.svg``)."""
     H = data.model
     name = H.name + (f":{H.variant}" if H.variant else "")
-    lines = [f"# {name}: verification report", ""] + _summary(document) + [""]
+    lines = [f"# {escape(name)}: verification report", ""] + _summary(document) + [""]
     lines += _model(data, figures) + _findings(data) + _reach(data, document)
     lines += _default_run(data, figures) + _analyses(data, figures)
     lines += _crosscheck(data, document, figures)

@@ -25,7 +25,8 @@ def test_cells_cover_the_initial_set_and_prove_what_the_whole_box_proves(tmp_pat
     cells = _tank(cells=4, journal=tmp_path / "p.jsonl")
     assert cells.complete and cells.never_fired == whole.never_fired == ("to_tank1",)
     assert cells.volume(decided=True) == pytest.approx(1.0)
-    lines = (tmp_path / "p.jsonl").read_text().splitlines()
+    header, *lines = (tmp_path / "p.jsonl").read_text().splitlines()
+    assert json.loads(header)["journal"] == "proof"
     assert sorted(json.loads(line)["index"] for line in lines) == [0, 1, 2, 3]
     assert cells.settings["cells_total"] == 4 and cells.settings["cells_resumed"] == 0
 
@@ -34,11 +35,11 @@ def test_a_killed_proof_resumes_to_the_same_result(tmp_path):
     path = tmp_path / "p.jsonl"
     full = _tank(cells=4, journal=path)
     lines = path.read_text().splitlines(keepends=True)
-    path.write_text("".join(lines[:2]) + lines[2][:17])      # killed while writing cell 3
+    path.write_text("".join(lines[:3]) + lines[3][:17])      # killed while writing cell 3
     again = _tank(cells=4, journal=path, resume=True)
     assert again.settings["cells_resumed"] == 2
     assert _summary(again) == _summary(full)
-    rows = [json.loads(line) for line in path.read_text().splitlines()]
+    rows = [json.loads(line) for line in path.read_text().splitlines()[1:]]
     assert sorted(r["index"] for r in rows) == [0, 1, 2, 3]
     nothing = _tank(cells=4, journal=path, resume=True)     # all read back, none run
     assert nothing.settings["cells_resumed"] == 4 and _summary(nothing) == _summary(full)
@@ -97,12 +98,32 @@ def test_cells_left_undecided_run_again_on_resume(tmp_path):
     path = tmp_path / "p.jsonl"
     full = _tank(cells=4, journal=path)
     rows = [json.loads(line) for line in path.read_text().splitlines()]
-    rows[1]["boxes"][0][2] = False                      # as if its budget had run out
+    rows[2]["boxes"][0][2] = False                      # as if its budget had run out
     path.write_text("".join(json.dumps(r) + "\n" for r in rows))
     again = _tank(cells=4, journal=path, resume=True)
     assert again.settings["cells_resumed"] == 3 and _summary(again) == _summary(full)
     lines = path.read_text().splitlines()
-    assert len(lines) == 5 and json.loads(lines[-1])["index"] == rows[1]["index"]
+    assert len(lines) == 6 and json.loads(lines[-1])["index"] == rows[2]["index"]
+
+
+def test_a_journal_without_a_header_of_the_same_proof_still_resumes(tmp_path):
+    path = tmp_path / "p.jsonl"
+    full = _tank(cells=4, journal=path)
+    path.write_text("".join(path.read_text().splitlines(keepends=True)[1:]))  # older format
+    again = _tank(cells=4, journal=path, resume=True)
+    assert again.settings["cells_resumed"] == 4 and _summary(again) == _summary(full)
+
+
+def test_an_existing_journal_is_overwritten_only_with_force(tmp_path):
+    path = tmp_path / "p.jsonl"
+    path.write_text("my notes\n")
+    with pytest.raises(OptionError, match="exists; use --resume"):
+        _tank(cells=4, journal=path)
+    with pytest.raises(OptionError, match="not a journal of this toolkit"):
+        _tank(cells=4, journal=path, resume=True)
+    assert path.read_text() == "my notes\n"
+    assert _tank(cells=4, journal=path, force=True).complete
+    assert json.loads(path.read_text().splitlines()[0])["journal"] == "proof"
 
 
 def test_crosscheck_refuses_another_proofs_journal_before_any_run(tmp_path, capsys):

@@ -207,7 +207,9 @@ def test_an_os_error_is_one_line_and_exit_2(capsys, monkeypatch):
 
 @pytest.mark.parametrize("args", [["show"], ["show", "bouncing_ball", "--format", "svg"],
                                   ["frobnicate"], []])
-def test_usage_errors_exit_2(args):
+def test_usage_errors_exit_2_with_one_line(args):
     result = hybrid(*args)
     assert result.returncode == 2
-    assert "Traceback" not in result.stderr and "usage: hybrid" in result.stderr
+    assert result.stderr.count("\n") == 1 and result.stderr.startswith("hybrid")
+    assert ": error: " in result.stderr and "--help)" in result.stderr
+    assert "Traceback" not in result.stderr and "usage:" not in result.stderr

@@ -108,7 +108,7 @@ def test_sweep_with_out_and_plot_over_two_axes(tmp_path, capsys):
                         "--grid", "h0=1:10:3", "--out", str(out), "--plot", str(plot),
                         "--metric", "impacts", "--workers", "2")
     assert code == 0 and "12 runs (12 computed, 0 resumed)" in text
-    assert len(out.read_text().splitlines()) == 12
+    assert len(out.read_text().splitlines()) == 1 + 12  # the header, then the runs
     assert plot.read_bytes().startswith(b"<?xml")
     code, text, _ = run(capsys, "sweep", "bouncing_ball", "--grid", "e=0.5:0.8:4",
                         "--grid", "h0=1:10:3", "--out", str(out), "--resume")

@@ -98,8 +98,11 @@ def test_sweep_streams_lines_with_index_point_and_trace(tmp_path):
     H = load_model("bouncing_ball")
     out = tmp_path / "s.jsonl"
     result = sweep(H, parse_grid(H, ["h0=1:4:4"]), base={"e": 0.5}, out=out, workers=1)
-    lines = out.read_text().splitlines()
+    header, *lines = out.read_text().splitlines()
     assert len(lines) == 4 and result.computed == 4 and result.resumed == 0
+    settings = json.loads(header)["settings"]
+    assert json.loads(header)["journal"] == "sweep" and settings["runs"] == 4
+    assert settings["parameters"]["e"] == 0.5 and settings["engine"] == "exact"
     row = json.loads(lines[2])
     assert row["index"] == 2 and row["point"] == {"h0": 3.0}
     assert row["parameters"]["e"] == 0.5 and row["parameters"]["h0"] == 3.0
@@ -116,7 +119,7 @@ def test_resume_after_a_truncated_last_line_completes_every_run_once(tmp_path):
     reference = sorted(full.read_text().splitlines())
     part = tmp_path / "part.jsonl"
     lines = full.read_text().splitlines(keepends=True)
-    part.write_text("".join(lines[:11]) + lines[11][:40])  # killed mid-write
+    part.write_text("".join(lines[:12]) + lines[12][:40])  # the header, 11 runs, killed
     result = sweep(H, grid, out=part, resume=True, workers=1)
     assert result.resumed == 11 and result.computed == 19
     assert sorted(part.read_text().splitlines()) == reference
@@ -129,7 +132,7 @@ def test_resume_refuses_a_file_from_another_sweep(tmp_path):
     H = load_model("bouncing_ball")
     out = tmp_path / "s.jsonl"
     sweep(H, parse_grid(H, ["h0=1:10:5"]), out=out, workers=1)
-    with pytest.raises(OptionError, match="does not belong to this sweep"):
+    with pytest.raises(OptionError, match=r"written by another sweep \(points: "):
         sweep(H, parse_grid(H, ["h0=2:10:5"]), out=out, resume=True, workers=1)
     out.write_text('{"index": 0}\nnot json\n')
     with pytest.raises(OptionError, match="line 2 is not JSON"):
@@ -218,12 +221,12 @@ def test_sweep_killed_with_sigkill_and_resumed_equals_an_uninterrupted_sweep(tmp
     proc.send_signal(signal.SIGKILL)
     proc.wait()
     killed = out.read_text().splitlines()
-    assert 0 < len(killed) < 1000
+    assert 1 < len(killed) < 1 + 1000
     resumed = cli(*SWEEP, "--out", str(out), "--resume", "--workers", "2")
     assert resumed.returncode == 0, resumed.stderr
     assert "resumed" in resumed.stdout
     lines = out.read_text().splitlines()
-    indices = [json.loads(line)["index"] for line in lines]
+    indices = [json.loads(line)["index"] for line in lines[1:]]
     assert sorted(indices) == list(range(1000))  # every run exactly once
 
     H = load_model("bouncing_ball")

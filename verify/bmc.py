@@ -72,6 +72,7 @@ import numpy as np
 import sympy as sp
 import z3
 
+from hybrid.compiled import lambdify_real
 from hybrid.automaton import HybridAutomaton, Variable
 from hybrid.closed_form import TAU, closed_form
 from hybrid.errors import ModelError
@@ -829,13 +830,11 @@ class _Scan:
         for cs in polys:
             self.layout.append((k, len(cs)))
             k += len(cs)
-        self._coeffs = sp.lambdify([state], flat, modules="math")
-        self._state_coeffs = sp.lambdify([state], [cf.coefficients[x] for x in state],
-                                         modules="math")
-        self._values = sp.lambdify([state], list(functions), modules="math")
-        self._bands = sp.lambdify([state], [band_expr(
-            f, mode.flow, rtol=E.rtol * TIGHT, time_tol=E.time_tol * TIGHT) for f in functions],
-            modules="math")
+        self._coeffs = lambdify_real([state], flat)
+        self._state_coeffs = lambdify_real([state], [cf.coefficients[x] for x in state])
+        self._values = lambdify_real([state], list(functions))
+        self._bands = lambdify_real([state], [band_expr(
+            f, mode.flow, rtol=E.rtol * TIGHT, time_tol=E.time_tol * TIGHT) for f in functions])
 
     def state_at(self, x: np.ndarray, t: float) -> np.ndarray:
         return np.array([sum(c * t**k for k, c in enumerate(cs))

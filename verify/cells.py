@@ -48,7 +48,8 @@ from typing import Any
 
 from hybrid.automaton import HybridAutomaton
 from hybrid.errors import OptionError
-from hybrid.sweeps import model_reference, progress_bar, read_results, run_unordered
+from hybrid.journal import Journal
+from hybrid.sweeps import model_reference, progress_bar, run_unordered
 
 from .validated import (DEFAULT_BRANCH_WIDTH, DEFAULT_MAX_EVENTS, DEFAULT_PATIENCE, BoxRun,
                         _explore, _explore_job, _options)
@@ -57,6 +58,9 @@ __all__ = ["run_cells", "cell_boxes", "check_journal", "journal_key", "journal_s
            "DEFAULT_CELLS"]
 
 log = logging.getLogger(__name__)
+
+JOURNAL_KIND = "proof"
+"""The journal kind of a cell-by-cell proof (:mod:`hybrid.journal`)."""
 
 DEFAULT_CELLS = 64
 """Cells along each free parameter when a journal is asked for without a count."""
@@ -107,10 +111,33 @@ def _boxes(row: Mapping[str, Any], names: Sequence[str]) -> list[BoxRun]:
             for box, ids, decided, branched, reason in row["boxes"]]
 
 
-def _read(path: Path, key: str, cells: list) -> dict[int, Mapping[str, Any]]:
+def _settings(H: HybridAutomaton, bounds, cells: int, options: Mapping[str, Any],
+              key: str) -> dict[str, Any]:
+    """The journal header's settings: readable ones first, the digest of all last."""
+    return {"model": H.name, "variant": H.variant,
+            "parameters": dict(sorted(H.parameter_values.items())),
+            "bounds": {k: list(v) for k, v in bounds.items()}, "cells": cells,
+            "options": {k: sorted(v) if isinstance(v, frozenset) else v
+                        for k, v in sorted(options.items())},
+            "key": key}
+
+
+def _open_journal(path: Path, H: HybridAutomaton, bounds, cells: int,
+                  options: Mapping[str, Any], resume: bool, force: bool) -> Journal:
+    key = journal_key(H, bounds, cells, options)
+    return Journal.open(path, kind=JOURNAL_KIND, resume=resume, force=force,
+                        settings=_settings(H, bounds, cells, options, key),
+                        protect=[H.source] if H.source else [],
+                        legacy=lambda rows: all(r.get("key") == key for r in rows))
+
+
+def _read(path: Path, key: str, cells: list,
+          records: Sequence[Mapping[str, Any]]) -> dict[int, Mapping[str, Any]]:
     done: dict[int, Mapping[str, Any]] = {}
-    for row in read_results(path, repair=True):
-        i = row["index"]
+    for row in records:
+        i = row.get("index")
+        if not isinstance(i, int):
+            raise OptionError(f"{path}: a line without a cell index; not a proof journal")
         if row.get("key") != key or not 0 <= i < len(cells) or \
                 [tuple(c) for c in row.get("cell", ())] != [tuple(c) for c in cells[i]]:
             raise OptionError(f"{path}: cell {i} belongs to another proof (other model, "
@@ -123,7 +150,7 @@ def _read(path: Path, key: str, cells: list) -> dict[int, Mapping[str, Any]]:
 
 def run_cells(H: HybridAutomaton, bounds: Mapping[str, tuple[float, float]], cells: int,
               max_boxes: int, options: Mapping[str, Any], *, journal=None,
-              resume: bool = False, workers: int | None = None,
+              resume: bool = False, force: bool = False, workers: int | None = None,
               executor: Executor | None = None, progress=None
               ) -> tuple[list[BoxRun], int, dict[str, Any]]:
     """Explore every cell (in parallel, journaled); the boxes, the boxes run and the
@@ -135,7 +162,18 @@ def run_cells(H: HybridAutomaton, bounds: Mapping[str, tuple[float, float]], cel
     grid = cell_boxes(bounds, cells)
     key = journal_key(H, bounds, cells, options)
     path = _journal_path(journal) if journal is not None else None
-    done = _read(path, key, grid) if resume and path is not None and path.exists() else {}
+    book = _open_journal(path, H, bounds, cells, options, resume, force) \
+        if path is not None else None
+    with book if book is not None else contextlib.nullcontext():
+        done = _read(path, key, grid, book.records) if book is not None else {}
+        if book is not None:
+            book.start()
+        return _run(H, bounds, cells, max_boxes, options, grid, key, path, book, done,
+                    workers, executor, progress)
+
+
+def _run(H, bounds, cells, max_boxes, options, grid, key, path, book, done, workers,
+         executor, progress) -> tuple[list[BoxRun], int, dict[str, Any]]:
     # in a fixed shuffled order, so that the cells done so far are a fair sample of the
     # set and the progress bar's rate predicts the rest
     todo = [i for i in range(len(grid)) if i not in done]
@@ -148,32 +186,26 @@ def run_cells(H: HybridAutomaton, bounds: Mapping[str, tuple[float, float]], cel
     reference = model_reference(H) if parallel else None
     if parallel and reference is None:
         log.info("model '%s' has no reference for worker processes: one process", H.name)
-    fh = open(path, "a" if done else "w", encoding="utf-8") if path is not None else None
-    try:
-        with (contextlib.nullcontext(None) if callable(progress) else
-              progress_bar(len(grid), len(done), progress, f"{H.name} cells", "cell")) as bar:
-            def collect(i: int, boxes: list[BoxRun], n: int, took: float) -> None:
-                nonlocal count, seconds
-                rows[i], count, seconds = boxes, count + n, seconds + took
-                if fh is not None:
-                    fh.write(_line(i, key, grid[i], boxes, n, took) + "\n")
-                    fh.flush()
-                if bar is not None:
-                    bar.update(1)
-                if callable(progress):
-                    progress(len(rows), len(grid) - len(rows))
+    with (contextlib.nullcontext(None) if callable(progress) else
+          progress_bar(len(grid), len(done), progress, f"{H.name} cells", "cell")) as bar:
+        def collect(i: int, boxes: list[BoxRun], n: int, took: float) -> None:
+            nonlocal count, seconds
+            rows[i], count, seconds = boxes, count + n, seconds + took
+            if book is not None:
+                book.append([_line(i, key, grid[i], boxes, n, took)])
+            if bar is not None:
+                bar.update(1)
+            if callable(progress):
+                progress(len(rows), len(grid) - len(rows))
 
-            if reference is None:
-                for i in todo:
-                    start = time.perf_counter()
-                    boxes, n = _explore(H, dict(bounds), grid[i], max_boxes, options, None)
-                    collect(i, boxes, n, time.perf_counter() - start)
-            else:
-                _distribute(H, reference, dict(bounds), grid, todo, max_boxes, options,
-                            executor, workers or os.cpu_count() or 1, collect)
-    finally:
-        if fh is not None:
-            fh.close()
+        if reference is None:
+            for i in todo:
+                start = time.perf_counter()
+                boxes, n = _explore(H, dict(bounds), grid[i], max_boxes, options, None)
+                collect(i, boxes, n, time.perf_counter() - start)
+        else:
+            _distribute(H, reference, dict(bounds), grid, todo, max_boxes, options,
+                        executor, workers or os.cpu_count() or 1, collect)
     boxes = [b for i in sorted(rows) for b in rows[i]]
     settings = {"cells": cells, "cells_total": len(grid), "cells_resumed": len(done),
                 "journal": str(path) if path is not None else None,
@@ -189,24 +221,25 @@ def _journal_path(journal) -> Path:
 
 
 def check_journal(H: HybridAutomaton, free: Mapping[str, tuple[float, float]], *,
-                  journal, resume: bool = False, cells: int | None = None,
+                  journal, resume: bool = False, force: bool = False,
+                  cells: int | None = None,
                   t_end: float = 100.0,
                   max_events: int = DEFAULT_MAX_EVENTS, min_width: float = 1e-9,
                   branch_width: float = DEFAULT_BRANCH_WIDTH,
                   patience: int = DEFAULT_PATIENCE, stop_at: Sequence[str] = (),
                   **_other) -> int:
     """The cells of ``journal`` a proof with these options would read back (with
-    ``resume``): raises :class:`hybrid.errors.OptionError` at once for a journal in no
-    directory or, resuming, of another proof (before a caller spends time on anything
-    else). 0 when nothing would be read."""
+    ``resume``): raises :class:`hybrid.errors.OptionError` at once for a journal that
+    cannot be this proof's (in no directory, existing without ``resume`` or ``force``,
+    locked by another run, of other content or of another proof), before a caller spends
+    time on anything else; the file is not changed. 0 when nothing would be read."""
     path = _journal_path(journal)
-    if not resume or not path.exists():
-        return 0
     bounds = {n: (float(lo), float(hi)) for n, (lo, hi) in free.items()}
     cells = DEFAULT_CELLS if cells is None else cells
     options = _options(t_end, max_events, min_width, branch_width, patience, stop_at)
     grid = cell_boxes(bounds, cells)
-    return len(_read(path, journal_key(H, bounds, cells, options), grid))
+    with _open_journal(path, H, bounds, cells, options, resume, force) as book:
+        return len(_read(path, journal_key(H, bounds, cells, options), grid, book.records))
 
 
 def _timed_job(reference, values, bounds, cell, max_boxes, options):

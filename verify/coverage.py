@@ -36,6 +36,7 @@ from typing import Any
 
 import sympy as sp
 
+from hybrid.compiled import lambdify_real
 from hybrid.automaton import HybridAutomaton
 from hybrid.expressions import to_text
 from hybrid.guards import AtomTable, evaluate
@@ -71,7 +72,7 @@ class FloatConditions:
             exprs = list(table.functions) + [band_expr(f, flow, rtol=self.rtol,
                                                        time_tol=self.time_tol)
                                              for f in table.functions]
-            fn = sp.lambdify((self.state, self.params), exprs, modules="math")
+            fn = lambdify_real((self.state, self.params), exprs)
             self._cache[key] = (table, tree, fn)
         return self._cache[key]
 

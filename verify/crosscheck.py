@@ -53,6 +53,7 @@ from typing import Any
 
 import sympy as sp
 
+from hybrid.compiled import lambdify_real
 from hybrid.automaton import HybridAutomaton
 from hybrid.closed_form import closed_form
 from hybrid.errors import HybridError, ModelError, OptionError
@@ -142,9 +143,9 @@ class _RunChecker:
                 self._flows[mode_id] = None
             else:
                 params = tuple(p.symbol for p in H.parameters)
-                self._flows[mode_id] = sp.lambdify(
+                self._flows[mode_id] = lambdify_real(
                     (H.state_symbols, params, cf.tau),
-                    [cf.solution[x] for x in H.state_symbols], modules="math")
+                    [cf.solution[x] for x in H.state_symbols])
         return self._flows[mode_id]
 
     def check(self, index: int, run: Mapping[str, Any], point: Mapping[str, Any]) -> list:

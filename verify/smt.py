@@ -28,6 +28,7 @@ Example
 from __future__ import annotations
 
 import logging
+import time
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass
 from fractions import Fraction
@@ -337,52 +338,182 @@ def _check(enc: Encoder, constraints: Iterable[z3.BoolRef], timeout: float):
     return "unknown", None, solver.reason_unknown() or "unknown"
 
 
-def _values(enc: Encoder, model) -> tuple[dict, list]:
-    """Model values as Rationals, and the symbols whose value was algebraic."""
-    out, algebraic = {}, []
-    for s, var in enc.vars.items():
-        v = model.eval(var, model_completion=True)
-        if z3.is_algebraic_value(v):
-            algebraic.append(s)
-            v = v.approx(DIGITS)
-        out[s] = sp.Rational(v.numerator_as_long(), v.denominator_as_long())
-    return out, algebraic
+def _value(model, var) -> tuple[sp.Rational, bool]:
+    """A variable's value in a z3 model as a Rational, and whether it is exact."""
+    v = model.eval(var, model_completion=True)
+    if z3.is_algebraic_value(v):
+        v = v.approx(DIGITS)
+        return sp.Rational(v.numerator_as_long(), v.denominator_as_long()), False
+    return sp.Rational(v.numerator_as_long(), v.denominator_as_long()), True
 
 
-def _round(value: sp.Rational, digits: int) -> sp.Rational:
-    return sp.Rational(str(sp.Float(value, digits)))
+MAX_DECADE = 12
+"""Largest power of ten a canonical witness value is searched up to (10**12)."""
+MAX_DIGITS = 15
+"""Most significant decimal digits a canonical witness value is searched with."""
+SHRINK_BUDGET = 10
+"""Time-outs of one query that the shrinking of one witness may spend in all."""
+
+
+class _Shrink:
+    """The canonical witness of a satisfiable query (see :func:`solve`)."""
+
+    def __init__(self, enc: Encoder, constraints: list, model, timeout: float):
+        self.enc, self.model = enc, model
+        self.constraints = list(constraints)
+        self.pinned = list(constraints)   # the constraints with the pins substituted
+        self.pins: list[tuple] = []
+        self.timeout = timeout
+        self.deadline = time.monotonic() + SHRINK_BUDGET * timeout
+        self.exact = True
+        self.canonical = True
+        self.queries = 0
+
+    def feasible(self, extra: list) -> bool:
+        """Whether the pins so far and ``extra`` can hold together; keeps the model."""
+        if time.monotonic() > self.deadline:
+            self.canonical = False
+            return False
+        self.queries += 1
+        status, model, _ = _check(self.enc, self.pinned + extra, self.timeout)
+        if status == "sat":
+            self.model = model
+            return True
+        if status == "unknown":
+            self.canonical = False
+        return False
+
+    def holds(self, extra: list) -> bool:
+        """Whether the current model already satisfies ``extra`` (no query needed)."""
+        return all(z3.is_true(self.model.eval(c, model_completion=True)) for c in extra)
+
+    def possible(self, extra: list) -> bool:
+        return self.holds(extra) or self.feasible(extra)
+
+    def run(self) -> dict[sp.Symbol, sp.Rational]:
+        out: dict[sp.Symbol, sp.Rational] = {}
+        symbols = list(self.enc.symbols)
+        for k, s in enumerate(symbols):
+            var = self.enc.vars[s]
+            if k == 0 or out[symbols[k - 1]] != 0:
+                rest = [self.enc.vars[r] == 0 for r in symbols[k:]]
+                if self.possible(rest):   # every later variable can be 0 at once
+                    out.update({r: sp.Integer(0) for r in symbols[k:]})
+                    return out
+            value = self.simplest(var)
+            out[s] = value
+            self.pin(var, value)
+        return out
+
+    def pin(self, var, value: sp.Rational) -> None:
+        """Fix ``var``: substituted into the constraints, which z3 then simplifies."""
+        self.pins.append((var, _real(value, self.enc.ctx)))
+        self.pinned = [z3.simplify(z3.substitute(c, *self.pins)) for c in self.constraints]
+        self.pinned.append(var == self.pins[-1][1])  # the model keeps its value
+
+    def simplest(self, var) -> sp.Rational:
+        """The simplest value ``var`` can take with the pins so far (see :func:`solve`)."""
+        ctx = self.enc.ctx
+        if self.possible([var == 0]):
+            return sp.Integer(0)
+        current, exact = _value(self.model, var)
+        if exact and not self.feasible([var != _real(current, ctx)]):
+            if self.holds([var == _real(current, ctx)]) or self.possible(
+                    [var == _real(current, ctx)]):
+                return current  # the only value it can take
+        found = []
+        for sign in (1, -1):
+            side = var if sign > 0 else -var
+            if self.possible([side > 0]):
+                hit = self.decimal(side)
+                if hit is not None:
+                    found.append((hit[1], abs(hit[0]), -sign, sign * hit[0]))
+        if found:
+            return min(found)[3]
+        self.canonical = False
+        current, exact = _value(self.model, var)
+        self.exact = self.exact and exact
+        return current
+
+    def decimal(self, u) -> tuple[sp.Rational, int] | None:
+        """The first short decimal ``u`` can take going up from 0 (``u > 0`` is possible):
+        the smallest ``10**k`` with a value in ``(0, 10**k]``, then digit by digit the
+        first cell ``(lo, lo + j*step]`` that holds a value, until its upper end is one."""
+        ctx = self.enc.ctx
+        for k in range(MAX_DECADE + 1):
+            if self.possible([u > 0, u <= _real(sp.Integer(10) ** k, ctx)]):
+                break
+        else:
+            return None
+        lo, step = sp.Integer(0), sp.Integer(10) ** k
+        hi = step
+        for digits in range(MAX_DIGITS + 1):
+            if self.possible([u == _real(hi, ctx)]):
+                return hi, max(0, digits - k)
+            step = step / 10
+            a, b = 0, 10     # (lo, lo + a*step] holds no value, (lo, lo + b*step] does
+            seen = self.model.eval(u, model_completion=True)
+            if z3.is_rational_value(seen):  # the model's value bounds the search (a
+                known = sp.Rational(seen.numerator_as_long(), seen.denominator_as_long())
+                if lo < known <= hi:        # shortcut: the result is the same)
+                    b = min(b, int(sp.ceiling((known - lo) / step)))
+            while b - a > 1:
+                j = (a + b) // 2
+                if self.possible([u > _real(lo, ctx), u <= _real(lo + j * step, ctx)]):
+                    b = j
+                else:
+                    a = j
+            lo, hi = lo + a * step, lo + b * step
+        return None
 
 
 def solve(enc: Encoder, constraints: Sequence[z3.BoolRef], *,
-          timeout: float) -> SatResult:
+          timeout: float, canonical: bool = True,
+          hint: Sequence[z3.BoolRef] = ()) -> SatResult:
     """Check the conjunction of ``constraints`` with a time-out of ``timeout`` seconds.
 
-    When the model has irrational algebraic values (nonlinear constraints), the values are
-    pinned one by one to short rationals near them and the query repeated, so that the
-    witness is exact whenever a rational one exists nearby.
+    A satisfiable query's model is made *canonical*: it depends on the constraints alone,
+    not on which model z3 (of whichever version, with whichever seed) found first. The
+    variables are fixed one after the other in their declared order, each to the
+    simplest value it can take given those before it:
+
+    1. ``0`` (and every later variable ``0`` too, when that is possible at once);
+    2. else the only value it can take, when it is forced;
+    3. else the first short decimal going away from 0 on either side: the fewest digits
+       after the decimal point, then the smallest magnitude, then the positive one. It
+       is found by interval queries (``0 < x <= 10**k``, then digit by digit), each a
+       question about the constraints, never about a model.
+
+    ``hint`` are constraints the first query adds when they can hold (they steer z3 to
+    another first model): a canonical result does not depend on them.
+
+    Every value is an exact rational and the final state satisfies all constraints.
+    Where a query times out, or a variable can only take irrational values, the value is
+    z3's (or its 30-digit approximation, ``exact`` then False) and the result may differ
+    between solver versions.
 
     Raises
     ------
-    ValueError
+    ModelError
         If ``timeout`` is not positive.
     """
     if not timeout > 0:
         raise ModelError(f"timeout must be positive, got {timeout!r}")
     constraints = list(constraints)
-    status, model, reason = _check(enc, constraints, timeout)
+    status = "unknown"
+    if hint:
+        status, model, reason = _check(enc, constraints + list(hint), timeout)
+    if status != "sat":
+        status, model, reason = _check(enc, constraints, timeout)
     if status != "sat":
         log.debug("query %s (%s)", status, reason)
         return SatResult(status, reason=reason)
-    values, algebraic = _values(enc, model)
-    pinned, tried = constraints, set()
-    while todo := [s for s in algebraic if s not in tried]:
-        s = todo[0]
-        tried.add(s)
-        for digits in (3, 8, 16, DIGITS):
-            attempt = pinned + [enc.vars[s] == _real(_round(values[s], digits), enc.ctx)]
-            st, m, _ = _check(enc, attempt, timeout)
-            if st == "sat":
-                pinned = attempt
-                values, algebraic = _values(enc, m)
-                break
-    return SatResult("sat", MappingProxyType(values), exact=not algebraic)
+    if not canonical:
+        values = {s: _value(model, v) for s, v in enc.vars.items()}
+        return SatResult("sat", MappingProxyType({s: v for s, (v, _) in values.items()}),
+                         exact=all(e for _, e in values.values()))
+    shrink = _Shrink(enc, constraints, model, timeout)
+    values = shrink.run()
+    if not shrink.canonical:
+        log.info("witness not canonical (a query timed out or a value is irrational)")
+    return SatResult("sat", MappingProxyType(values), exact=shrink.exact)

@@ -61,6 +61,7 @@ import mpmath
 import numpy as np
 import sympy as sp
 
+from hybrid.compiled import lambdify_real
 from hybrid.automaton import HybridAutomaton
 from hybrid.closed_form import TAU, mode_closed_form
 from hybrid.errors import ModelError, OptionError
@@ -313,7 +314,7 @@ class _Runner:
         return expr.xreplace(self.subs) if isinstance(expr, sp.Basic) else expr
 
     def compile(self, args, exprs):
-        return sp.lambdify(args, list(exprs), modules=[FUNCTIONS, "math"])
+        return lambdify_real(args, list(exprs), modules=[FUNCTIONS])
 
     def mode(self, mode_id: str) -> _Mode:
         if mode_id not in self._modes:
@@ -1387,7 +1388,7 @@ def validated_runs(H: HybridAutomaton, *, free: Mapping[str, tuple[float, float]
                    patience: int = DEFAULT_PATIENCE, workers: int | None = None,
                    stop_at: Sequence[str] = (), progress=None, cells: int | None = None,
                    journal: str | os.PathLike | None = None, resume: bool = False,
-                   executor: Executor | None = None) -> ValidatedRuns:
+                   force: bool = False, executor: Executor | None = None) -> ValidatedRuns:
     """Run ``H`` over the box ``free`` (name -> (low, high)) with validated enclosures.
 
     Parameters
@@ -1427,9 +1428,12 @@ def validated_runs(H: HybridAutomaton, *, free: Mapping[str, tuple[float, float]
         (:mod:`verify.cells`); the default with a journal is
         :data:`verify.cells.DEFAULT_CELLS`.
     journal : path, optional
-        JSONL file receiving one line per finished cell (overwritten unless ``resume``).
+        JSONL journal (:mod:`hybrid.journal`) receiving one line per finished cell; an
+        existing file is refused unless ``resume`` or ``force``.
     resume : bool
         Read the cells ``journal`` holds decided back instead of running them again.
+    force : bool
+        Overwrite an existing ``journal`` instead of refusing it.
     executor : concurrent.futures.Executor, optional
         With cells, where they run (a Dask cluster's, say); else a process pool of
         ``workers``.
@@ -1463,12 +1467,12 @@ def validated_runs(H: HybridAutomaton, *, free: Mapping[str, tuple[float, float]
     settings = {"t_end": t_end, "max_boxes": max_boxes, "max_events": max_events,
                 "min_width": min_width, "branch_width": branch_width, "patience": patience,
                 "stop_at": sorted(stop_at)}
-    if cells is not None or journal is not None or resume:
+    if cells is not None or journal is not None or resume or force:
         from .cells import DEFAULT_CELLS, run_cells
         done, count, extra = run_cells(
             H, bounds, DEFAULT_CELLS if cells is None else cells, max_boxes, options,
-            journal=journal, resume=resume, workers=workers, executor=executor,
-            progress=progress)
+            journal=journal, resume=resume, force=force, workers=workers,
+            executor=executor, progress=progress)
         settings.update(extra, boxes_run=count)
         return ValidatedRuns(H.name, bounds, tuple(done), tuple(e.id for e in H.edges),
                              settings)

@@ -34,7 +34,36 @@ from ..errors import OptionError
 from ..guards import JET_ORDER, TIME_TOL, ZERO_RTOL, classify_jet, evaluate
 from ..trace import Segment
 
-__all__ = ["Tolerances", "Outcome", "Engine", "classify", "decide"]
+__all__ = ["Tolerances", "Outcome", "Engine", "DomainError", "classify", "decide",
+           "domain_reason"]
+
+
+class DomainError(ArithmeticError):
+    """A model function evaluated where it has no real value, with the instant and state.
+
+    Raised by an engine from inside an integration (where the instant is the solver's,
+    not the start of the segment); the driver turns it into status ``error`` with a
+    message naming the mode, the time and the state.
+    """
+
+    def __init__(self, what: str, t: float, x: Sequence[float], cause: BaseException):
+        self.what, self.t, self.x, self.cause = what, float(t), tuple(map(float, x)), cause
+        super().__init__(f"{what} at t={self.t:.12g}: {domain_reason(cause)}")
+
+
+def domain_reason(exc: BaseException) -> str:
+    """What a numerical exception of a model function means, in a modeller's words.
+
+    >>> domain_reason(ValueError("math domain error"))
+    'no real value (a square root or fractional power of a negative number?)'
+    """
+    if isinstance(exc, ZeroDivisionError):
+        return "division by zero"
+    if isinstance(exc, OverflowError):
+        return "a value overflows a double"
+    if isinstance(exc, ValueError) and "domain" in str(exc):
+        return "no real value (a square root or fractional power of a negative number?)"
+    return f"{type(exc).__name__}: {exc}"
 
 
 @dataclass(frozen=True)

@@ -31,7 +31,7 @@ from scipy.optimize import brentq
 
 from ..compiled import CompiledMode
 from ..trace import Segment
-from .base import Engine, Outcome, classify, decide
+from .base import DomainError, Engine, Outcome, classify, decide
 
 __all__ = ["NumericEngine"]
 
@@ -51,7 +51,11 @@ class _Values:
 
     def __call__(self, t, y):
         if t != self.t or y is not self.y:
-            self.t, self.y, self.v = t, y, self.fn(y, self.p)
+            try:
+                v = self.fn(y, self.p)
+            except (ArithmeticError, ValueError) as exc:
+                raise DomainError("a guard or invariant function", t, y, exc) from None
+            self.t, self.y, self.v = t, y, v
         return self.v
 
 
@@ -107,7 +111,10 @@ class NumericEngine(Engine):
         flow = mode.flow
 
         def fun(t, y):
-            return flow(y, p)
+            try:
+                return flow(y, p)
+            except (ArithmeticError, ValueError) as exc:
+                raise DomainError(f"the flow of mode '{mode.id}'", t, y, exc) from None
 
         pieces: list[Segment] = []
         t, x = t0, x0

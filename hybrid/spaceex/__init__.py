@@ -23,6 +23,8 @@ import re
 from pathlib import Path
 
 from ..automaton import HybridAutomaton
+from ..errors import ModelError
+from ..io import read_bounded, read_text
 from .cfg import MAX_CFG_BYTES, SpaceExConfig, parse_cfg
 from .components import Component, read_components
 from .errors import SpaceExError
@@ -100,15 +102,14 @@ def loads(xml: str | bytes, *, cfg: str | None = None, init: str | None = None,
     return build_automaton(flat, source=source, name=name, initially=initially, may=may)
 
 
-def _read(path: Path, limit: int) -> bytes:
+def _read(reader, path: Path, limit: int, what: str):
+    """A bounded read of a regular file; refusals as ``FILE: reason`` SpaceEx errors."""
     try:
-        if path.stat().st_size > limit:
-            raise SpaceExError(f"file larger than {limit // 1024} KiB", source=str(path))
-        return path.read_bytes()
-    except FileNotFoundError:
-        raise SpaceExError("no such file", source=str(path)) from None
-    except IsADirectoryError:
-        raise SpaceExError("is a directory", source=str(path)) from None
+        return reader(path, max_bytes=limit, what=what)
+    except SpaceExError:
+        raise
+    except ModelError as exc:
+        raise SpaceExError(str(exc).removeprefix(f"{path}: "), source=str(path)) from None
 
 
 def load(path: str | os.PathLike, *, cfg: str | os.PathLike | None = None,
@@ -128,14 +129,10 @@ def load(path: str | os.PathLike, *, cfg: str | os.PathLike | None = None,
         See :func:`loads`.
     """
     path = Path(path)
-    data = _read(path, MAX_BYTES)
+    data = _read(read_bounded, path, MAX_BYTES, "SpaceEx model")
     cfg_path = Path(cfg) if cfg is not None else path.with_suffix(".cfg")
     cfg_text = None
-    if cfg is not None or cfg_path.is_file():
-        raw = _read(cfg_path, MAX_CFG_BYTES)
-        try:
-            cfg_text = raw.decode("utf-8")
-        except UnicodeDecodeError:
-            raise SpaceExError("not UTF-8 text", source=str(cfg_path)) from None
+    if cfg is not None or cfg_path.exists():
+        cfg_text = _read(read_text, cfg_path, MAX_CFG_BYTES, "SpaceEx configuration")
     return loads(data, cfg=cfg_text, init=init, source=str(path), cfg_source=str(cfg_path),
                  may=may)

@@ -17,7 +17,7 @@ import sys
 
 from hybrid.errors import HybridError
 
-from .common import UsageError
+from .common import SafeOutput, UsageError, printable
 
 __all__ = ["main", "COMMANDS"]
 
@@ -33,8 +33,15 @@ def _modules():
             yield name, importlib.import_module(module_name)
 
 
+class _Parser(argparse.ArgumentParser):
+    """argparse with its errors on one line: ``hybrid simulate: error: ... (see --help)``."""
+
+    def error(self, message: str):
+        self.exit(2, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
+
+
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(
+    parser = _Parser(
         prog="hybrid", description="Declare, check, simulate and report on hybrid automata.")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     sub.required = True
@@ -49,20 +56,25 @@ def main(argv: list[str] | None = None) -> int:
     """Run the command line; returns the exit status (0 ok, 1 findings, 2 bad input)."""
     parser = build_parser()
     args = parser.parse_args(argv)
+    stdout = sys.stdout
+    sys.stdout = SafeOutput(stdout)
     try:
         return int(args._run(args) or 0)
     except (HybridError, UsageError) as exc:
-        print(f"hybrid {args.command}: error: {exc}", file=sys.stderr)
+        print(printable(f"hybrid {args.command}: error: {exc}"), file=sys.stderr)
         return 2
     except BrokenPipeError:
         return 0
     except OSError as exc:  # a file that cannot be read or written: the user's to fix
         where = f"{exc.filename}: " if exc.filename else ""
-        print(f"hybrid {args.command}: error: {where}{exc.strerror or exc}", file=sys.stderr)
+        print(printable(f"hybrid {args.command}: error: {where}{exc.strerror or exc}"),
+              file=sys.stderr)
         return 2
     except KeyboardInterrupt:
         print(f"hybrid {args.command}: interrupted", file=sys.stderr)
         return 130
+    finally:
+        sys.stdout = stdout
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -55,6 +55,8 @@ def add_arguments(parser) -> None:
                              f"{DEFAULT_CELLS}); --max-boxes is then per cell")
     parser.add_argument("--resume", action="store_true",
                         help="with --journal: keep the cells already in FILE, run the rest")
+    parser.add_argument("--force", action="store_true",
+                        help="with --journal: overwrite an existing FILE (refused otherwise)")
     parser.add_argument("--dask", metavar="ADDRESS|local",
                         help="with --journal: run the cells on a Dask cluster (scheduler "
                              "address, or 'local')")
@@ -135,7 +137,7 @@ def run(args) -> int:
     if args.journal is not None and not args.prove:
         raise UsageError("--journal needs --prove")
     for flag, value in (("--cells", args.cells), ("--resume", args.resume or None),
-                        ("--dask", args.dask)):
+                        ("--force", args.force or None), ("--dask", args.dask)):
         if value is not None and args.journal is None:
             raise UsageError(f"{flag} needs --journal")
     if args.cells is not None and args.cells < 1:
@@ -153,7 +155,7 @@ def run(args) -> int:
     with (dask_executor(args.dask, workers=args.workers or 2) if args.dask
           else contextlib.nullcontext(None)) as executor:
         cells = {"journal": args.journal, "cells": args.cells, "resume": args.resume,
-                 "progress": args.progress, "executor": executor}
+                 "force": args.force, "progress": args.progress, "executor": executor}
         result = crosscheck(H, grid=grid, base=base, compare=args.compare,
                             workers=args.workers, progress=args.progress, dense=args.dense,
                             t_end=args.t_end, reach_options=options, prove=args.prove,

@@ -61,10 +61,12 @@ def _check(args) -> None:
         raise UsageError("--workers must be at least 1")
     if not (math.isfinite(args.timeout) and args.timeout > 0):
         raise UsageError(f"--timeout must be a positive number of seconds, got {args.timeout:g}")
-    for name in ("depth", "loops", "max_events"):
+    for name in ("depth", "loops"):
         value = getattr(args, name)
         if value is not None and value < 0:
             raise UsageError(f"--{name.replace('_', '-')} must be at least 0")
+    if args.max_events < 1:
+        raise UsageError("--max-events must be at least 1")
     if not (math.isfinite(args.t_end) and args.t_end >= 0):
         raise UsageError(f"--t-end must be a finite number >= 0, got {args.t_end:g}")
 

@@ -29,7 +29,12 @@ def add_arguments(parser) -> None:
     parser.add_argument("--set", action="append", default=[], metavar="NAME=VALUE",
                         help="parameter value common to all runs (repeatable)")
     parser.add_argument("--out", metavar="FILE.jsonl", help="stream one JSON line per run here")
-    parser.add_argument("--resume", action="store_true", help="skip runs already in --out")
+    parser.add_argument("--resume", action="store_true",
+                        help="continue the journal --out: skip the runs already in it (it "
+                             "must be this sweep's: same model, parameters, engine, horizon "
+                             "and points)")
+    parser.add_argument("--force", action="store_true",
+                        help="overwrite an existing --out file (refused otherwise)")
     parser.add_argument("--workers", type=int, metavar="N",
                         help="worker processes (default: CPU count; 1 = in this process)")
     parser.add_argument("--dask", metavar="ADDRESS|local",
@@ -54,6 +59,9 @@ def _check(args, H, grid) -> tuple[str | None, str | None, str | None]:
     fmt = plot_format(args.plot)
     if args.resume and not args.out:
         raise UsageError("--resume needs --out FILE")
+    if args.resume and args.force:
+        raise UsageError("--resume continues the --out file and --force overwrites it: "
+                         "give one of them")
     if args.workers is not None and args.workers < 1:
         raise UsageError("--workers must be at least 1")
     if args.batch_size is not None and args.batch_size < 1:
@@ -83,7 +91,7 @@ def run(args) -> int:
         result = sweep(args.model, grid, base=base, out=args.out, resume=args.resume,
                        executor=executor, workers=args.workers, engine=args.engine,
                        t_end=args.t_end, max_events=args.max_events, progress=args.progress,
-                       batch_size=args.batch_size)
+                       batch_size=args.batch_size, force=args.force)
     elapsed = time.perf_counter() - start
     if fmt is not None:
         from reports.figures import figure_bytes, plot_sweep

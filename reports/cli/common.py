@@ -2,17 +2,15 @@
 from __future__ import annotations
 
 import json
-import os
 import sys
-import tempfile
-from pathlib import Path
 from typing import Any
 
 from hybrid.automaton import HybridAutomaton
+from hybrid.io import write_atomic
 from hybrid.registry import load_model
 
 __all__ = ["UsageError", "load", "add_model_argument", "add_init_argument", "print_json",
-           "write_atomic"]
+           "write_atomic", "printable", "SafeOutput"]
 
 
 class UsageError(Exception):
@@ -29,7 +27,9 @@ def load(reference: str, *, init: str | None = None) -> HybridAutomaton:
 
 def add_model_argument(parser) -> None:
     """The positional MODEL argument every subcommand takes."""
-    parser.add_argument("model", help="NAME[:VARIANT], a .py file with build(), or a model file")
+    parser.add_argument("model", help="NAME[:VARIANT] of a registered model, a model file "
+                        "(.json, SpaceEx .xml), or a .py file defining build(); a .py file "
+                        "is run as Python code, so name only files you trust")
 
 
 def add_init_argument(parser) -> None:
@@ -46,17 +46,34 @@ def print_json(data: Any) -> None:
     sys.stdout.write("\n")
 
 
-def write_atomic(path: str | os.PathLike, content: str | bytes) -> None:
-    """Write a file in one step: a temporary beside it, then a rename. No partial files."""
-    path = Path(path)
-    if path.parent and not path.parent.exists():
-        raise UsageError(f"{path}: directory {path.parent} does not exist")
-    mode = "wb" if isinstance(content, bytes) else "w"
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, mode, **({} if mode == "wb" else {"encoding": "utf-8"})) as fh:
-            fh.write(content)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+_CONTROL = {c: f"\\x{c:02x}" for c in (*range(0x00, 0x20), *range(0x7f, 0xa0))
+            if c not in (0x09, 0x0a)}
+
+
+def printable(text: str) -> str:
+    """``text`` with control characters (ANSI escape sequences, carriage returns, C1
+    controls) shown as ``\\xNN`` instead of acting on the terminal; tab and newline stay.
+
+    >>> printable("red\\x1b[31m text")
+    'red\\\\x1b[31m text'
+    """
+    return text.translate(_CONTROL)
+
+
+class SafeOutput:
+    """A text stream that writes through :func:`printable`: what a model says (a
+    description, a unit) can never move the cursor, recolour or retitle the terminal."""
+
+    def __init__(self, stream):
+        self._stream = stream
+
+    def write(self, text: str) -> int:
+        self._stream.write(printable(text))
+        return len(text)
+
+    def writelines(self, lines) -> None:
+        for line in lines:
+            self.write(line)
+
+    def __getattr__(self, name):
+        return getattr(self._stream, name)

@@ -108,6 +108,7 @@ class CheckContext:
         self.queries = 0
         self._fires: dict[str, sp.Basic] = {}
         self._stays: dict[str, sp.Basic] = {}
+        self._answers: dict = {}  # the same question (shared guards) is asked once
 
     # -- expressions -------------------------------------------------------------------
     def symbol(self, name: str) -> sp.Symbol:
@@ -173,20 +174,38 @@ class CheckContext:
         return out
 
     # -- solving -----------------------------------------------------------------------
-    def search(self, condition: Condition | Sequence) -> tuple[Verdict, dict | None, bool, str]:
+    def search(self, condition: Condition | Sequence, *, witness: bool = True
+               ) -> tuple[Verdict, dict | None, bool, str]:
         """Find a state satisfying ``condition``: ``(verdict, state, exact, reason)``.
 
         ``condition`` is a sympy condition, a :mod:`._conditions` tree, or a list of them
         (their conjunction). ``FAILS`` means a state was found (the defect exists),
-        ``HOLDS`` that none exists.
+        ``HOLDS`` that none exists. The state is canonical (:func:`verify.smt.solve`)
+        unless ``witness`` is False: a caller that needs only the verdict saves the
+        shrinking.
         """
+        question = _conjunction(condition)
         try:
-            term, side = encode(self.encoder, _conjunction(condition))
+            hit = self._answers.get(question)
+        except TypeError:  # an unhashable piece: ask again
+            hit, question = None, None
+        if hit is None or (witness and not hit[1]):
+            hit = (self._ask(question if question is not None else _conjunction(condition),
+                             canonical=witness), witness)
+            if question is not None:
+                self._answers[question] = hit
+        verdict, state, exact, reason = hit[0]
+        return verdict, None if state is None else dict(state), exact, reason
+
+    def _ask(self, condition: Condition, *, canonical: bool
+             ) -> tuple[Verdict, dict | None, bool, str]:
+        try:
+            term, side = encode(self.encoder, condition)
             constraints = [term, *dict.fromkeys(side)]
         except UnsupportedExpression as exc:
             return Verdict.UNKNOWN, None, False, f"unsupported expression {exc.expr}"
         self.queries += 1
-        result = solve(self.encoder, constraints, timeout=self.timeout)
+        result = solve(self.encoder, constraints, timeout=self.timeout, canonical=canonical)
         if result.status == "unsat":
             return Verdict.HOLDS, None, True, ""
         if result.status == "unknown":

@@ -19,6 +19,7 @@ Example
 """
 from __future__ import annotations
 
+import functools
 from collections.abc import Iterable, Mapping
 
 import sympy as sp
@@ -97,8 +98,16 @@ def just_after(condition: sp.Basic, flow: Mapping[sp.Symbol, sp.Expr],
     ``f .. L³f`` has the right sign". With ``persist=True`` an equality atom must also
     hold just after (``f .. L³f`` all zero): the flow stays on the surface.
     """
+    return _just_after(condition, tuple(flow.items()), tuple(state), persist)
+
+
+@functools.lru_cache(maxsize=4096)
+def _just_after(condition: sp.Basic, flow: tuple, state: tuple, persist: bool) -> sp.Basic:
+    """:func:`just_after` on hashable arguments, cached: a model whose modes share their
+    guards and flows (a generated one of 10,000 modes) derives each condition once."""
+    flow_map = dict(flow)
     tree, table = decompose(condition, state)
-    atoms = [_atom_condition(table.functions[a.function], a.op, flow, persist)
+    atoms = [_atom_condition(table.functions[a.function], a.op, flow_map, persist)
              for a in table.atoms]
     return _tree(tree, atoms)
 

@@ -41,7 +41,7 @@ def dead_edges(ctx: CheckContext) -> tuple[list[str], list[Finding]]:
     """Ids of the edges proved dead, and the findings (dead edges, unknowns)."""
     dead, out = [], []
     for e in ctx.model.edges:
-        verdict, _, _, reason = ctx.search([ctx.domain(e.source), ctx.taken(e.id)])
+        verdict, _, _, reason = ctx.search([ctx.domain(e.source), ctx.taken(e.id)], witness=False)
         if verdict is Verdict.HOLDS:
             dead.append(e.id)
             out.append(Finding(NAME, "warning", "dead-edge", e.source, (e.id,),

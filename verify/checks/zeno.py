@@ -81,7 +81,7 @@ def instant_successors(ctx: CheckContext) -> nx.DiGraph:
     for e in ctx.model.edges:
         for f in ctx.model.out_edges(e.target):
             if (e.id, f.id) in wanted and \
-                    ctx.search(_pair(ctx, e, f))[0] is not Verdict.HOLDS:
+                    ctx.search(_pair(ctx, e, f), witness=False)[0] is not Verdict.HOLDS:
                 g.add_edge(e.id, f.id)
     return g
 
@@ -121,9 +121,9 @@ def _thin(ctx: CheckContext, cycle, fixed, pre, total) -> tuple[sp.Expr | None, 
     for q in dict.fromkeys(candidates):
         if q.is_number:
             continue
-        on_fixed = ctx.search([fixed, sp.Ne(q, 0)])[0]
+        on_fixed = ctx.search([fixed, sp.Ne(q, 0)], witness=False)[0]
         if on_fixed is Verdict.HOLDS:
-            off_f = ctx.search([*firing, sp.Ne(q, 0)])[0]
+            off_f = ctx.search([*firing, sp.Ne(q, 0)], witness=False)[0]
             if off_f is Verdict.FAILS:
                 return q, False
             undecided |= off_f is Verdict.UNKNOWN
@@ -141,7 +141,7 @@ def _examine(ctx: CheckContext, cycle: tuple[Edge, ...]) -> list[Finding]:  # no
     names = " -> ".join(ids + (ids[0],))
     mode = cycle[0].source
     S, pre, total = _unroll(ctx, cycle)
-    verdict, state, exact, reason = ctx.search(S)
+    verdict, _, _, reason = ctx.search(S, witness=False)
     if verdict is Verdict.HOLDS:
         return []
     if verdict is Verdict.UNKNOWN:
@@ -160,7 +160,7 @@ def _examine(ctx: CheckContext, cycle: tuple[Edge, ...]) -> list[Finding]:  # no
     v_moving, st_moving, ex_moving, _ = ctx.search(moving) if moved else \
         (Verdict.HOLDS, None, True, "")
     if v_moving is Verdict.FAILS:
-        closed = ctx.search([moving, Negation(again)])[0]
+        closed = ctx.search([moving, Negation(again)], witness=False)[0]
         if closed is Verdict.HOLDS:
             return [_finding("livelock", ids, mode, (
                 f"the cycle {names} fires again at once after its own resets from every "

@@ -31,6 +31,8 @@ Example
 """
 from __future__ import annotations
 
+import builtins
+import keyword
 import logging
 import math
 import weakref
@@ -87,8 +89,24 @@ def lambdify_real(args, exprs, *, modules: Sequence = (), cse: bool = False) -> 
     printer = _RealPrinter({"fully_qualified_modules": False, "inline": True,
                             "allow_unknown_functions": True,
                             "user_functions": {k: k for m in modules for k in m}})
-    return sp.lambdify(args, exprs, modules=namespaces, printer=printer, dummify=True,
+    clash = any(s.name in _RESERVED or any(s.name in m for m in modules)
+                for s in _symbols(args))
+    return sp.lambdify(args, exprs, modules=namespaces, printer=printer, dummify=clash,
                        cse=cse, docstring_limit=0)
+
+
+_RESERVED = frozenset(dir(builtins)) | frozenset(dir(math)) | frozenset(keyword.kwlist) | {
+    "math", "_lambdifygenerated"}
+"""Names the generated code may use: an argument called so is renamed (``dummify``,
+which costs time, so only then)."""
+
+
+def _symbols(args) -> list:
+    if isinstance(args, sp.Symbol):
+        return [args]
+    if isinstance(args, (list, tuple)):
+        return [s for a in args for s in _symbols(a)]
+    return []
 
 
 def _lambdify(state: Sequence[sp.Symbol], params: Sequence[sp.Symbol],

@@ -15,8 +15,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from hybrid.errors import ParseError
-from hybrid.expressions import FUNCTIONS, MAX_DEPTH, MAX_TEXT, is_condition, parse_expr, \
-    to_text
+from hybrid.expressions import (FUNCTIONS, MAX_DEPTH, MAX_TEXT, check_size, constant_value,
+                                is_condition, parse_expr, to_text)
 
 SYMPIFY_MODULE = importlib.import_module("sympy.core.sympify")  # the name is shadowed
 X, Y, Z = sp.symbols("x y z", real=True)
@@ -221,7 +221,12 @@ def _well_formed(e: sp.Basic) -> bool:
             return False
         if node.is_number and not is_condition(node) and node.is_extended_real is False:
             return False
-    return True
+        if node.is_number and not is_condition(node):
+            try:
+                constant_value(node)       # e.g. exp(pi**6) overflows a double
+            except ValueError:
+                return False
+    return check_size(e) is None
 
 
 def _apply(func, *args):

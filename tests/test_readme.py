@@ -39,3 +39,14 @@ def test_ci_runs_the_readme_test_command():
     ci = (ROOT / ".ci" / "run").read_text(encoding="utf-8")
     assert re.search(rf"^\s*{re.escape(test_command)}\s*(\|\||$)", ci, re.M), \
         "the CI script must run the README's test command"
+
+
+def test_the_readme_and_the_help_say_that_a_py_model_runs_as_code():
+    """A user learns before loading a .py model that it is run (hardening issue, item 21)."""
+    assert "A `.py` model is Python code\nand runs when it is loaded" in README
+    env = dict(os.environ, PYTHONPATH=str(ROOT), COLUMNS="200")
+    for command in ("show", "simulate", "check", "report"):
+        text = subprocess.run([sys.executable, "-m", "reports.cli", command, "--help"],
+                              capture_output=True, text=True, env=env, timeout=120).stdout
+        assert "a .py file is run as Python code, so name only files you trust" in \
+            " ".join(text.split()), command

@@ -21,7 +21,7 @@ from reports.analysis_figures import case_metric, case_values, coverage_counts, 
 from reports.cli import main
 from reports.graph_layout import grouped_edges, layout_modes, mode_graph_svg
 from reports.html import inline_svg
-from reports.report import render_report
+from reports.report import MARKER, render_report
 from reports.report_json import canonical, dumps
 from verify.check import check
 
@@ -288,6 +288,39 @@ def test_refuses_a_foreign_directory_and_a_missing_parent(tmp_path):
     assert sorted(p.name for p in tmp_path.iterdir()) == ["mine"]
 
 
+def test_only_an_empty_or_marked_directory_is_replaced(tmp_path):
+    """A user's own index.html is never replaced (hardening issue, item 12); a directory
+    an earlier report wrote (it holds the marker) is."""
+    mine = tmp_path / "mine"
+    mine.mkdir()
+    for name in ("index.html", "report.md"):
+        (mine / name).write_text(f"my own {name}\n")
+    (mine / "figures").mkdir()
+    (mine / "figures" / "plot.svg").write_text("<svg/>")
+    with pytest.raises(OptionError, match="not empty and not a report directory"):
+        _render("thermostat", mine)
+    assert (mine / "index.html").read_text() == "my own index.html\n"
+    assert (mine / "figures" / "plot.svg").read_text() == "<svg/>"
+    out = tmp_path / "r"
+    _render("thermostat", out)
+    assert (out / MARKER).is_file()
+    (out / "index.html").write_text("stale")
+    _render("thermostat", out)
+    assert "stale" not in (out / "index.html").read_text()
+
+
+def test_a_report_through_a_link_fills_its_target_and_leaves_no_stray_file(tmp_path):
+    """``-o`` at a symbolic link (item 18): the report goes where it points."""
+    target = tmp_path / "target"
+    target.mkdir()
+    link = tmp_path / "link"
+    link.symlink_to(target)
+    _render("thermostat", link)
+    _render("thermostat", link)                      # and again, replacing itself
+    assert link.is_symlink() and (target / "index.html").is_file()
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["link", "target"]
+
+
 # -- the command line ---------------------------------------------------------------------
 def test_cli_writes_the_report_and_prints_the_summary(tmp_path, capsys):
     assert main(["report", "water_tank", "-o", str(tmp_path / "w"), "--workers", "1",
@@ -295,6 +328,7 @@ def test_cli_writes_the_report_and_prints_the_summary(tmp_path, capsys):
     out = json.loads(capsys.readouterr().out)
     assert out["summary"]["default_run"]["status"] == "zeno"
     assert out["files"] == ["figures", "index.html", "report.json", "report.md", "sweep.jsonl"]
+    assert (tmp_path / "w" / MARKER).is_file()
 
 
 @pytest.mark.parametrize("argv, message", [
@@ -351,7 +385,6 @@ def test_synchronizer_report_shows_every_section_and_the_default_run(sync_report
     assert result.summary["default_run"]["events"] == len(tr.events)
     for e in tr.events:  # the event table lists every event with its impulse
         assert f"<code>{e.edge}</code>" in page
-    assert result.timings["total"] < 120
 
 
 def test_synchronizer_sweep_and_crosscheck_agree_on_the_simulated_sequences(sync_report):

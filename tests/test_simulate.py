@@ -298,3 +298,78 @@ def test_engines_agree_on_the_synchronizer():
         assert [e.edge for e in a.events] == [e.edge for e in b.events], params
         assert max(abs(x.t - y.t) for x, y in zip(a.events, b.events)) <= 1e-9
         assert a.numeric_modes == ()
+
+
+# -- piecewise flows, awkward names, no real value (hardening issue #14, items 1-3, 22) -----
+def _kink(flow_x):
+    """x' = flow_x(v), v' = -1 from x = 0, v = 1; the edge fires when x reaches 1."""
+    b = ModelBuilder("kink")
+    x, v = b.variable("x"), b.variable("v")
+    b.mode("m", flow={x: flow_x(v), v: -1})
+    b.mode("end", flow={x: 0, v: 0}, terminal=True)
+    b.edge("reach", "m", "end", guard=x >= 1)
+    b.initial("m", {x: 0, v: 1})
+    return b.build()
+
+
+@pytest.mark.parametrize("engine", ENGINES)
+@pytest.mark.parametrize("flow_x, t_reach", [
+    (sp.Abs, 2.0),                                     # x = t - t²/2, then 1/2 + (t-1)²/2
+    (lambda v: sp.Max(v, 0), None),                    # stops at x = 1/2: never reaches 1
+    (lambda v: -sp.Min(v, 0) + sp.Max(v, 0), 2.0),     # Abs written with Min and Max
+])
+def test_abs_min_max_of_the_state_in_a_flow_follow_the_analytic_solution(engine, flow_x,
+                                                                        t_reach):
+    tr = simulate(_kink(flow_x), engine=engine, t_end=5.0)
+    if t_reach is None:
+        assert tr.status == "t_end" and tr.final["x"] == pytest.approx(0.5, abs=1e-9)
+    else:
+        assert tr.status == "terminal"
+        assert tr.events[0].t == pytest.approx(t_reach, abs=1e-9)
+
+
+def test_the_lie_derivative_of_abs_takes_the_side_the_flow_goes_to():
+    from hybrid.closed_form import lie_derivative
+    flow = {X: sp.Abs(V), V: sp.Integer(-1)}
+    second = lie_derivative(lie_derivative(X, flow), flow)   # d²x/dt² = d|v|/dt
+    assert second.xreplace({V: 0}) == 1       # v = 0 and falling: |v| grows like -v
+    assert second.xreplace({V: sp.Rational(1, 2)}) == -1
+    assert not second.has(sp.DiracDelta, sp.sign)
+
+
+@pytest.mark.parametrize("name", ["abs", "min", "max", "math", "pow", "float"])
+def test_a_variable_may_be_called_like_a_python_function(name):
+    def ball(var):
+        b = ModelBuilder("ball")
+        h, v = b.variable(var), b.variable("v")
+        b.mode("fall", flow={h: v, v: -9.81}, invariant=h >= 0)
+        b.edge("bounce", "fall", "fall", guard=(h <= 0) & (v < 0), reset={v: -0.5 * v})
+        b.initial("fall", {h: 10, v: 0})
+        return simulate(b.build(), t_end=5.0)
+    named, plain = ball(name), ball("h")
+    assert [e.t for e in named.events] == [e.t for e in plain.events]
+    assert named.final[name] == plain.final["h"]
+
+
+@pytest.mark.parametrize("engine", ENGINES)
+def test_a_flow_with_no_real_value_ends_the_run_naming_mode_time_and_state(engine):
+    b = ModelBuilder("root")
+    x, g = b.variable("x"), b.parameter("g", 9.81)
+    b.mode("m", flow={x: (-g) ** sp.Rational(1, 3)})
+    b.initial("m", {x: 0})
+    tr = simulate(b.build(), engine=engine)
+    assert tr.status == "error" and tr.t_end == 0.0
+    assert tr.message.startswith("mode 'm' at t=0: ") and tr.message.endswith(
+        "no real value (a square root or fractional power of a negative number?) at x=0")
+
+
+def test_a_tank_that_drains_below_zero_says_where_the_flow_has_no_value():
+    b = ModelBuilder("tank")
+    h = b.variable("h")
+    b.mode("drain", flow={h: -sp.sqrt(h)})
+    b.initial("drain", {h: 1})
+    tr = simulate(b.build(), engine="numeric", t_end=5.0)
+    assert tr.status == "error" and tr.t_end == pytest.approx(2.0, abs=1e-3)
+    assert tr.message.startswith(f"mode 'drain' at t={tr.t_end:.12g}: the flow of mode "
+                                 "'drain' has no real value")
+    assert tr.final["h"] < 0 and f"h={tr.final['h']:.12g}" in tr.message

@@ -359,7 +359,7 @@ class _Shrink:
     """The canonical witness of a satisfiable query (see :func:`solve`)."""
 
     def __init__(self, enc: Encoder, constraints: list, model, timeout: float):
-        self.enc, self.model = enc, model
+        self.enc, self.model, self.first = enc, model, model
         self.constraints = list(constraints)
         self.pinned = list(constraints)   # the constraints with the pins substituted
         self.pins: list[tuple] = []
@@ -384,7 +384,10 @@ class _Shrink:
         return False
 
     def holds(self, extra: list) -> bool:
-        """Whether the current model already satisfies ``extra`` (no query needed)."""
+        """Whether the current model (one of the pins so far) already satisfies ``extra``,
+        so that no query is needed."""
+        if self.model is None:
+            return False
         return all(z3.is_true(self.model.eval(c, model_completion=True)) for c in extra)
 
     def possible(self, extra: list) -> bool:
@@ -402,11 +405,16 @@ class _Shrink:
                     return out
             value = self.simplest(var)
             out[s] = value
+            if not self.exact:  # an irrational value cannot be pinned: z3's for the rest
+                out.update({r: _value(self.model, self.enc.vars[r])[0] for r in symbols[k:]})
+                return out
             self.pin(var, value)
         return out
 
     def pin(self, var, value: sp.Rational) -> None:
         """Fix ``var``: substituted into the constraints, which z3 then simplifies."""
+        if not self.holds([var == _real(value, self.enc.ctx)]):
+            self.model = None  # the last model was of another side: it is no model now
         self.pins.append((var, _real(value, self.enc.ctx)))
         self.pinned = [z3.simplify(z3.substitute(c, *self.pins)) for c in self.constraints]
         self.pinned.append(var == self.pins[-1][1])  # the model keeps its value
@@ -416,6 +424,8 @@ class _Shrink:
         ctx = self.enc.ctx
         if self.possible([var == 0]):
             return sp.Integer(0)
+        if self.model is None and not self.feasible([]):
+            return self.give_up(var)
         current, exact = _value(self.model, var)
         if exact and not self.feasible([var != _real(current, ctx)]):
             if self.holds([var == _real(current, ctx)]) or self.possible(
@@ -430,7 +440,15 @@ class _Shrink:
                     found.append((hit[1], abs(hit[0]), -sign, sign * hit[0]))
         if found:
             return min(found)[3]
+        return self.give_up(var)
+
+    def give_up(self, var) -> sp.Rational:
+        """z3's value for ``var`` (the shrinking could not decide a simpler one)."""
         self.canonical = False
+        if self.model is None:
+            self.feasible([])
+        if self.model is None:  # even the pins so far timed out: keep the first model
+            self.model = self.first
         current, exact = _value(self.model, var)
         self.exact = self.exact and exact
         return current

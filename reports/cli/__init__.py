@@ -70,6 +70,14 @@ def main(argv: list[str] | None = None) -> int:
         print(printable(f"hybrid {args.command}: error: {where}{exc.strerror or exc}"),
               file=sys.stderr)
         return 2
+    except MemoryError:  # the limits should make this unreachable: still one line
+        print(f"hybrid {args.command}: error: out of memory (the model or the options ask "
+              "for more than this machine has)", file=sys.stderr)
+        return 2
+    except RecursionError:
+        print(f"hybrid {args.command}: error: an expression is nested too deeply to "
+              "process", file=sys.stderr)
+        return 2
     except KeyboardInterrupt:
         print(f"hybrid {args.command}: interrupted", file=sys.stderr)
         return 130

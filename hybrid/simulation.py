@@ -37,6 +37,7 @@ from .engines import Tolerances, accumulation_time, get_engine
 from .engines.base import DomainError, domain_reason
 from .errors import HybridError, ModelError, OptionError
 from .guards import resolve_priority
+from .options import check_integer
 from .trace import Event, Trace, json_value
 
 __all__ = ["simulate", "Tolerances", "parameter_vector", "check_run_options"]
@@ -91,8 +92,7 @@ def check_run_options(*, t_end: Any, engine: Any, max_events: Any = 1) -> None:
     if isinstance(t_end, bool) or not isinstance(t_end, (int, float)) \
             or not math.isfinite(t_end) or t_end < 0:
         raise OptionError(f"t_end must be a finite number >= 0, got {t_end!r}")
-    if isinstance(max_events, bool) or not isinstance(max_events, int) or max_events < 1:
-        raise OptionError(f"max_events must be an integer >= 1, got {max_events!r}")
+    check_integer("max_events", max_events, minimum=1)
 
 
 def _state_text(C: CompiledAutomaton, x) -> str:

@@ -36,15 +36,12 @@ from __future__ import annotations
 import contextlib
 import dataclasses
 import hashlib
-import itertools
 import json
 import logging
 import os
 import pickle
-import sys
-import threading
-from collections.abc import Callable, Iterable, Iterator, Mapping, Sequence
-from concurrent.futures import FIRST_COMPLETED, Executor, ProcessPoolExecutor, wait
+from collections.abc import Iterable, Iterator, Mapping, Sequence
+from concurrent.futures import Executor
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -54,19 +51,16 @@ from .compiled import compile_automaton, compile_key
 from .engines import Tolerances
 from .errors import HybridError, OptionError
 from .grid import Grid
+from .jobs import model_reference, progress_bar, run_unordered, worker_model
 from .journal import Journal, read_journal
-from .registry import load_model
 from .simulation import check_run_options, parameter_vector, simulate
 
-__all__ = ["sweep", "SweepResult", "dask_executor", "read_results", "model_reference",
-           "worker_model", "progress_bar", "run_unordered"]
+__all__ = ["sweep", "SweepResult", "dask_executor", "read_results"]
 
 log = logging.getLogger(__name__)
 
 JOURNAL_KIND = "sweep"
 """The journal kind of a sweep's output file (:mod:`hybrid.journal`)."""
-
-_MODELS: dict[str, HybridAutomaton] = {}
 
 
 @dataclass(frozen=True)
@@ -109,14 +103,6 @@ class _Options:
 
 
 # -- workers ----------------------------------------------------------------------------
-def worker_model(reference: str) -> HybridAutomaton:
-    """The model a worker process loads for ``reference`` (cached per process)."""
-    H = _MODELS.get(reference)
-    if H is None:
-        H = _MODELS[reference] = load_model(reference)
-    return H
-
-
 def _line(H: HybridAutomaton, index: int, parameters: dict, point: dict,
           options: _Options) -> str:
     try:
@@ -136,25 +122,6 @@ def _run_batch(model: str | HybridAutomaton, items: Sequence[tuple], options: _O
     """Worker task: simulate a batch of ``(index, parameters, point)``; returns lines."""
     H = worker_model(model) if isinstance(model, str) else model
     return [(i, _line(H, i, params, point, options)) for i, params, point in items]
-
-
-# -- the model as workers see it ----------------------------------------------------------
-def model_reference(H: HybridAutomaton) -> str | None:
-    """A reference that loads a model of the same structure as ``H``, if one exists."""
-    candidates = []
-    if H.source:
-        candidates.append(H.source if not H.variant or not H.source.endswith(".py")
-                          else f"{H.source}:{H.variant}")
-    candidates.append(f"{H.name}:{H.variant}" if H.variant else H.name)
-    key = compile_key(H)
-    for ref in candidates:
-        try:
-            other = worker_model(ref)
-        except (HybridError, OSError):
-            continue
-        if compile_key(other) == key and set(other.metrics) == set(H.metrics):
-            return ref
-    return None
 
 
 def _transport(H: HybridAutomaton, reference: str | None) -> str | HybridAutomaton:
@@ -248,65 +215,6 @@ def _items(H: HybridAutomaton, points: Iterable[Mapping[str, Any]],
 def _batches(todo: Sequence[tuple], size: int) -> Iterator[Sequence[tuple]]:
     for start in range(0, len(todo), size):
         yield todo[start:start + size]
-
-
-def progress_bar(total: int, initial: int, progress: bool | None, name: str,
-                 unit: str = "run"):
-    """A tqdm bar on stderr counting ``unit``s, shown when ``progress`` is true or, when it
-    is None, when stderr is a terminal; else a context that yields None.
-
-    >>> with progress_bar(3, 0, False, "demo") as bar:
-    ...     bar is None
-    True
-    """
-    enabled = sys.stderr.isatty() if progress is None else bool(progress)
-    if not enabled:
-        return contextlib.nullcontext(None)
-    from tqdm import tqdm
-    return tqdm(total=total, initial=initial, desc=name, unit=unit, file=sys.stderr)
-
-
-def run_unordered(calls: Iterable[tuple[Any, Callable, tuple]],
-                  collect: Callable[[Any, Any], None], *, executor: Executor | None = None,
-                  workers: int = 1, window: int | None = None) -> None:
-    """Run ``fn(*args)`` for each ``(tag, fn, args)`` of ``calls`` on ``executor`` (or on a
-    process pool of ``workers`` made here and shut down after), keeping at most
-    ``window`` (default ``4 * workers``) submitted at a time, and call
-    ``collect(tag, result)`` in the calling process as each finishes.
-
-    The pool forks while the caller has a single thread (workers inherit what it loaded
-    and compiled) and spawns otherwise.
-
-    >>> from concurrent.futures import ThreadPoolExecutor
-    >>> got = []
-    >>> with ThreadPoolExecutor(2) as ex:
-    ...     run_unordered(((k, pow, (k, 2)) for k in range(4)),
-    ...                   lambda k, r: got.append((k, r)), executor=ex)
-    >>> sorted(got)
-    [(0, 0), (1, 1), (2, 4), (3, 9)]
-    """
-    own = executor is None
-    if own:
-        import multiprocessing
-        method = "fork" if threading.active_count() == 1 else "spawn"
-        executor = ProcessPoolExecutor(max_workers=workers,
-                                       mp_context=multiprocessing.get_context(method))
-    window = window or 4 * workers
-    queue = iter(calls)
-    pending: dict = {}
-    try:
-        def fill() -> None:
-            for tag, fn, args in itertools.islice(queue, max(0, window - len(pending))):
-                pending[executor.submit(fn, *args)] = tag
-        fill()
-        while pending:
-            finished, _ = wait(pending, return_when=FIRST_COMPLETED)
-            for f in finished:
-                collect(pending.pop(f), f.result())
-            fill()
-    finally:
-        if own:
-            executor.shutdown(wait=True, cancel_futures=True)
 
 
 def sweep(model: HybridAutomaton | str, points: Grid | Iterable[Mapping[str, Any]], *,

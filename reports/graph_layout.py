@@ -540,7 +540,7 @@ def mode_graph_svg(H: HybridAutomaton, *, layout: GraphLayout | None = None,
             f'{lay.height:.0f}" width="{lay.width:.0f}" height="{lay.height:.0f}" '
             f'role="img" aria-label="{escape(f"mode graph of {H.name}")}">',
             f"<title>{escape(f'Mode graph of {H.name}')}</title>",
-            f'<g font-family="Helvetica,Arial,sans-serif" font-size="12">',
+            '<g font-family="Helvetica,Arial,sans-serif" font-size="12">',
             "<defs>" + "".join(
                 f'<marker id="{prefix}{name}" viewBox="0 0 10 10" refX="9" refY="5" '
                 'markerWidth="7" markerHeight="7" orient="auto-start-reverse">'

@@ -31,7 +31,6 @@ from __future__ import annotations
 
 import contextlib
 import logging
-import math
 import multiprocessing
 import os
 import pickle
@@ -47,11 +46,12 @@ from typing import Any
 
 import sympy as sp
 
+from hybrid.options import check_integer, check_seconds
 from hybrid.automaton import Analysis, HybridAutomaton
 from hybrid.errors import OptionError
 from hybrid.grid import grid_from_mapping
 from hybrid.io import current_umask
-from hybrid.registry import load_model
+from hybrid.jobs import worker_model
 from hybrid.simulation import check_run_options, simulate
 from hybrid.sweeps import sweep
 from hybrid.trace import Trace
@@ -69,8 +69,6 @@ FILES = ("index.html", "report.md", "report.json", "sweep.jsonl", "figures")
 
 DEFAULT_COMPARE = 100
 """Runs of the cross-check's sweep that the second engine reruns, evenly spread."""
-
-_MODELS: dict[str, HybridAutomaton] = {}
 
 
 @dataclass(frozen=True)
@@ -174,10 +172,7 @@ class _Steps:
 
 # -- the second process: checks and the analyses' sweep ------------------------------------
 def _task_model(reference: str) -> HybridAutomaton:
-    H = _MODELS.get(reference)
-    if H is None:
-        H = _MODELS[reference] = load_model(reference)
-    return H
+    return worker_model(reference)
 
 
 def _side_work(H: HybridAutomaton, trace: Trace, points: list[dict], analyses: list,
@@ -278,7 +273,7 @@ def _analysis_points(H: HybridAutomaton) -> tuple[list[dict], list[AnalysisRuns]
 def _free_parameters(H: HybridAutomaton) -> tuple:
     """The analyses' swept ranges as free parameters of the reachability analysis."""
     try:
-        from verify.bmc import FreeParameter
+        from verify.initial_set import FreeParameter
     except ImportError:
         return ()
     ranges: dict[str, list[float]] = {}
@@ -433,18 +428,13 @@ def _reach_alone(H, options, unavailable) -> dict | None:
 def _check_options(H: HybridAutomaton, options: ReportOptions, workers: Any) -> None:
     check_run_options(t_end=options.t_end, max_events=options.max_events,
                       engine=options.engine)
-    if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int)
-                                or workers < 1):
-        raise OptionError(f"workers must be an integer >= 1, got {workers!r}")
-    if not (isinstance(options.timeout, (int, float)) and math.isfinite(options.timeout)
-            and options.timeout > 0):
-        raise OptionError(f"the check time-out must be a positive number of seconds, "
-                          f"got {options.timeout!r}")
+    if workers is not None:
+        check_integer("workers", workers, minimum=1)
+    check_seconds("timeout", options.timeout, what="the check time-out")
     for name in ("depth", "loops", "compare"):
         value = getattr(options, name)
-        if value is not None and (isinstance(value, bool) or not isinstance(value, int)
-                                  or value < 0):
-            raise OptionError(f"{name} must be an integer >= 0, got {value!r}")
+        if value is not None:
+            check_integer(name, value)
     for name in options.variables or ():
         H.variable(name)  # raises, naming the known variables
     from .graph_layout import ENGINES

@@ -8,7 +8,8 @@ from hybrid import load_model
 from hybrid.builder import ModelBuilder
 from hybrid.closed_form import closed_form
 from hybrid.errors import ModelError
-from verify.bmc import BoundedModelChecker, FreeParameter
+from verify.bmc import BoundedModelChecker
+from verify.initial_set import FreeParameter
 from verify.relaxed import band_expr, relax
 from verify.paths import mode_paths, prefix_tree
 from verify.smt import Encoder

@@ -2,7 +2,6 @@
 first model z3 finds, and the state is the simplest one the rules of docs/checks.md
 give."""
 import sympy as sp
-import z3
 from hypothesis import given, settings
 from hypothesis import strategies as st
 

@@ -137,3 +137,19 @@ def test_crosscheck_refuses_another_proofs_journal_before_any_run(tmp_path, caps
     err = capsys.readouterr().err
     assert "another proof" in err and len(err.strip().splitlines()) == 1
     assert path.read_bytes() == before
+
+
+def test_python_m_verify_cells_summarises_a_journal(tmp_path):
+    """The summary the docs show (it was lost once in a clean-up: a regression test)."""
+    import subprocess
+    import sys
+    from pathlib import Path
+    path = tmp_path / "p.jsonl"
+    _tank(cells=4, journal=path)
+    root = Path(__file__).resolve().parents[1]
+    proc = subprocess.run([sys.executable, "-m", "verify.cells", str(path)], cwd=root,
+                          capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 0, proc.stderr
+    summary = json.loads(proc.stdout)
+    assert (summary["cells"], summary["decided"], summary["undecided"]) == (4, 4, 0)
+    assert summary["fired"] == ["to_tank2"] and summary["reasons"] == []

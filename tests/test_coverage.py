@@ -1,5 +1,4 @@
 """Coverage of modes, edges, guard conditions and decisions, counted at the jumps."""
-import pytest
 import sympy as sp
 
 from hybrid import simulate

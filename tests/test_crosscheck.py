@@ -6,7 +6,6 @@ from dataclasses import replace
 from pathlib import Path
 
 import pytest
-import sympy as sp
 
 from hybrid import load_model
 from hybrid.automaton import HybridAutomaton

@@ -10,11 +10,10 @@ import math
 import re
 import shutil
 import textwrap
-from pathlib import Path
 
 import pytest
 
-from hybrid import ModelBuilder, load_model
+from hybrid import load_model
 from hybrid.errors import ModelNotFound, OptionError
 from reports import report as report_module
 from reports.analysis_figures import case_metric, case_values, coverage_counts, plot_analysis

@@ -72,6 +72,7 @@ import numpy as np
 import sympy as sp
 import z3
 
+from hybrid.options import check_integer, check_seconds
 from hybrid.compiled import lambdify_real
 from hybrid.automaton import HybridAutomaton, Variable
 from hybrid.closed_form import TAU, closed_form
@@ -80,13 +81,14 @@ from hybrid.guards import AtomTable, decompose
 from hybrid.roots import derivative, polyval, real_roots
 
 from .checks import prepare
+from .initial_set import FreeParameter, free_model
 from .paths import self_loops as loops_of
 from .relaxed import RTOL, TIGHT, TIME_TOL, band_expr, float_truth, holds, relax
 from .smt import DIGITS, SEED, Encoder, UnsupportedExpression, rationalize
 
-__all__ = ["FreeParameter", "Jump", "Witness", "NodeVerdict", "BoundedModelChecker",
+__all__ = ["Jump", "Witness", "NodeVerdict", "BoundedModelChecker",
            "Encoding", "DEFAULT_PROOF_DEPTH",
-           "free_model", "DEFAULT_SELF_LOOPS", "DEFAULT_SAMPLES", "DEFAULT_TIMEOUT"]
+           "DEFAULT_SELF_LOOPS", "DEFAULT_SAMPLES", "DEFAULT_TIMEOUT"]
 
 log = logging.getLogger(__name__)
 
@@ -100,53 +102,6 @@ DEFAULT_PROOF_DEPTH = 3
 """Longest prefix (in transitions) whose feasibility is decided from the initial set."""
 PIN_WIDTHS = (1e-12, 1e-10, 1e-8, 1e-6)
 """Relative widths around a proposed event time in which z3 looks for a dwell time."""
-
-
-@dataclass(frozen=True)
-class FreeParameter:
-    """A parameter widened to the interval ``[low, high]`` (exact Rationals)."""
-
-    name: str
-    low: sp.Rational
-    high: sp.Rational
-
-    def __post_init__(self):
-        object.__setattr__(self, "low", sp.Rational(self.low))
-        object.__setattr__(self, "high", sp.Rational(self.high))
-        if self.low > self.high:
-            raise ModelError(f"free parameter '{self.name}': lower bound {self.low} above "
-                             f"upper bound {self.high}")
-
-
-def free_model(H: HybridAutomaton, free: Sequence[FreeParameter]) -> HybridAutomaton:
-    """``H`` with each free parameter turned into a state variable of zero flow.
-
-    The new variable has the parameter's name and symbol and the free interval as its
-    bounds; its initial value is the parameter's default (the checker replaces it by the
-    interval). Analyses are dropped (they may sweep the freed names).
-
-    Raises
-    ------
-    ModelError
-        For an unknown parameter name.
-    """
-    names = [f.name for f in free]
-    params = {p.name: p for p in H.parameters}
-    for name in names:
-        H.parameter(name)  # raises, naming the known parameters
-    freed = tuple(Variable(f.name, params[f.name].symbol, params[f.name].unit,
-                           (f.low, f.high), params[f.name].description) for f in free)
-    defaults = {params[n].symbol: sp.Rational(repr(params[n].value)) for n in names}
-    zero = {v.symbol: sp.Integer(0) for v in freed}
-    modes = tuple(type(m)(m.id, {**m.flow, **zero}, m.invariant, m.label, m.terminal,
-                          m.description) for m in H.modes)
-    initial = {x: H.expand(v).xreplace(defaults) for x, v in H.initial.items()}
-    initial.update(defaults)
-    return HybridAutomaton(
-        name=H.name, variables=H.variables + freed,
-        parameters=tuple(p for p in H.parameters if p.name not in names),
-        auxiliaries=H.auxiliaries, modes=modes, edges=H.edges, initial_mode=H.initial_mode,
-        initial=initial, description=H.description, variant=H.variant, source=H.source)
 
 
 # -- results ------------------------------------------------------------------------------
@@ -574,11 +529,8 @@ class BoundedModelChecker:
                  digits: int = DIGITS, rtol: float = RTOL, time_tol: float = TIME_TOL):
         for name, value, low in (("self_loops", self_loops, 0), ("samples", samples, 0),
                                  ("proof_depth", proof_depth, 0)):
-            if isinstance(value, bool) or not isinstance(value, int) or value < low:
-                raise ModelError(f"{name} must be an integer >= {low}, got {value!r}")
-        if isinstance(timeout, bool) or not isinstance(timeout, (int, float)) \
-                or not timeout > 0 or timeout == float("inf"):
-            raise ModelError(f"timeout must be a positive number of seconds, got {timeout!r}")
+            check_integer(name, value, minimum=low, error=ModelError)
+        check_seconds("timeout", timeout, error=ModelError)
         self.encoding = Encoding(H, free=free, samples=samples, digits=digits, rtol=rtol,
                                  time_tol=time_tol)
         self.model = self.encoding.model

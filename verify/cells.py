@@ -46,10 +46,11 @@ from concurrent.futures import Executor
 from pathlib import Path
 from typing import Any
 
+from hybrid.options import check_integer
 from hybrid.automaton import HybridAutomaton
 from hybrid.errors import OptionError
-from hybrid.journal import Journal
-from hybrid.sweeps import model_reference, progress_bar, run_unordered
+from hybrid.journal import Journal, read_journal
+from hybrid.jobs import model_reference, progress_bar, run_unordered
 
 from .validated import (DEFAULT_BRANCH_WIDTH, DEFAULT_MAX_EVENTS, DEFAULT_PATIENCE, BoxRun,
                         _explore, _explore_job, _options)
@@ -155,8 +156,7 @@ def run_cells(H: HybridAutomaton, bounds: Mapping[str, tuple[float, float]], cel
               ) -> tuple[list[BoxRun], int, dict[str, Any]]:
     """Explore every cell (in parallel, journaled); the boxes, the boxes run and the
     settings to report. Called by :func:`verify.validated.validated_runs`."""
-    if isinstance(cells, bool) or not isinstance(cells, int) or cells < 1:
-        raise OptionError(f"cells must be an integer >= 1, got {cells!r}")
+    check_integer("cells", cells, minimum=1)
     if resume and journal is None:
         raise OptionError("resume needs a journal")
     grid = cell_boxes(bounds, cells)
@@ -255,3 +255,50 @@ def _distribute(H, reference, bounds, grid, todo, max_boxes, options, executor, 
              for i in todo)
     run_unordered(calls, lambda i, result: collect(i, *result), executor=executor,
                   workers=n_workers, window=2 * n_workers)
+
+
+def journal_summary(path: str | os.PathLike) -> dict[str, Any]:
+    """What a journal holds so far: cells decided and undecided, boxes, CPU seconds, the
+    edges the decided cells fire, the commonest reasons a box stayed undecided.
+
+    >>> import tempfile
+    >>> from hybrid.registry import load_model
+    >>> from verify.validated import validated_runs
+    >>> path = os.path.join(tempfile.mkdtemp(), "p.jsonl")
+    >>> _ = validated_runs(load_model("water_tank"), free={"w": (0.6, 0.7)}, t_end=4.0,
+    ...                    cells=2, journal=path)
+    >>> s = journal_summary(path)
+    >>> s["cells"], s["decided"], s["fired"]
+    (2, 2, ['to_tank2'])
+    """
+    latest: dict[int, Mapping[str, Any]] = {}
+    for row in read_journal(path, kind=JOURNAL_KIND)[1]:
+        i = row.get("index")
+        if not isinstance(i, int) or not isinstance(row.get("boxes"), list):
+            raise OptionError(f"{path}: a line that is not a cell of a proof")
+        if i not in latest or all(b[2] for b in row["boxes"]):
+            latest[i] = row
+    decided = [r for r in latest.values() if all(b[2] for b in r["boxes"])]
+    reasons: dict[str, int] = {}
+    for r in latest.values():
+        for b in r["boxes"]:
+            if not b[2]:
+                why = b[4].split(" near ")[0]
+                reasons[why] = reasons.get(why, 0) + 1
+    fired = sorted({e for r in decided for edges, _ in r["runs"] for e in edges})
+    return {"cells": len(latest), "decided": len(decided),
+            "undecided": len(latest) - len(decided),
+            "boxes_run": sum(int(r["boxes_run"]) for r in latest.values()),
+            "seconds": round(sum(float(r["seconds"]) for r in latest.values()), 1),
+            "fired": fired,
+            "reasons": sorted(reasons.items(), key=lambda kv: -kv[1])[:5]}
+
+
+if __name__ == "__main__":    # python -m verify.cells JOURNAL: its summary as JSON
+    if len(sys.argv) != 2:
+        sys.exit("usage: python -m verify.cells JOURNAL")
+    try:
+        print(json.dumps(journal_summary(sys.argv[1]), indent=1))
+    except (OSError, OptionError) as exc:
+        print(f"python -m verify.cells: {exc}", file=sys.stderr)
+        sys.exit(2)

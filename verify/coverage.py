@@ -29,7 +29,7 @@ ConditionCoverage(edge='bounce', atom='h <= 0', true=1, false=0)
 from __future__ import annotations
 
 import math
-from collections.abc import Iterable, Mapping, Sequence
+from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, field
 from types import MappingProxyType
 from typing import Any

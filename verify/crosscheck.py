@@ -53,6 +53,7 @@ from typing import Any
 
 import sympy as sp
 
+from hybrid.options import check_integer
 from hybrid.compiled import lambdify_real
 from hybrid.automaton import HybridAutomaton
 from hybrid.closed_form import closed_form
@@ -61,7 +62,7 @@ from hybrid.grid import Grid, parse_grid
 from hybrid.simulation import simulate
 from hybrid.sweeps import sweep
 
-from .bmc import FreeParameter
+from .initial_set import FreeParameter
 from .relaxed import RTOL, TIME_TOL
 from .coverage import Coverage, FloatConditions, coverage
 from .paths import split_self_loops, walk_error
@@ -257,11 +258,9 @@ def crosscheck(H: HybridAutomaton, *, grid: Grid | Sequence[str],
     engines = tuple(engines)
     if not engines or len(engines) > 2:
         raise OptionError(f"engines must name one or two engines, got {engines!r}")
-    if compare is not None and (isinstance(compare, bool) or not isinstance(compare, int)
-                                or compare < 0):
-        raise OptionError(f"compare must be an integer >= 0, got {compare!r}")
-    if not (isinstance(dense, int) and dense >= 0):
-        raise OptionError(f"dense must be an integer >= 0, got {dense!r}")
+    if compare is not None:
+        check_integer("compare", compare)
+    check_integer("dense", dense)
     G = _grid(H, grid, base)
     free = {a.name: (float(min(a.values)), float(max(a.values))) for a in G.axes}
     if prove and (prove_options or {}).get("journal") is not None:

@@ -42,6 +42,7 @@ from functools import lru_cache
 
 import networkx as nx
 
+from hybrid.options import check_integer
 from hybrid.errors import ModelError
 
 __all__ = ["transitions", "self_loops", "terminal_modes", "mode_paths", "modes_of",
@@ -99,8 +100,7 @@ def terminal_modes(G: nx.MultiDiGraph) -> frozenset[str]:
 
 def _check_bounds(depth: int, loops: int) -> None:
     for name, value in (("depth", depth), ("loops", loops)):
-        if isinstance(value, bool) or not isinstance(value, int) or value < 0:
-            raise ModelError(f"{name} must be an integer >= 0, got {value!r}")
+        check_integer(name, value, error=ModelError)
 
 
 def mode_paths(G: nx.MultiDiGraph, source: str, *, depth: int, loops: int,

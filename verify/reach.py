@@ -31,19 +31,20 @@ from __future__ import annotations
 
 import itertools
 import logging
-import math
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
 import sympy as sp
 
+from hybrid.options import check_integer, check_seconds
 from hybrid.automaton import HybridAutomaton
 from hybrid.errors import ModelError, OptionError
 from hybrid.grid import evaluate_value
 
 from .bmc import (DEFAULT_PROOF_DEPTH, DEFAULT_SAMPLES, DEFAULT_SELF_LOOPS, DEFAULT_TIMEOUT,
-                  BoundedModelChecker, FreeParameter, NodeVerdict, Witness)
+                  BoundedModelChecker, NodeVerdict, Witness)
+from .initial_set import FreeParameter
 from .paths import mode_paths, modes_of, prefix_tree, terminal_modes
 
 __all__ = ["reach", "ReachResult", "ModeSequence", "parse_free", "witness_points",
@@ -235,11 +236,8 @@ def witness_points(H: HybridAutomaton, free: Sequence[FreeParameter], *,
 
 def _check(depth, loops, timeout, witness_grid) -> None:
     for name, value in (("depth", depth), ("loops", loops), ("witness_grid", witness_grid)):
-        if isinstance(value, bool) or not isinstance(value, int) or value < 0:
-            raise OptionError(f"{name} must be an integer >= 0, got {value!r}")
-    if isinstance(timeout, bool) or not isinstance(timeout, (int, float)) \
-            or not math.isfinite(timeout) or timeout <= 0:
-        raise OptionError(f"timeout must be a positive number of seconds, got {timeout!r}")
+        check_integer(name, value)
+    check_seconds("timeout", timeout)
 
 
 # -- the driver ---------------------------------------------------------------------------

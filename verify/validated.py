@@ -61,6 +61,7 @@ import mpmath
 import numpy as np
 import sympy as sp
 
+from hybrid.options import check_integer
 from hybrid.compiled import lambdify_real
 from hybrid.automaton import HybridAutomaton
 from hybrid.closed_form import TAU, mode_closed_form
@@ -261,7 +262,7 @@ class _Entry:
 class _Runner:
     def __init__(self, H: HybridAutomaton, free: Mapping[str, tuple[float, float]],
                  t_end: float, max_events: int, stop_at: frozenset = frozenset()):
-        from .bmc import FreeParameter, free_model
+        from .initial_set import FreeParameter, free_model
 
         self.original = H
         self.free_names = tuple(free)
@@ -1363,7 +1364,7 @@ def _explore(H: HybridAutomaton, bounds, root, max_boxes: int, options, progress
 
 def _explore_job(reference: str, values, bounds, root, max_boxes, options):
     """Worker task: :func:`_explore` on the model loaded from its reference."""
-    from hybrid.sweeps import worker_model
+    from hybrid.jobs import worker_model
     H = worker_model(reference).with_parameters(values)
     return _explore(H, bounds, root, max_boxes, options, None)
 
@@ -1458,8 +1459,7 @@ def validated_runs(H: HybridAutomaton, *, free: Mapping[str, tuple[float, float]
         if not (math.isfinite(lo) and math.isfinite(hi) and lo <= hi):
             raise OptionError(f"free parameter '{n}': bad interval [{lo}, {hi}]")
     for label, v in (("max_boxes", max_boxes), ("max_events", max_events)):
-        if isinstance(v, bool) or not isinstance(v, int) or v < 1:
-            raise OptionError(f"{label} must be an integer >= 1, got {v!r}")
+        check_integer(label, v, minimum=1)
     bounds = {n: (float(free[n][0]), float(free[n][1])) for n in names}
     for mode_id in stop_at:
         H.mode(mode_id)
@@ -1482,7 +1482,7 @@ def validated_runs(H: HybridAutomaton, *, free: Mapping[str, tuple[float, float]
     count = 0
     reference = None
     if len(roots) > 1:
-        from hybrid.sweeps import model_reference
+        from hybrid.jobs import model_reference
         reference = model_reference(H)
         if reference is None:
             log.info("model '%s' has no reference for worker processes: one process",
@@ -1492,7 +1492,7 @@ def validated_runs(H: HybridAutomaton, *, free: Mapping[str, tuple[float, float]
         part, count = _explore(H, bounds, roots[0], max_boxes, options, progress)
         done += part
     else:
-        from hybrid.sweeps import run_unordered
+        from hybrid.jobs import run_unordered
         values = dict(H.parameter_values)
 
         def collect(_, result) -> None:

@@ -187,6 +187,7 @@ def _examine(ctx: CheckContext, cycle: tuple[Edge, ...]) -> list[Finding]:  # no
             f"the cycle {names} leaves the witness state unchanged and fires again at once: "
             "the run jumps forever without time passing (livelock)"), w)]
     if v_fixed is Verdict.UNKNOWN or v_moving is Verdict.UNKNOWN:
+        _, state, exact, _ = ctx.search(S)   # the witness, now that one is reported
         return [_finding("unknown", ids, mode, undecided + "whether it fires forever",
                          witness(S, state, exact))]
     return [_finding("instant-chain", ids, mode, (

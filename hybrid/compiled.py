@@ -45,8 +45,9 @@ from sympy.printing.pycode import PythonCodePrinter
 
 from .automaton import HybridAutomaton
 from .closed_form import MAX_ORDER, ExpressionTooLarge, lie_series
-from .guards import (JET_ORDER, TRUTH_TABLE, Atom, AtomTable, Tree, compile_tree, lie_jet,
+from .guards import (Atom, AtomTable, Tree, compile_tree, lie_jet,
                      polarities)
+from .semantics import JET_ORDER, TRUTH_TABLE
 
 __all__ = ["CompiledAutomaton", "CompiledMode", "CompiledEdge", "ExactForm",
            "compile_automaton", "compile_key", "lambdify_real"]

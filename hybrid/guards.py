@@ -1,37 +1,18 @@
-"""Guard semantics shared by the simulator and the checks.
+"""Conditions as atoms: decomposition, evaluation and the Lie jets of atom functions.
 
 A guard or an invariant is rewritten into a Boolean combination of *atoms* ``f(x) op 0``
 (``op`` one of ``< <= == != >= >``) whose functions are free of ``Abs``, ``Min`` and
 ``Max`` (eliminated by case splitting), so that along a polynomial flow every atom is a
-polynomial in time. The truth of a condition at an instant is then decided atom by atom:
-
-* an **equality** atom ``f == 0`` is evaluated pointwise: it holds when ``f`` is at zero;
-* an **inequality** atom takes its value *just after* the instant: when ``f`` is not at
-  zero the sign of ``f`` decides; when it is, the sign of the first Lie derivative
-  ``L^k f`` (along the mode's flow) that is not at zero decides; when every derivative up
-  to the jet order is at zero, ``f`` is taken as identically zero (``<=``, ``>=`` hold,
-  ``<``, ``>`` and ``!=`` do not).
-
-This gives both rules of the design: a guard reached on its boundary while the flow
-enters it fires at that instant (``omega - omega_gr < -eps`` crossed), and a guard on its
-boundary with the flow leaving it does not fire (a ball just after a bounce: ``h = 0``,
-``v > 0``, so ``h <= 0`` is false just after). A tangential touch from outside
-(``f = 0``, ``Lf = 0``, ``L²f > 0`` for ``f <= 0``) does not fire either.
-
-"At zero" (:func:`classify_jet`): the k-th jet entry ``d_k = L^k f(x)`` is at zero when
-``|d_k| <= zero_rtol * S_k + time_tol * |d_{k+1}|``, where ``S_k`` is the sum of the
-absolute values of the additive terms of ``L^k f`` (the scale of the terms that cancel)
-and ``time_tol`` is a time resolution: a value that the flow moves through in less than
-``time_tol`` counts as zero. Defaults: ``zero_rtol = 1e-9``, ``time_tol = 1e-12`` (model
-time units), jet order 3.
-
-Several enabled edges (:func:`resolve_priority`): the lowest priority number wins; an
-edge without a priority ranks after every numbered edge; edges tied at the best rank are
-a nondeterministic choice.
+polynomial in time. When an atom holds at an instant (pointwise for equalities, just
+after the instant for the rest, the at-zero band, priorities) is the contract of
+:mod:`hybrid.semantics`; this module gives it the atoms (:class:`AtomTable`), evaluates
+decomposed conditions from the atoms' truth (:func:`evaluate`, :func:`compile_tree`) and
+derives the Lie jets and term scales the at-zero test needs (:func:`lie_jet`).
 
 Example
 -------
 >>> import sympy as sp
+>>> from hybrid.semantics import atom_truth, classify_jet
 >>> h, v = sp.symbols("h v", real=True)
 >>> table = AtomTable([h, v])
 >>> tree = table.add((h <= 0) & (v <= 0))
@@ -54,22 +35,11 @@ from sympy.core.relational import Relational
 from sympy.logic.boolalg import BooleanFalse, BooleanTrue
 
 from .errors import ModelError
+from .semantics import JET_ORDER
 
-__all__ = [
-    "OPS", "Atom", "AtomTable", "Tree", "decompose", "evaluate", "compile_tree", "atom_truth",
-    "is_zero",
-    "classify_jet", "polarities", "term_scale", "lie_jet", "resolve_priority", "TRUTH_TABLE",
-    "ZERO_RTOL", "TIME_TOL", "JET_ORDER",
-]
+__all__ = ["Atom", "AtomTable", "Tree", "decompose", "evaluate", "compile_tree",
+           "polarities", "term_scale", "lie_jet"]
 
-ZERO_RTOL = 1e-9
-"""Default relative tolerance of the at-zero test (relative to the scale of the terms)."""
-TIME_TOL = 1e-12
-"""Default time resolution of the at-zero test, in model time units."""
-JET_ORDER = 3
-"""Default highest Lie derivative consulted by the just-after rule."""
-
-OPS = ("<", "<=", "==", "!=", ">=", ">")
 _FLIP = {"<": ">", "<=": ">=", "==": "==", "!=": "!=", ">=": "<=", ">": "<"}
 
 Tree = tuple
@@ -276,71 +246,6 @@ def polarities(tree: Tree, sign: int = 1) -> dict[int, set[int]]:
     return out
 
 
-def atom_truth(op: str, at_zero: bool, sign: int) -> bool:
-    """Truth of ``f op 0`` from the at-zero flag and the just-after sign of ``f``.
-
-    Example
-    -------
-    >>> atom_truth("<", True, -1), atom_truth("<", True, 0), atom_truth("==", True, 1)
-    (True, False, True)
-    """
-    return TRUTH_TABLE[op][at_zero][sign + 1]
-
-
-def _truth(op: str, at_zero: bool, sign: int) -> bool:
-    if op == "==":
-        return at_zero
-    if op == "!=":
-        return sign != 0
-    if op == "<":
-        return sign < 0
-    if op == "<=":
-        return sign <= 0
-    if op == ">":
-        return sign > 0
-    return sign >= 0
-
-
-TRUTH_TABLE = {op: tuple(tuple(_truth(op, z, s) for s in (-1, 0, 1)) for z in (False, True))
-               for op in OPS}
-"""``TRUTH_TABLE[op][at_zero][sign + 1]``: :func:`atom_truth` as a lookup."""
-
-
-def is_zero(value: float, scale: float, slope: float, *, zero_rtol: float = ZERO_RTOL,
-            time_tol: float = TIME_TOL) -> bool:
-    """The at-zero test ``|value| <= zero_rtol * scale + time_tol * |slope|``."""
-    return abs(value) <= zero_rtol * scale + time_tol * abs(slope)
-
-
-def classify_jet(jet: Sequence[float], scales: Sequence[float], *, zero_rtol: float = ZERO_RTOL,
-                 time_tol: float = TIME_TOL, forced_zero: bool = False) -> tuple[bool, int]:
-    """At-zero flag and just-after sign of a function from its Lie jet.
-
-    Parameters
-    ----------
-    jet : sequence of float
-        ``f(x), Lf(x), ..., L^(K+1) f(x)``.
-    scales : sequence of float
-        ``S_0 .. S_K``: term scales of ``f .. L^K f`` at ``x`` (see :func:`term_scale`).
-    forced_zero : bool
-        The caller knows ``x`` is a root of ``f`` (a located event).
-
-    Returns
-    -------
-    (bool, int)
-        Whether ``f`` is at zero, and the sign (-1, 0, +1) it has just after: the sign of
-        ``f`` when not at zero, else of the first derivative not at zero, else 0.
-    """
-    order = len(scales)
-    for k in range(order):
-        nxt = abs(jet[k + 1]) if k + 1 < len(jet) else 0.0
-        value = jet[k]
-        if (k == 0 and forced_zero) or abs(value) <= zero_rtol * scales[k] + time_tol * nxt:
-            continue
-        return k > 0, (1 if value > 0 else -1)
-    return True, 0
-
-
 def term_scale(expr: sp.Expr) -> sp.Expr:
     """Sum of the absolute values of the additive terms of ``expr`` (expanded).
 
@@ -379,24 +284,3 @@ def lie_jet(f: sp.Expr, flow: Mapping[sp.Symbol, sp.Expr], order: int = JET_ORDE
 def _short(expr: sp.Expr, width: int = 60) -> str:
     text = str(expr)
     return text if len(text) <= width else text[:width - 3] + "..."
-
-
-def resolve_priority(edges: Sequence) -> tuple:
-    """The enabled edges that rank best: one edge when priorities decide, else the tie.
-
-    Lower ``priority`` numbers rank first; ``None`` ranks after every number.
-
-    Example
-    -------
-    >>> from types import SimpleNamespace as E
-    >>> [e.id for e in resolve_priority([E(id="a", priority=2), E(id="b", priority=1)])]
-    ['b']
-    >>> [e.id for e in resolve_priority([E(id="a", priority=None), E(id="b", priority=None)])]
-    ['a', 'b']
-    """
-    def rank(e):
-        return (e.priority is None, e.priority if e.priority is not None else 0)
-    if not edges:
-        return ()
-    best = min(rank(e) for e in edges)
-    return tuple(e for e in edges if rank(e) == best)

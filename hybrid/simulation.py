@@ -2,7 +2,7 @@
 
 The driver loop owns the discrete part, the engines (:mod:`hybrid.engines`) only the
 continuous part: in the current mode the engine returns the first instant at which edges
-are enabled; the driver picks the edge by priority (:func:`hybrid.guards.resolve_priority`),
+are enabled; the driver picks the edge by priority (:func:`hybrid.semantics.resolve_priority`),
 applies its reset (every right-hand side at the pre-state, simultaneously), records the
 event and its impulse, and enters the target mode. A run ends
 
@@ -36,7 +36,7 @@ from .compiled import CompiledAutomaton, compile_automaton
 from .engines import Tolerances, accumulation_time, get_engine
 from .engines.base import DomainError, domain_reason
 from .errors import HybridError, ModelError, OptionError
-from .guards import resolve_priority
+from .semantics import resolve_priority
 from .options import check_integer
 from .trace import Event, Trace, json_value
 

@@ -5,8 +5,8 @@ import pytest
 import sympy as sp
 
 from hybrid.errors import ModelError
-from hybrid.guards import (AtomTable, atom_truth, classify_jet, decompose, evaluate, lie_jet,
-                           polarities, resolve_priority, term_scale)
+from hybrid.guards import AtomTable, decompose, evaluate, lie_jet, polarities, term_scale
+from hybrid.semantics import atom_truth, classify_jet, resolve_priority
 
 x, y, v, g = sp.symbols("x y v g", real=True)
 

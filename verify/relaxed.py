@@ -1,7 +1,7 @@
 """Conditions decided with a tolerance band: what *may* hold, what *must* hold, robustly.
 
 The simulator decides an atom ``f op 0`` by the sign of ``f`` outside a small band around
-zero and by derivatives inside it (:mod:`hybrid.guards`); the exact semantics by the sign
+zero and by derivatives inside it (:mod:`hybrid.semantics`); the exact semantics by the sign
 of ``f`` and, at zero, of its derivatives. :func:`relax` writes, in z3, a superset
 (``may``) and a subset (``must``) of where a condition holds in *both* semantics, using a
 band :func:`band_expr` a thousand times wider than the simulator's; ``robust=True`` gives
@@ -27,6 +27,7 @@ import sympy as sp
 import z3
 
 from hybrid.guards import decompose, term_scale
+from hybrid.semantics import POINTWISE, signs_where
 
 from .smt import Encoder, rationalize
 
@@ -103,25 +104,36 @@ def relax(enc: Encoder, condition: sp.Basic, state: Sequence[sp.Symbol],
     return (_combine_robust if robust else _combine)(tree, terms, enc.ctx)
 
 
+def _sides(op: str) -> tuple[bool, bool]:
+    """Whether ``f op 0`` holds with ``f`` above the band, and below it: the sign rule of
+    :mod:`hybrid.semantics` (outside the band, ``f`` has its own sign just after)."""
+    signs = signs_where(op)
+    return 1 in signs, -1 in signs
+
+
 def _atom(op: str, f: z3.ArithRef, band: z3.ArithRef) -> tuple[z3.BoolRef, z3.BoolRef]:
-    """``(may, must)`` of the atom ``f op 0`` with the zero band ``|f| <= band``."""
-    if op == "==":
+    """``(may, must)`` of the atom ``f op 0`` with the zero band ``|f| <= band``.
+
+    An equality (judged at the instant) may hold in the band and must hold only at 0;
+    any other atom holds outside the band on the sides its rule gives, and inside the
+    band it may hold either way (the just-after sign is decided by derivatives there)."""
+    if op in POINTWISE:
         return z3.And(f <= band, f >= -band), f == 0
-    if op == "!=":
+    above, below = _sides(op)
+    if above and below:
         return z3.BoolVal(True, f.ctx), z3.Or(f > band, f < -band)
-    if op in (">", ">="):
-        return f >= -band, f > band
-    return f <= band, f < -band
+    return (f >= -band, f > band) if above else (f <= band, f < -band)
 
 
 def _robust(op: str, f: z3.ArithRef, band: z3.ArithRef) -> tuple[z3.BoolRef, z3.BoolRef]:
     """``(holds, fails)`` robustly of the atom ``f op 0`` (see :func:`relax`)."""
     inside = z3.And(f <= band, f >= -band)
-    if op in ("==", "!="):
-        return (inside, z3.Not(inside)) if op == "==" else (z3.Not(inside), inside)
-    if op in (">", ">="):
-        return f > band, f < -band
-    return f < -band, f > band
+    if op in POINTWISE:
+        return inside, z3.Not(inside)
+    above, below = _sides(op)
+    if above and below:
+        return z3.Not(inside), inside
+    return (f > band, f < -band) if above else (f < -band, f > band)
 
 
 def _combine_robust(tree: tuple, atoms: list, ctx: z3.Context
@@ -158,11 +170,12 @@ def _combine(tree: tuple, atoms: list, ctx: z3.Context) -> tuple[z3.BoolRef, z3.
 def float_truth(op: str, f: float, band: float) -> tuple[bool, bool]:
     """``(holds, fails)`` robustly of ``f op 0`` in floats, as :func:`_robust`."""
     inside = abs(f) <= band
-    if op in ("==", "!="):
-        return (inside, not inside) if op == "==" else (not inside, inside)
-    if op in (">", ">="):
-        return f > band, f < -band
-    return f < -band, f > band
+    if op in POINTWISE:
+        return inside, not inside
+    above, below = _sides(op)
+    if above and below:
+        return not inside, inside
+    return (f > band, f < -band) if above else (f < -band, f > band)
 
 
 def holds(tree: tuple, truth: list, fails: bool = False) -> bool:

@@ -66,7 +66,8 @@ from hybrid.compiled import lambdify_real
 from hybrid.automaton import HybridAutomaton
 from hybrid.closed_form import TAU, mode_closed_form
 from hybrid.errors import ModelError, OptionError
-from hybrid.guards import AtomTable, polarities, resolve_priority
+from hybrid.guards import AtomTable, polarities
+from hybrid.semantics import resolve_priority
 
 from .affine import FUNCTIONS, ULP, Affine
 

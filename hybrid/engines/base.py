@@ -5,7 +5,7 @@ enabled (an *event*), the invariant is left with no edge enabled (*blocked*), or
 horizon is reached. The decision at an instant is the same for every engine
 (:func:`decide`): the Lie jets of the mode's atom functions are evaluated at the state,
 each function is classified (at zero or not, sign just after) by
-:func:`hybrid.guards.classify_jet`, and the guards and the invariant are evaluated from the
+:func:`hybrid.semantics.classify_jet`, and the guards and the invariant are evaluated from the
 atoms' truth. Engines differ only in how they find the candidate instants.
 
 Contract of an engine class (see :class:`Engine`): ``Engine(compiled, tolerances)``, then
@@ -31,7 +31,8 @@ from typing import NamedTuple
 
 from ..compiled import CompiledAutomaton, CompiledMode
 from ..errors import OptionError
-from ..guards import JET_ORDER, TIME_TOL, ZERO_RTOL, classify_jet, evaluate
+from ..guards import evaluate
+from ..semantics import JET_ORDER, TIME_TOL, ZERO_RTOL, classify_jet, is_zero
 from ..trace import Segment
 
 __all__ = ["Tolerances", "Outcome", "Engine", "DomainError", "classify", "decide",
@@ -131,19 +132,25 @@ def classify(mode: CompiledMode, x: Sequence[float], p: Sequence[float], tol: To
     """
     jets = mode.jets(x, p)
     width, nd = mode.jet_width, mode.jet_order + 2
-    rtol, ttol = tol.zero_rtol, tol.time_tol
     n = len(mode.functions)
     zero, sign = [False] * n, [0] * n
     for j in range(n):
-        base = j * width
-        f = jets[base]
-        if abs(f) > rtol * jets[base + nd] + ttol * abs(jets[base + 1]) and j not in forced:
-            sign[j] = 1 if f > 0 else -1
-            continue
-        zero[j], sign[j] = classify_jet(jets[base:base + nd], jets[base + nd:base + width],
-                                        zero_rtol=rtol, time_tol=ttol,
-                                        forced_zero=j in forced)
+        zero[j], sign[j] = _classify(jets, j * width, nd, width, tol.zero_rtol, tol.time_tol,
+                                     j in forced)
     return zero, sign
+
+
+def _classify(jets, base: int, nd: int, width: int, rtol: float, ttol: float,
+              forced: bool) -> tuple[bool, int]:
+    """At-zero flag and just-after sign of the function whose jet starts at ``base``
+    (:func:`hybrid.semantics.classify_jet`, with its first test done here: most functions
+    are not at zero)."""
+    f = jets[base]
+    if not forced and not is_zero(f, jets[base + nd], jets[base + 1], zero_rtol=rtol,
+                                  time_tol=ttol):
+        return False, (1 if f > 0 else -1)
+    return classify_jet(jets[base:base + nd], jets[base + nd:base + width], zero_rtol=rtol,
+                        time_tol=ttol, forced_zero=forced)
 
 
 def decide(mode: CompiledMode, x: Sequence[float], p: Sequence[float], tol: Tolerances,
@@ -184,13 +191,8 @@ class _LazyTruth:
         return value
 
     def _classify(self, j: int) -> tuple[bool, int]:
-        jets, base, nd = self.jets, j * self.width, self.nd
-        f = jets[base]
-        forced = j in self.forced
-        if not forced and abs(f) > self.rtol * jets[base + nd] + self.ttol * abs(jets[base + 1]):
-            return False, (1 if f > 0 else -1)
-        return classify_jet(jets[base:base + nd], jets[base + nd:base + self.width],
-                            zero_rtol=self.rtol, time_tol=self.ttol, forced_zero=forced)
+        return _classify(self.jets, j * self.width, self.nd, self.width, self.rtol,
+                         self.ttol, j in self.forced)
 
 
 class Engine:

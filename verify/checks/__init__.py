@@ -16,8 +16,9 @@ from types import MappingProxyType
 
 from . import coverage, determinism, flows, graph, resets, structure, zeno
 from ._base import CheckContext, prepare
+from ._semantics import just_after
 
-__all__ = ["CHECKS", "CheckContext", "prepare"]
+__all__ = ["CHECKS", "CheckContext", "prepare", "just_after"]
 
 CHECKS: MappingProxyType[str, Callable] = MappingProxyType({
     m.NAME: m.run for m in (structure, determinism, coverage, resets, flows, graph, zeno)})

@@ -145,7 +145,7 @@ class CheckContext:
     def taken(self, edge_id: str) -> Condition:
         """Where the edge is taken: it fires and no edge of better priority fires.
 
-        Ranks as :func:`hybrid.guards.resolve_priority`: lower numbers first, an edge
+        Ranks as :func:`hybrid.semantics.resolve_priority`: lower numbers first, an edge
         without a priority after every numbered one.
         """
         e = self.model.edge(edge_id)

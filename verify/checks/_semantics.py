@@ -1,6 +1,6 @@
-"""The simulator's guard semantics (:mod:`hybrid.guards`) as exact sympy conditions.
+"""The guard semantics (:mod:`hybrid.semantics`) as exact sympy conditions.
 
-The simulator decides a condition at an instant atom by atom (``hybrid.guards``): an
+The simulator decides a condition at an instant atom by atom (``hybrid.semantics``): an
 equality atom ``f == 0`` pointwise; an inequality atom by the value it takes *just after*
 the instant, i.e. the sign of the first of ``f, L f, L² f, L³ f`` (Lie derivatives along
 the mode's flow) that is not zero, and sign 0 when all are. That gives both rules of
@@ -26,7 +26,8 @@ import sympy as sp
 from sympy.core.relational import Relational
 
 from hybrid.closed_form import lie_derivative
-from hybrid.guards import JET_ORDER, decompose
+from hybrid.guards import decompose
+from hybrid.semantics import JET_ORDER, POINTWISE, signs_where
 
 __all__ = ["jet", "just_after", "atom_functions", "canonical", "core", "conjuncts", "closure",
            "after_reset", "JET_ORDER"]
@@ -67,13 +68,18 @@ def _signs(derivs: tuple[sp.Expr, ...]) -> tuple[sp.Basic, sp.Basic, sp.Basic]:
 
 def _atom_condition(f: sp.Expr, op: str, flow: Mapping[sp.Symbol, sp.Expr],
                     persist: bool) -> sp.Basic:
-    if op == "==" and not persist:
+    """The rules of :mod:`hybrid.semantics` as a condition on the state: ``f == 0`` at
+    the instant (rule 1), every other atom (and, with ``persist``, ``==`` too) by the
+    sign of ``f`` just after (rule 2), with the band of width zero (exact)."""
+    if op in POINTWISE and not persist:
         return sp.Eq(f, 0)
     pos, neg, zero = _signs(jet(f, flow))
-    if op == "==":
-        return zero
-    return {"<": neg, "<=": sp.Not(pos), ">": pos, ">=": sp.Not(neg),
-            "!=": sp.Not(zero)}[op]
+    by_sign = {1: pos, -1: neg, 0: zero}
+    signs = signs_where(op)
+    if len(signs) == 1:
+        return by_sign[next(iter(signs))]
+    (missing,) = {-1, 0, 1} - signs   # the three signs partition the states
+    return sp.Not(by_sign[missing])
 
 
 def _tree(tree: tuple, atoms: list) -> sp.Basic:

@@ -6,7 +6,7 @@ guards hold in the simulator's just-after sense (:func:`verify.checks._semantics
 a guard on its boundary with the flow leaving it does not count, so an impact self-loop
 and the edge that follows it do not clash on the state the impact leaves behind. Such a
 state is an ``overlap``: an **error**, or **info** when the edges' priorities settle it
-(:func:`hybrid.guards.resolve_priority`: the lower number wins, a numbered edge beats an
+(:func:`hybrid.semantics.resolve_priority`: the lower number wins, a numbered edge beats an
 unnumbered one).
 
 Example
@@ -28,7 +28,7 @@ from __future__ import annotations
 from itertools import combinations
 
 from hybrid.automaton import Edge
-from hybrid.guards import resolve_priority
+from hybrid.semantics import resolve_priority
 
 from ..findings import Finding
 from ._base import CheckContext

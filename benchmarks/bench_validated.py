@@ -69,17 +69,16 @@ def main() -> None:
 
 
 def _cell(index: int, max_boxes: int) -> None:
-    from verify.cells import DEFAULT_CELLS, cell_boxes
-    from verify.validated import (DEFAULT_BRANCH_WIDTH, DEFAULT_MAX_EVENTS, DEFAULT_PATIENCE,
-                                  _explore, _options)
+    from verify.validated import ProofOptions
+    from verify.validated.cells import DEFAULT_CELLS, cell_boxes
+    from verify.validated.explore import explore
     H = load_model("amt_synchronizer")
     N = H.parameter_values["N"]
     bounds = {"dtheta0": (-math.pi / N, math.pi / N), "Fs": (100.0, 300.0)}
     cell = cell_boxes(bounds, DEFAULT_CELLS)[index]
-    options = _options(100.0, DEFAULT_MAX_EVENTS, 1e-9, DEFAULT_BRANCH_WIDTH,
-                       DEFAULT_PATIENCE, ())
+    options = ProofOptions(t_end=100.0, max_boxes=max_boxes)
     start = time.perf_counter()
-    boxes, count = _explore(H, bounds, cell, max_boxes, options, None)
+    boxes, count = explore(H, bounds, cell, options)
     took = time.perf_counter() - start
     area = math.prod(hi - lo for lo, hi in cell)
     left = sum(math.prod(hi - lo for lo, hi in b.box.values()) for b in boxes if not b.decided)

@@ -1,5 +1,5 @@
 """Validated runs cell by cell with a journal: resuming, refusing another proof's file,
-worker processes (verify.cells)."""
+worker processes (verify.validated.cells)."""
 import json
 
 import pytest
@@ -139,7 +139,7 @@ def test_crosscheck_refuses_another_proofs_journal_before_any_run(tmp_path, caps
     assert path.read_bytes() == before
 
 
-def test_python_m_verify_cells_summarises_a_journal(tmp_path):
+def test_python_m_verify_validated_cells_summarises_a_journal(tmp_path):
     """The summary the docs show (it was lost once in a clean-up: a regression test)."""
     import subprocess
     import sys
@@ -147,7 +147,7 @@ def test_python_m_verify_cells_summarises_a_journal(tmp_path):
     path = tmp_path / "p.jsonl"
     _tank(cells=4, journal=path)
     root = Path(__file__).resolve().parents[1]
-    proc = subprocess.run([sys.executable, "-m", "verify.cells", str(path)], cwd=root,
+    proc = subprocess.run([sys.executable, "-m", "verify.validated.cells", str(path)], cwd=root,
                           capture_output=True, text=True, timeout=120)
     assert proc.returncode == 0, proc.stderr
     summary = json.loads(proc.stdout)

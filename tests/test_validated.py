@@ -9,7 +9,7 @@ from hypothesis import given, settings, strategies as st
 
 from hybrid import ModelBuilder, load_model, simulate
 from verify.affine import Affine, FUNCTIONS
-from verify.validated import validated_runs
+from verify.validated import ProofOptions, validated_runs
 
 
 # -- affine arithmetic ------------------------------------------------------------------
@@ -139,12 +139,14 @@ def test_boxes_on_a_boundary_branch_and_contain_every_simulated_run(make, fired)
 
 
 def test_cases_give_one_function_one_sign():
-    from verify.validated import _T, _F, _U, _cases
+    from hybrid.semantics import Truth
+    from verify.validated.cases import completions
     atoms = [(0, ">"), (0, "<="), (1, "==")]
     tree = ("and", (("atom", 0), ("atom", 1), ("atom", 2)))
-    cases = list(_cases([_U, _U, _U], [tree], atoms))
+    cases = list(completions([Truth.UNKNOWN] * 3, [tree], atoms))
     assert len(cases) == 4
-    assert all(c[0] != c[1] for c in cases) and {c[2] for c in cases} == {_T, _F}
+    assert all(c[0] != c[1] for c in cases) and {c[2] for c in cases} == {Truth.TRUE,
+                                                                          Truth.FALSE}
 
 
 # -- the synchronizer ---------------------------------------------------------------------
@@ -195,7 +197,7 @@ def test_a_proof_until_a_mode_is_no_proof_of_unreachability():
     # tank 1 empties after the switch to tank 2 for w < 0.625 (t_end 4.5): to_tank1 fires,
     # but never before the runs first enter fill2
     r = crosscheck(load_model("water_tank"), grid=["w=0.6:0.7:5"], workers=1, t_end=4.5,
-                   prove=True, prove_options={"stop_at": ("fill2",)},
+                   prove=ProofOptions(stop_at=("fill2",)),
                    reach_options={"depth": 3, "targets": ("fill1", "fill2")})
     assert r.validated.complete and "to_tank1" in r.validated.never_fired
     assert r.ok and not r.contradictions
@@ -203,9 +205,9 @@ def test_a_proof_until_a_mode_is_no_proof_of_unreachability():
 
 
 def test_restricting_an_enclosure_to_a_sub_box_is_exact_for_its_linear_part():
-    from verify.validated import _restrict
+    from verify.validated.polynomials import restrict
     x = Affine.symbol(150.0, 50.0, 0, 1) * 3.0 + 1.0        # 3 Fs + 1 over Fs in [100, 200]
-    y = _restrict(x, [(100.0, 200.0)], [(120.0, 130.0)])
+    y = restrict(x, [(100.0, 200.0)], [(120.0, 130.0)])
     lo, hi = y.interval()
     assert lo == pytest.approx(361.0, rel=1e-12) and hi == pytest.approx(391.0, rel=1e-12)
 
@@ -354,18 +356,15 @@ def _atom_rule(op, lo, hi, zero):
 def test_atoms_decided_together_follow_the_rules_one_by_one(atoms, ranges):
     """The vectorised decision of a piece's atoms equals the atom-by-atom rules."""
     from types import SimpleNamespace
-    from verify.validated import _Runner
+    from verify.validated.entry import piece_truth
+    from verify.validated.forms import atom_rules
     lo = np.array([c - w for c, w, _ in ranges])
     hi = np.array([c + w for c, w, _ in ranges])
     zero = np.array([z for *_, z in ranges])
-    ops = [op for op, _ in atoms]
-    mode = SimpleNamespace(
-        atom_function=np.array([f for _, f in atoms]),
-        atom_less=np.array([op in ("<", "<=") for op in ops]),
-        atom_greater=np.array([op in (">", ">=") for op in ops]),
-        atom_eq=np.array([op == "==" for op in ops]), atom_ne=np.array([op == "!=" for op in ops]),
-        atom_closed=np.array([op in ("<=", ">=", "==") for op in ops]),
-        exact_zero=np.ones((4, 3), dtype=bool))
+    exact_zero = np.ones((4, 3), dtype=bool)
+    mode = SimpleNamespace(atom_function=np.array([f for _, f in atoms]),
+                           exact_zero=exact_zero, **atom_rules([op for op, _ in atoms]),
+                           still=lambda z: z & exact_zero[:, 1:].all(axis=1))
     E = SimpleNamespace(zero=zero)
-    got = _Runner._piece_truth(mode, E, lo, hi)
+    got = piece_truth(mode, E, lo, hi)
     assert list(got) == [_atom_rule(op, lo[f], hi[f], zero[f]) for op, f in atoms]

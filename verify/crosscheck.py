@@ -19,7 +19,7 @@ Over a sweep (:func:`hybrid.sweeps.sweep`, its default executor, the grid syntax
   ``prove`` (off by default) the whole initial set is followed with affine enclosures;
   when every box is decided, the edges no box fires are proved unreachable (no bound on
   the number of transitions), and a simulated run that fires one is a contradiction
-  (``unreachable_edge``). With ``stop_at`` in ``prove_options`` they are proved not to
+  (``unreachable_edge``). With ``stop_at`` in the ``ProofOptions`` they are proved not to
   fire before those modes only (explanations stay ``undecided``, with ``before``).
   Skipped (``settings["prove_skipped"]`` says why) when a run of the sweep does not end
   in a terminal mode or at ``t_end`` (a Zeno run);
@@ -45,9 +45,11 @@ Example
 """
 from __future__ import annotations
 
+import dataclasses
 import logging
 import math
 from collections.abc import Mapping, Sequence
+from concurrent.futures import Executor
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -67,7 +69,8 @@ from .relaxed import RTOL, TIME_TOL
 from .coverage import Coverage, FloatConditions, coverage
 from .paths import split_self_loops, walk_error
 from .reach import ReachResult, reach as run_reach
-from .validated import ValidatedRuns, validated_runs
+from .validated import CellOptions, ProofOptions, ValidatedRuns, validated_runs
+from .validated.cells import check_journal
 
 __all__ = ["crosscheck", "CrosscheckResult", "TIME_TOLERANCE", "DENSE_SAMPLES"]
 
@@ -209,8 +212,9 @@ def crosscheck(H: HybridAutomaton, *, grid: Grid | Sequence[str],
                workers: int | None = None, progress: bool | None = None,
                dense: int = DENSE_SAMPLES, time_tolerance: float = TIME_TOLERANCE,
                rtol: float = RTOL, time_tol: float = TIME_TOL, t_end: float = 100.0,
-               reach_options: Mapping[str, Any] | None = None, prove: bool = False,
-               prove_options: Mapping[str, Any] | None = None) -> CrosscheckResult:
+               reach_options: Mapping[str, Any] | None = None,
+               prove: bool | ProofOptions = False, cells: CellOptions | None = None,
+               executor: Executor | None = None) -> CrosscheckResult:
     """Cross-validate simulation and symbolic analysis of ``H`` over a sweep.
 
     Parameters
@@ -236,13 +240,15 @@ def crosscheck(H: HybridAutomaton, *, grid: Grid | Sequence[str],
     rtol, time_tol : float
         The zero band of the condition checks.
     t_end : float
-        Horizon of every run.
+        Horizon of every run (and of the validated runs).
     reach_options : mapping, optional
         Keyword options of :func:`verify.reach.reach`.
-    prove : bool
-        Run :func:`verify.validated.validated_runs` over the grid's box.
-    prove_options : mapping, optional
-        Keyword options of :func:`verify.validated.validated_runs`.
+    prove : bool or ProofOptions
+        Run :func:`verify.validated.validated_runs` over the grid's box (with these
+        options; their ``t_end`` is replaced by this one's).
+    cells : CellOptions, optional
+        Run the proof cell by cell, journaled (:mod:`verify.validated.cells`);
+        ``executor`` is where the cells run.
 
     Returns
     -------
@@ -251,7 +257,7 @@ def crosscheck(H: HybridAutomaton, *, grid: Grid | Sequence[str],
     Raises
     ------
     OptionError
-        An empty grid, a bad count or tolerance.
+        An empty grid, a bad count or tolerance; a journal that cannot be this proof's.
     ModelError
         Unknown parameter names.
     """
@@ -262,35 +268,83 @@ def crosscheck(H: HybridAutomaton, *, grid: Grid | Sequence[str],
         check_integer("compare", compare)
     check_integer("dense", dense)
     G = _grid(H, grid, base)
-    free = {a.name: (float(min(a.values)), float(max(a.values))) for a in G.axes}
-    if prove and (prove_options or {}).get("journal") is not None:
-        from .cells import check_journal     # a journal of another proof: refused at once
-        check_journal(H.with_parameters(base) if base else H, free, t_end=t_end,
-                      **dict(prove_options))
     base = {k: v for k, v in (base or {}).items() if k not in G.names}
+    model = H.with_parameters(base) if base else H
+    proof = _proof_options(prove, t_end)
+    if proof is not None and cells is not None and cells.journal is not None:
+        check_journal(model, _box(G), journal=cells.journal, options=proof,  # refused at once
+                      resume=cells.resume, force=cells.force, cells=cells.cells)
     result = sweep(H, G, base=base, workers=workers, engine=engines[0], t_end=t_end,
                    progress=progress)
     runs = result.runs
     sequences = _sequences(H, runs)
     if reach is None:
-        model = H.with_parameters(base) if base else H
         points = [s["example"] for s in sequences.values()]
         reach = run_reach(model, free=_free(G), points=points, **dict(reach_options or {}))
-    validated, skipped = None, ""
-    ended = {"terminal", "t_end"}
-    if prove and not set(result.statuses()) <= ended:
-        skipped = ("validated runs skipped: some runs of the sweep end "
-                   f"{', '.join(sorted(set(result.statuses()) - ended))}, which a validated "
-                   "run cannot follow to its end")
-    elif prove:
-        model = H.with_parameters(base) if base else H
-        validated = validated_runs(model, free=free, t_end=t_end,
-                                   **{"workers": workers, **dict(prove_options or {})})
+    validated, skipped = _prove(model, G, result, proof, cells, workers, progress, executor)
     conditions = FloatConditions(H, rtol=rtol, time_tol=time_tol)
-    checker = _RunChecker(H, conditions, dense)
+    contradictions, beyond = _contradictions(H, reach, _RunChecker(H, conditions, dense),
+                                             runs, validated)
+    for s in sequences.values():
+        s["status"] = reach.verdict(s["edges"])[0]
+    confirmed, not_simulated = _replay(H, reach, base, t_end)
+    disagreements, compared = (), 0
+    if len(engines) == 2:
+        disagreements, compared = _compare(H, G, runs, base, engines[1], compare, workers,
+                                           progress, t_end, time_tolerance)
+    cov = coverage(H, runs, conditions=conditions)
+    cov = _explain(H, cov, reach, confirmed, not_simulated, validated,
+                   _box_witnesses(H, cov, validated, base, t_end))
+    settings = {"engines": list(engines), "grid": {a.name: [min(a.values), max(a.values),
+                                                           len(a.values)] for a in G.axes},
+                "base": dict(base), "rtol": rtol, "time_tol": time_tol, "dense": dense,
+                "time_tolerance": time_tolerance, "t_end": t_end,
+                "compare": compared, "prove": proof is not None, "prove_skipped": skipped}
+    return CrosscheckResult(
+        H.name, H.variant, settings, len(runs), result.statuses(), tuple(contradictions),
+        tuple(disagreements), compared, tuple(sequences.values()), tuple(confirmed),
+        tuple(not_simulated), beyond, cov, reach, validated)
+
+
+def _box(G: Grid) -> dict[str, tuple[float, float]]:
+    """The box a grid spans (the validated runs' initial set)."""
+    return {a.name: (float(min(a.values)), float(max(a.values))) for a in G.axes}
+
+
+def _proof_options(prove: bool | ProofOptions, t_end: float) -> ProofOptions | None:
+    if prove is False or prove is None:
+        return None
+    options = ProofOptions() if prove is True else prove
+    if not isinstance(options, ProofOptions):
+        raise OptionError(f"prove must be a bool or ProofOptions, got {prove!r}")
+    return dataclasses.replace(options, t_end=t_end)
+
+
+def _prove(model: HybridAutomaton, G: Grid, result, proof: ProofOptions | None,
+           cells: CellOptions | None, workers, progress, executor
+           ) -> tuple[ValidatedRuns | None, str]:
+    """The validated runs over the grid's box, or why they were skipped."""
+    if proof is None:
+        return None, ""
+    ended = {"terminal", "t_end"}
+    if not set(result.statuses()) <= ended:
+        return None, ("validated runs skipped: some runs of the sweep end "
+                      f"{', '.join(sorted(set(result.statuses()) - ended))}, which a "
+                      "validated run cannot follow to its end")
+    journaled = {} if cells is None else {
+        "cells": cells.cells, "journal": cells.journal, "resume": cells.resume,
+        "force": cells.force, "executor": executor, "progress": progress}
+    return validated_runs(model, free=_box(G), options=proof, workers=workers,
+                          **journaled), ""
+
+
+def _contradictions(H: HybridAutomaton, reach: ReachResult, checker, runs,
+                    validated: ValidatedRuns | None) -> tuple[list, int]:
+    """What the runs contradict (a guard, an invariant, a proof) and how many lie beyond
+    the reach bounds."""
     contradictions, beyond = [], 0
     unreachable = set(validated.never_fired) if validated else set()
-    until = set(validated.settings.get("stop_at") or ()) if validated else set()
+    until = set(validated.stop_at) if validated else set()
     for row in runs:
         found, out = _check_run(H, reach, checker, row)
         contradictions += found
@@ -308,25 +362,8 @@ def crosscheck(H: HybridAutomaton, *, grid: Grid | Sequence[str],
                 break
             if ev["target"] in until:
                 break
-    for s in sequences.values():
-        s["status"] = reach.verdict(s["edges"])[0]
-    confirmed, not_simulated = _replay(H, reach, base, t_end)
-    disagreements, compared = (), 0
-    if len(engines) == 2:
-        disagreements, compared = _compare(H, G, runs, base, engines[1], compare, workers,
-                                           progress, t_end, time_tolerance)
-    cov = coverage(H, runs, conditions=conditions)
-    cov = _explain(H, cov, reach, confirmed, not_simulated, validated,
-                   _box_witnesses(H, cov, validated, base, t_end))
-    settings = {"engines": list(engines), "grid": {a.name: [min(a.values), max(a.values),
-                                                           len(a.values)] for a in G.axes},
-                "base": dict(base), "rtol": rtol, "time_tol": time_tol, "dense": dense,
-                "time_tolerance": time_tolerance, "t_end": t_end,
-                "compare": compared, "prove": prove, "prove_skipped": skipped}
-    return CrosscheckResult(
-        H.name, H.variant, settings, len(runs), result.statuses(), tuple(contradictions),
-        tuple(disagreements), compared, tuple(sequences.values()), tuple(confirmed),
-        tuple(not_simulated), beyond, cov, reach, validated)
+    return contradictions, beyond
+
 
 
 def _sequences(H: HybridAutomaton, runs) -> dict[tuple, dict]:
@@ -498,7 +535,7 @@ def _explain(H, cov: Coverage, reach: ReachResult, confirmed, missed,
         if box_witnesses and e in box_witnesses:
             out[e] = dict(box_witnesses[e])
             continue
-        until = tuple(validated.settings.get("stop_at") or ()) if validated else ()
+        until = validated.stop_at if validated else ()
         if validated is not None and e in validated.never_fired and not until:
             ranges = ", ".join(f"{n} in [{lo:.6g}, {hi:.6g}]"
                                for n, (lo, hi) in validated.free.items())

@@ -12,8 +12,8 @@ import time
 from hybrid.grid import apply_assignments, grid_from_mapping, parse_grid
 from hybrid.sweeps import dask_executor
 from verify.crosscheck import DENSE_SAMPLES, CrosscheckResult, crosscheck
-from verify.cells import DEFAULT_CELLS
-from verify.validated import DEFAULT_MAX_BOXES
+from verify.validated import DEFAULT_MAX_BOXES, CellOptions, ProofOptions
+from verify.validated.cells import DEFAULT_CELLS
 
 from .cmd_reach import add_reach_arguments, reach_options
 from .common import UsageError, add_model_argument, load, print_json
@@ -105,9 +105,9 @@ def format_result(r: CrosscheckResult, *, seconds: float | None = None) -> str:
     if r.settings.get("prove_skipped"):
         lines.append(r.settings["prove_skipped"])
     if v is not None:
-        until = v.settings.get("stop_at") or ()
-        cells = (f" in {v.settings['cells_total']} cells ({v.settings['cells_resumed']} "
-                 f"read from {v.settings['journal']})") if v.settings.get("cells") else ""
+        until = v.stop_at
+        cells = (f" in {v.cells.total} cells ({v.cells.resumed} read from "
+                 f"{v.cells.journal})") if v.cells is not None else ""
         lines.append(f"validated runs: {len(v.boxes)} boxes{cells}, "
                      f"{'complete' if v.complete else 'incomplete'} "
                      f"({100 * (1 - v.volume(decided=False)):.2f}% of the initial set decided), "
@@ -154,14 +154,14 @@ def run(args) -> int:
     start = time.perf_counter()
     with (dask_executor(args.dask, workers=args.workers or 2) if args.dask
           else contextlib.nullcontext(None)) as executor:
-        cells = {"journal": args.journal, "cells": args.cells, "resume": args.resume,
-                 "force": args.force, "progress": args.progress, "executor": executor}
+        proof = ProofOptions(t_end=args.t_end, max_boxes=args.max_boxes,
+                             stop_at=args.prove_until) if args.prove else False
+        cells = CellOptions(args.cells, args.journal, args.resume, args.force) \
+            if args.journal is not None else None
         result = crosscheck(H, grid=grid, base=base, compare=args.compare,
                             workers=args.workers, progress=args.progress, dense=args.dense,
-                            t_end=args.t_end, reach_options=options, prove=args.prove,
-                            prove_options={"max_boxes": args.max_boxes,
-                                           "stop_at": tuple(args.prove_until),
-                                           **(cells if args.journal is not None else {})})
+                            t_end=args.t_end, reach_options=options, prove=proof,
+                            cells=cells, executor=executor)
     seconds = time.perf_counter() - start
     if args.json:
         print_json(result.to_dict())

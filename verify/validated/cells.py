@@ -52,8 +52,9 @@ from hybrid.errors import OptionError
 from hybrid.journal import Journal, read_journal
 from hybrid.jobs import model_reference, progress_bar, run_unordered
 
-from .validated import (DEFAULT_BRANCH_WIDTH, DEFAULT_MAX_EVENTS, DEFAULT_PATIENCE, BoxRun,
-                        _explore, _explore_job, _options)
+from .explore import explore, explore_job
+from .options import ProofOptions
+from .results import BoxRun, CellProgress
 
 __all__ = ["run_cells", "cell_boxes", "check_journal", "journal_key", "journal_summary",
            "DEFAULT_CELLS"]
@@ -82,13 +83,13 @@ def cell_boxes(bounds: Mapping[str, tuple[float, float]], cells: int) -> list[li
     return [list(c) for c in itertools.product(*axes)]
 
 
-def journal_key(H: HybridAutomaton, bounds, cells: int, options: Mapping[str, Any]) -> str:
+def journal_key(H: HybridAutomaton, bounds, cells: int, options: ProofOptions) -> str:
     """A digest of everything a cell's result depends on: a journal line written under
     another key belongs to another proof."""
     text = repr((H.structure_key(), sorted(H.parameter_values.items()),
                  sorted(bounds.items()), cells,
                  sorted((k, sorted(v) if isinstance(v, frozenset) else v)
-                        for k, v in options.items())))
+                        for k, v in options.key().items())))
     return hashlib.sha256(text.encode()).hexdigest()[:16]
 
 
@@ -112,19 +113,19 @@ def _boxes(row: Mapping[str, Any], names: Sequence[str]) -> list[BoxRun]:
             for box, ids, decided, branched, reason in row["boxes"]]
 
 
-def _settings(H: HybridAutomaton, bounds, cells: int, options: Mapping[str, Any],
+def _settings(H: HybridAutomaton, bounds, cells: int, options: ProofOptions,
               key: str) -> dict[str, Any]:
     """The journal header's settings: readable ones first, the digest of all last."""
     return {"model": H.name, "variant": H.variant,
             "parameters": dict(sorted(H.parameter_values.items())),
             "bounds": {k: list(v) for k, v in bounds.items()}, "cells": cells,
             "options": {k: sorted(v) if isinstance(v, frozenset) else v
-                        for k, v in sorted(options.items())},
+                        for k, v in sorted(options.key().items())},
             "key": key}
 
 
 def _open_journal(path: Path, H: HybridAutomaton, bounds, cells: int,
-                  options: Mapping[str, Any], resume: bool, force: bool) -> Journal:
+                  options: ProofOptions, resume: bool, force: bool) -> Journal:
     key = journal_key(H, bounds, cells, options)
     return Journal.open(path, kind=JOURNAL_KIND, resume=resume, force=force,
                         settings=_settings(H, bounds, cells, options, key),
@@ -150,12 +151,12 @@ def _read(path: Path, key: str, cells: list,
 
 
 def run_cells(H: HybridAutomaton, bounds: Mapping[str, tuple[float, float]], cells: int,
-              max_boxes: int, options: Mapping[str, Any], *, journal=None,
-              resume: bool = False, force: bool = False, workers: int | None = None,
+              options: ProofOptions, *, journal=None, resume: bool = False,
+              force: bool = False, workers: int | None = None,
               executor: Executor | None = None, progress=None
-              ) -> tuple[list[BoxRun], int, dict[str, Any]]:
-    """Explore every cell (in parallel, journaled); the boxes, the boxes run and the
-    settings to report. Called by :func:`verify.validated.validated_runs`."""
+              ) -> tuple[list[BoxRun], int, CellProgress]:
+    """Explore every cell (in parallel, journaled); the boxes, the boxes run and how the
+    cells went. Called by :func:`verify.validated.validated_runs`."""
     check_integer("cells", cells, minimum=1)
     if resume and journal is None:
         raise OptionError("resume needs a journal")
@@ -168,12 +169,14 @@ def run_cells(H: HybridAutomaton, bounds: Mapping[str, tuple[float, float]], cel
         done = _read(path, key, grid, book.records) if book is not None else {}
         if book is not None:
             book.start()
-        return _run(H, bounds, cells, max_boxes, options, grid, key, path, book, done,
-                    workers, executor, progress)
+        boxes, count, seconds = _run(H, bounds, options, grid, key, book, done, workers,
+                                     executor, progress)
+    return boxes, count, CellProgress(cells, len(grid), len(done),
+                                      str(path) if path is not None else None, seconds)
 
 
-def _run(H, bounds, cells, max_boxes, options, grid, key, path, book, done, workers,
-         executor, progress) -> tuple[list[BoxRun], int, dict[str, Any]]:
+def _run(H, bounds, options: ProofOptions, grid, key, book, done, workers, executor,
+         progress) -> tuple[list[BoxRun], int, float]:
     # in a fixed shuffled order, so that the cells done so far are a fair sample of the
     # set and the progress bar's rate predicts the rest
     todo = [i for i in range(len(grid)) if i not in done]
@@ -201,16 +204,12 @@ def _run(H, bounds, cells, max_boxes, options, grid, key, path, book, done, work
         if reference is None:
             for i in todo:
                 start = time.perf_counter()
-                boxes, n = _explore(H, dict(bounds), grid[i], max_boxes, options, None)
+                boxes, n = explore(H, dict(bounds), grid[i], options)
                 collect(i, boxes, n, time.perf_counter() - start)
         else:
-            _distribute(H, reference, dict(bounds), grid, todo, max_boxes, options,
-                        executor, workers or os.cpu_count() or 1, collect)
-    boxes = [b for i in sorted(rows) for b in rows[i]]
-    settings = {"cells": cells, "cells_total": len(grid), "cells_resumed": len(done),
-                "journal": str(path) if path is not None else None,
-                "cell_seconds": round(seconds, 1)}
-    return boxes, count, settings
+            _distribute(H, reference, dict(bounds), grid, todo, options, executor,
+                        workers or os.cpu_count() or 1, collect)
+    return [b for i in sorted(rows) for b in rows[i]], count, seconds
 
 
 def _journal_path(journal) -> Path:
@@ -221,13 +220,8 @@ def _journal_path(journal) -> Path:
 
 
 def check_journal(H: HybridAutomaton, free: Mapping[str, tuple[float, float]], *,
-                  journal, resume: bool = False, force: bool = False,
-                  cells: int | None = None,
-                  t_end: float = 100.0,
-                  max_events: int = DEFAULT_MAX_EVENTS, min_width: float = 1e-9,
-                  branch_width: float = DEFAULT_BRANCH_WIDTH,
-                  patience: int = DEFAULT_PATIENCE, stop_at: Sequence[str] = (),
-                  **_other) -> int:
+                  journal, options: ProofOptions, resume: bool = False, force: bool = False,
+                  cells: int | None = None) -> int:
     """The cells of ``journal`` a proof with these options would read back (with
     ``resume``): raises :class:`hybrid.errors.OptionError` at once for a journal that
     cannot be this proof's (in no directory, existing without ``resume`` or ``force``,
@@ -236,23 +230,21 @@ def check_journal(H: HybridAutomaton, free: Mapping[str, tuple[float, float]], *
     path = _journal_path(journal)
     bounds = {n: (float(lo), float(hi)) for n, (lo, hi) in free.items()}
     cells = DEFAULT_CELLS if cells is None else cells
-    options = _options(t_end, max_events, min_width, branch_width, patience, stop_at)
     grid = cell_boxes(bounds, cells)
     with _open_journal(path, H, bounds, cells, options, resume, force) as book:
         return len(_read(path, journal_key(H, bounds, cells, options), grid, book.records))
 
 
-def _timed_job(reference, values, bounds, cell, max_boxes, options):
+def _timed_job(reference, values, bounds, cell, options: ProofOptions):
     start = time.perf_counter()
-    boxes, n = _explore_job(reference, values, bounds, cell, max_boxes, options)
+    boxes, n = explore_job(reference, values, bounds, cell, options, options.max_boxes)
     return boxes, n, time.perf_counter() - start
 
 
-def _distribute(H, reference, bounds, grid, todo, max_boxes, options, executor, n_workers,
+def _distribute(H, reference, bounds, grid, todo, options: ProofOptions, executor, n_workers,
                 collect) -> None:
     values = dict(H.parameter_values)
-    calls = ((i, _timed_job, (reference, values, bounds, grid[i], max_boxes, options))
-             for i in todo)
+    calls = ((i, _timed_job, (reference, values, bounds, grid[i], options)) for i in todo)
     run_unordered(calls, lambda i, result: collect(i, *result), executor=executor,
                   workers=n_workers, window=2 * n_workers)
 
@@ -294,11 +286,11 @@ def journal_summary(path: str | os.PathLike) -> dict[str, Any]:
             "reasons": sorted(reasons.items(), key=lambda kv: -kv[1])[:5]}
 
 
-if __name__ == "__main__":    # python -m verify.cells JOURNAL: its summary as JSON
+if __name__ == "__main__":  # python -m verify.validated.cells JOURNAL: its summary as JSON
     if len(sys.argv) != 2:
-        sys.exit("usage: python -m verify.cells JOURNAL")
+        sys.exit("usage: python -m verify.validated.cells JOURNAL")
     try:
         print(json.dumps(journal_summary(sys.argv[1]), indent=1))
     except (OSError, OptionError) as exc:
-        print(f"python -m verify.cells: {exc}", file=sys.stderr)
+        print(f"python -m verify.validated.cells: {exc}", file=sys.stderr)
         sys.exit(2)

@@ -25,7 +25,7 @@ from hybrid.printing import pretty
 
 
 if TYPE_CHECKING:  # pragma: no cover
-    from .report import ReportData
+    from .data import ReportData
 
 __all__ = ["render", "inline_svg", "conjuncts_html", "CSS"]
 

@@ -27,7 +27,7 @@ from hybrid.model_json import to_dict
 from hybrid.trace import json_value
 
 if TYPE_CHECKING:  # pragma: no cover
-    from .report import ReportData
+    from .data import ReportData
 
 __all__ = ["canonical", "dumps", "line", "document", "summary", "sequence_counts",
            "run_path", "FORMAT", "VERSION", "DIGITS"]

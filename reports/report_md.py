@@ -20,7 +20,7 @@ from .markdown import (auxiliaries_table, code, edges_table, escape, findings_ta
                        modes_table, parameters_table, table)
 
 if TYPE_CHECKING:  # pragma: no cover
-    from .report import ReportData
+    from .data import ReportData
 
 __all__ = ["write", "render", "verdict_line"]
 

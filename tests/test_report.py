@@ -452,11 +452,11 @@ def test_reach_and_crosscheck_sections_show_the_sequences_and_their_runs(tmp_pat
 
 
 def test_a_failing_crosscheck_is_the_reports_finding_not_a_crash(tmp_path, monkeypatch):
-    import verify.crosscheck
+    import reports.pipeline
 
     def broken(*args, **kwargs):
         raise ArithmeticError("a polynomial that is not one")
-    monkeypatch.setattr(verify.crosscheck, "crosscheck", broken)
+    monkeypatch.setattr(reports.pipeline, "crosscheck", broken)
     result = _render("thermostat", tmp_path / "t")
     assert result.summary["verdict"] == "fail"
     assert result.summary["failed"] == ["crosscheck"]

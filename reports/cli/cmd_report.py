@@ -14,7 +14,8 @@ import math
 
 from hybrid.engines import ENGINES
 from reports.graph_layout import ENGINES as LAYOUTS
-from reports.report import DEFAULT_COMPARE, render_report
+from reports.data import DEFAULT_COMPARE
+from reports.report import render_report
 from verify.check import DEFAULT_TIMEOUT
 
 from .common import UsageError, add_model_argument, print_json

@@ -199,7 +199,7 @@ def _sympy_number(value: Number, *, exact: bool) -> sp.Number:
 
 
 class HybridAutomaton:
-    """A validated hybrid automaton.
+    """A validated hybrid automaton, read-only once built.
 
     Parameters
     ----------
@@ -254,6 +254,16 @@ class HybridAutomaton:
         self._out: dict[str, list[Edge]] = {m.id: [] for m in self.modes}
         for e in self.edges:
             self._out[e.source].append(e)
+        self._sealed = True
+
+    def __setattr__(self, name: str, value: Any) -> None:
+        if getattr(self, "_sealed", False):
+            raise AttributeError(f"HybridAutomaton is read-only: cannot set {name!r} (make a "
+                                 "changed copy with with_parameters() or concrete())")
+        object.__setattr__(self, name, value)
+
+    def __delattr__(self, name: str) -> None:
+        raise AttributeError(f"HybridAutomaton is read-only: cannot delete {name!r}")
 
     # -- lookup ------------------------------------------------------------------------
     def __repr__(self) -> str:
@@ -384,7 +394,11 @@ class HybridAutomaton:
         self.parameter_substitution(changes)  # validates names and values
         params = tuple(replace(p, value=_plain_number(changes[p.name])) if p.name in changes
                        else p for p in self.parameters)
-        return self._copy(parameters=params)
+        # only values change: the structure, its validation and everything derived from
+        # it (the graph, the expanded auxiliaries) stay valid and are shared
+        clone = object.__new__(type(self))
+        clone.__dict__.update(self.__dict__, parameters=params)
+        return clone
 
     def concrete(self, overrides: Mapping[str, Number] | None = None, *,
                  exact: bool = False) -> "HybridAutomaton":

@@ -349,3 +349,22 @@ def test_direct_construction_validates_too():
         HybridAutomaton(name="d", variables=(Variable("x", x),), modes=(Mode("m", {}),),
                         edges=(Edge("e", "m", "m"),), initial_mode="m",
                         initial={x: sp.Integer(0)})
+
+
+def test_an_automaton_is_read_only_once_built(ball):
+    with pytest.raises(AttributeError, match="read-only"):
+        ball.name = "other"
+    with pytest.raises(AttributeError, match="read-only"):
+        del ball.modes
+    assert ball.name == "ball"
+
+
+def test_with_parameters_changes_values_only_and_shares_the_structure(ball):
+    """No rebuild, no revalidation: the graph and the expanded auxiliaries are shared."""
+    graph, names = ball.graph, ball.names
+    slower = ball.with_parameters(g=1.62)
+    assert slower.graph is graph and slower.names is names
+    assert slower.parameter_values["g"] == 1.62 and ball.parameter_values["g"] == 9.81
+    assert slower != ball and slower.with_parameters(g=9.81) == ball
+    with pytest.raises(AttributeError):
+        slower.parameters = ()

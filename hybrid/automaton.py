@@ -23,12 +23,10 @@ Example
 """
 from __future__ import annotations
 
-import math
-import re
 from collections.abc import Callable, Iterable, Mapping
 from dataclasses import dataclass, field, replace
 from functools import cached_property
-from numbers import Integral, Real
+from numbers import Integral
 from numbers import Rational as NumbersRational
 from types import MappingProxyType
 from typing import Any
@@ -36,9 +34,8 @@ from typing import Any
 import networkx as nx
 import sympy as sp
 
-from .errors import ModelError, Problem, StructureError
-from .expressions import (CONSTANTS, FUNCTIONS, KEYWORDS, NAME_PATTERN, check_size,
-                          is_condition)
+from .errors import ModelError, StructureError
+from .validation import is_finite_number, validate
 
 __all__ = [
     "Variable",
@@ -52,8 +49,6 @@ __all__ = [
 
 Number = int | float
 
-ANALYSIS_NAME = r"[A-Za-z0-9][A-Za-z0-9_.-]{0,63}"
-"""What an analysis name looks like (it becomes part of a report's file names)."""
 
 
 def _frozen_map(mapping: Mapping | None) -> Mapping:
@@ -174,11 +169,6 @@ class Analysis:
         object.__setattr__(self, "metrics", tuple(self.metrics))
 
 
-def _is_number(value: Any) -> bool:
-    """A finite real number (numpy scalars included), not a bool."""
-    return isinstance(value, Real) and not isinstance(value, bool) and math.isfinite(value)
-
-
 def _plain_number(value: Any) -> Any:
     """numpy scalars as Python int/float (JSON and sympy take those); others unchanged."""
     if isinstance(value, Integral) and not isinstance(value, bool):
@@ -246,7 +236,7 @@ class HybridAutomaton:
         self.initial: Mapping[sp.Symbol, sp.Expr] = _frozen_map(initial)
         self.metrics: Mapping[str, Callable[[Any], Any]] = _frozen_map(metrics)
         self.analyses: tuple[Analysis, ...] = tuple(analyses)
-        problems = _validate(self)
+        problems = validate(self)
         if problems:
             raise StructureError(name, problems)
         self._modes = {m.id: m for m in self.modes}
@@ -378,7 +368,7 @@ class HybridAutomaton:
         for name, value in (overrides or {}).items():
             if name not in values:
                 self.parameter(name)  # raises with the known names
-            if not _is_number(value):
+            if not is_finite_number(value):
                 raise ModelError(f"parameter {name!r}: value must be a finite number, "
                                  f"got {value!r}")
             values[name] = value
@@ -469,197 +459,3 @@ class HybridAutomaton:
         return self.structure_key() == other.structure_key()
 
     __hash__ = None  # type: ignore[assignment]
-
-
-# -- validation --------------------------------------------------------------------------
-def _validate(H: HybridAutomaton) -> list[Problem]:  # noqa: C901 - a flat list of rules
-    problems: list[Problem] = []
-    add = problems.append
-
-    def check_name(kind: str, name: Any) -> bool:
-        if not isinstance(name, str) or not name.isidentifier():
-            add(Problem(f"{kind} {name!r}", "name must be an identifier (letters, digits, _)"))
-            return False
-        return True
-
-    def duplicates(kind: str, ids: list[str]) -> None:
-        seen = set()
-        for i in ids:
-            if i in seen:
-                add(Problem(f"{kind} '{i}'", f"duplicate {kind} id", i))
-            seen.add(i)
-
-    def check_symbol_name(kind: str, name: Any) -> bool:
-        """Names that expressions use must be writable in the model grammar (JSON)."""
-        if not check_name(kind, name):
-            return False
-        if not re.fullmatch(NAME_PATTERN, name):
-            add(Problem(f"{kind} '{name}'", "name must start with an ASCII letter and use "
-                        "only ASCII letters, digits and _", name))
-            return False
-        if name in KEYWORDS or name in FUNCTIONS or name in CONSTANTS:
-            add(Problem(f"{kind} '{name}'", "name is reserved by the expression grammar",
-                        name))
-            return False
-        return True
-
-    # names and symbols
-    names: dict[str, str] = {}
-    for kind, items in (("variable", H.variables), ("parameter", H.parameters),
-                        ("auxiliary", H.auxiliaries)):
-        for item in items:
-            if not check_symbol_name(kind, item.name):
-                continue
-            if item.name in names:
-                add(Problem(f"{kind} '{item.name}'",
-                            f"name already used by a {names[item.name]}", item.name))
-            names[item.name] = kind
-            if not isinstance(item.symbol, sp.Symbol) or item.symbol.name != item.name:
-                add(Problem(f"{kind} '{item.name}'", "symbol does not match the name",
-                            item.name))
-    for v in H.variables:
-        lo, hi = v.bounds
-        if lo is not None and hi is not None and lo > hi:
-            add(Problem(f"variable '{v.name}'", f"lower bound {lo} above upper bound {hi}"))
-    for p in H.parameters:
-        if not _is_number(p.value):
-            add(Problem(f"parameter '{p.name}'",
-                        f"value must be a finite number, got {p.value!r}", p.name))
-    state = {v.symbol for v in H.variables}
-    known = state | {p.symbol for p in H.parameters} | {a.symbol for a in H.auxiliaries}
-    known_by_name = {s.name: s for s in known}
-
-    def check_expr(where: str, what: str, expr: Any, *, boolean: bool,
-                   allowed: set | None = None) -> None:
-        if not isinstance(expr, sp.Basic):
-            add(Problem(where, f"{what} must be a sympy expression, got {type(expr).__name__}"))
-            return
-        if boolean and not is_condition(expr):
-            add(Problem(where, f"{what} is not a Boolean condition: {expr}"))
-        if not boolean and is_condition(expr):
-            add(Problem(where, f"{what} must be a number, not the condition {expr}"))
-        for sym in sorted(expr.free_symbols, key=lambda s: s.name):
-            if sym not in (known if allowed is None else allowed):
-                hint = (" (a symbol of that name is declared with other assumptions)"
-                        if sym.name in known_by_name else "")
-                add(Problem(where, f"undefined symbol '{sym.name}' in {what}{hint}", sym.name))
-
-    # auxiliaries: defined symbols, no cycles
-    aux_syms = {a.symbol: a for a in H.auxiliaries}
-    for a in H.auxiliaries:
-        check_expr(f"auxiliary '{a.name}'", "its expression", a.expr, boolean=False)
-    graph = nx.DiGraph()
-    for a in H.auxiliaries:
-        graph.add_node(a.symbol)
-        if isinstance(a.expr, sp.Basic):
-            for s in a.expr.free_symbols & set(aux_syms):
-                graph.add_edge(a.symbol, s)
-    for cycle in nx.simple_cycles(graph):
-        add(Problem(f"auxiliary '{cycle[0].name}'", "auxiliary expressions refer to each "
-                    f"other in a cycle: {' -> '.join(s.name for s in cycle)}", cycle[0].name))
-
-    # modes
-    duplicates("mode", [m.id for m in H.modes])
-    mode_ids = set()
-    for m in H.modes:
-        if not check_name("mode", m.id):
-            continue
-        mode_ids.add(m.id)
-        where = f"mode '{m.id}'"
-        for x in m.flow:
-            if x not in state:
-                add(Problem(where, f"flow given for '{x}', which is not a state variable",
-                            str(x)))
-        for v in H.variables:
-            if v.symbol not in m.flow:
-                add(Problem(where, f"no flow for variable '{v.name}'", v.name))
-            else:
-                check_expr(where, f"flow of '{v.name}'", m.flow[v.symbol], boolean=False)
-        check_expr(where, "invariant", m.invariant, boolean=True)
-
-    # edges
-    duplicates("edge", [e.id for e in H.edges])
-    for e in H.edges:
-        if not check_name("edge", e.id):
-            continue
-        where = f"edge '{e.id}'"
-        for end, mode_id in (("source", e.source), ("target", e.target)):
-            if mode_id not in mode_ids:
-                add(Problem(where, f"{end} mode '{mode_id}' is not declared", str(mode_id)))
-        check_expr(where, "guard", e.guard, boolean=True)
-        for x, r in e.reset.items():
-            if x not in state:
-                add(Problem(where, f"reset of '{x}', which is not a state variable", str(x)))
-            check_expr(where, f"reset of '{x}'", r, boolean=False)
-        if e.impulse is not None:
-            check_expr(where, "impulse", e.impulse, boolean=False)
-        if e.priority is not None and (not isinstance(e.priority, int)
-                                       or isinstance(e.priority, bool)):
-            add(Problem(where, f"priority must be an integer, got {e.priority!r}"))
-
-    # initial condition
-    if H.initial_mode is None:
-        add(Problem("initial condition", "no initial mode"))
-    elif H.initial_mode not in mode_ids:
-        add(Problem("initial condition", f"initial mode '{H.initial_mode}' is not declared",
-                    str(H.initial_mode)))
-    params = {p.symbol for p in H.parameters}
-    for x, value in H.initial.items():
-        if x not in state:
-            add(Problem("initial condition", f"value given for '{x}', which is not a state "
-                        "variable", str(x)))
-        check_expr("initial condition", f"value of '{x}'", value, boolean=False,
-                   allowed=params | set(aux_syms))
-    for v in H.variables:
-        if v.symbol not in H.initial:
-            add(Problem("initial condition", f"no initial value for variable '{v.name}'",
-                        v.name))
-
-    if not problems:
-        problems.extend(_size_problems(H))
-
-    # analyses (their names become file names of a report's figures)
-    param_names = {p.name for p in H.parameters}
-    duplicates("analysis", [a.name for a in H.analyses if isinstance(a.name, str)])
-    for a in H.analyses:
-        if not isinstance(a.name, str) or not re.fullmatch(ANALYSIS_NAME, a.name):
-            add(Problem(f"analysis {a.name!r}", "name must be 1-64 ASCII letters, digits, "
-                        "'_', '-' or '.', starting with a letter or digit (it names files)"))
-        for name in a.grid:
-            if name not in param_names:
-                add(Problem(f"analysis '{a.name}'", f"grid over unknown parameter '{name}'",
-                            name))
-    return problems
-
-
-def _size_problems(H: HybridAutomaton) -> list[Problem]:
-    """Expressions that are too large once auxiliaries are expanded (see
-    :func:`hybrid.expressions.check_size`): a chain of auxiliaries that use each other
-    twice doubles at each link, and would exhaust time and memory downstream."""
-    memo: dict = {}
-    out = []
-    too_large: set[sp.Symbol] = set()  # reported once, where the growth starts
-
-    def check(where: str, what: str, expr) -> bool:
-        if expr is None or expr.free_symbols & too_large:
-            return expr is not None
-        problem = check_size(H.expand(expr), memo)
-        if problem is not None:
-            out.append(Problem(where, f"{what} is too large: {problem}"))
-        return problem is not None
-
-    for a in H.auxiliaries:
-        if check(f"auxiliary '{a.name}'", "its expansion", a.expr):
-            too_large.add(a.symbol)
-    for m in H.modes:
-        for x, f in m.flow.items():
-            check(f"mode '{m.id}'", f"the flow of '{x}'", f)
-        check(f"mode '{m.id}'", "the invariant", m.invariant)
-    for e in H.edges:
-        check(f"edge '{e.id}'", "the guard", e.guard)
-        for x, r in e.reset.items():
-            check(f"edge '{e.id}'", f"the reset of '{x}'", r)
-        check(f"edge '{e.id}'", "the impulse", e.impulse)
-    for x, value in H.initial.items():
-        check("initial condition", f"the value of '{x}'", value)
-    return out

@@ -223,9 +223,9 @@ def load(path: str | os.PathLike) -> HybridAutomaton:
     return loads(text, source=str(path))
 
 
-def from_dict(data: Any, *, source: str = "<dict>") -> HybridAutomaton:  # noqa: C901
+def from_dict(data: Any, *, source: str = "<dict>") -> HybridAutomaton:
     """Build an automaton from the decoded JSON structure."""
-    r = _Reader(source)
+    r = _ModelReader(source)
     top = r.obj(data, "top level", _TOP_KEYS, {"format", "name", "variables", "modes",
                                                 "initial"})
     if top["format"] != FORMAT:
@@ -234,112 +234,16 @@ def from_dict(data: Any, *, source: str = "<dict>") -> HybridAutomaton:  # noqa:
     if version != VERSION:
         r.fail("version", f"this toolkit reads version {VERSION}, got {version!r}")
     name = r.string(top["name"], "name")
-
-    variables, names = [], {}
-    for i, v in enumerate(r.array(top["variables"], "variables")):
-        where = f"variables[{i}]"
-        v = r.obj(v, where, _VARIABLE_KEYS, {"name"})
-        vname = r.string(v["name"], f"{where}.name")
-        bounds = v.get("bounds", [None, None])
-        if not isinstance(bounds, list) or len(bounds) != 2:
-            r.fail(f"{where}.bounds", "expected [lower, upper] (null for none)")
-        lo, hi = (r.number(b, f"{where}.bounds", optional=True) for b in bounds)
-        sym = sp.Symbol(vname, real=True)
-        names[vname] = sym
-        variables.append(Variable(vname, sym, r.string(v.get("unit"), f"{where}.unit",
-                                                        optional=True), (lo, hi),
-                                  r.string(v.get("description"), f"{where}.description",
-                                           optional=True)))
-    parameters = []
-    for i, p in enumerate(r.array(top.get("parameters", []), "parameters")):
-        where = f"parameters[{i}]"
-        p = r.obj(p, where, _PARAMETER_KEYS, {"name", "value"})
-        pname = r.string(p["name"], f"{where}.name")
-        sym = sp.Symbol(pname, real=True)
-        names.setdefault(pname, sym)
-        parameters.append(Parameter(pname, sym, r.number(p["value"], f"{where}.value"),
-                                    r.string(p.get("unit"), f"{where}.unit", optional=True),
-                                    r.string(p.get("description"), f"{where}.description",
-                                             optional=True),
-                                    r.string(p.get("source"), f"{where}.source",
-                                             optional=True)))
-    raw_aux = r.array(top.get("auxiliaries", []), "auxiliaries")
-    aux_names = []
-    for i, a in enumerate(raw_aux):
-        a = r.obj(a, f"auxiliaries[{i}]", _AUX_KEYS, {"name", "expr"})
-        aname = r.string(a["name"], f"auxiliaries[{i}].name")
-        names.setdefault(aname, sp.Symbol(aname, real=True))
-        aux_names.append(aname)
-    auxiliaries = []
-    for i, (a, aname) in enumerate(zip(raw_aux, aux_names)):
-        where = f"auxiliaries[{i}]"
-        auxiliaries.append(Auxiliary(aname, sp.Symbol(aname, real=True),
-                                     r.expr(a["expr"], f"{where}.expr", names, boolean=False),
-                                     r.string(a.get("unit"), f"{where}.unit", optional=True),
-                                     r.string(a.get("description"), f"{where}.description",
-                                              optional=True)))
-
-    def emap(value: Any, where: str) -> dict:
-        if not isinstance(value, dict):
-            r.fail(where, f"expected an object of variable: expression, got "
-                   f"{type(value).__name__}")
-        out = {}
-        for key, text in value.items():
-            if key not in names:
-                r.fail(f"{where}.{key}", f"undefined symbol {key!r}")
-            out[names[key]] = r.expr(text, f"{where}.{key}", names, boolean=False)
-        return out
-
-    modes = []
-    for i, m in enumerate(r.array(top["modes"], "modes")):
-        where = f"modes[{i}]"
-        m = r.obj(m, where, _MODE_KEYS, {"id", "flow"})
-        mid = r.string(m["id"], f"{where}.id")
-        where = f"mode '{mid}'"
-        terminal = m.get("terminal", False)
-        if not isinstance(terminal, bool):
-            r.fail(f"{where}.terminal", "expected true or false")
-        modes.append(Mode(mid, emap(m["flow"], f"{where}.flow"),
-                          r.expr(m.get("invariant", "true"), f"{where}.invariant", names,
-                                 boolean=True),
-                          r.string(m.get("label"), f"{where}.label", optional=True),
-                          terminal,
-                          r.string(m.get("description"), f"{where}.description",
-                                   optional=True)))
-    edges = []
-    for i, e in enumerate(r.array(top.get("edges", []), "edges")):
-        where = f"edges[{i}]"
-        e = r.obj(e, where, _EDGE_KEYS, {"id", "source", "target"})
-        eid = r.string(e["id"], f"{where}.id")
-        where = f"edge '{eid}'"
-        priority = e.get("priority")
-        if priority is not None and (isinstance(priority, bool) or not isinstance(priority, int)):
-            r.fail(f"{where}.priority", "expected an integer or null")
-        impulse = e.get("impulse")
-        edges.append(Edge(eid, r.string(e["source"], f"{where}.source"),
-                          r.string(e["target"], f"{where}.target"),
-                          r.expr(e.get("guard", "true"), f"{where}.guard", names, boolean=True),
-                          emap(e.get("reset", {}), f"{where}.reset"), priority,
-                          r.string(e.get("description"), f"{where}.description", optional=True),
-                          None if impulse is None else
-                          r.expr(impulse, f"{where}.impulse", names, boolean=False)))
+    variables = [r.variable(v, i) for i, v in enumerate(r.array(top["variables"],
+                                                                  "variables"))]
+    parameters = [r.parameter(p, i) for i, p in enumerate(r.array(top.get("parameters", []),
+                                                                    "parameters"))]
+    auxiliaries = r.auxiliaries(r.array(top.get("auxiliaries", []), "auxiliaries"))
+    modes = [r.mode(m, i) for i, m in enumerate(r.array(top["modes"], "modes"))]
+    edges = [r.edge(e, i) for i, e in enumerate(r.array(top.get("edges", []), "edges"))]
     init = r.obj(top["initial"], "initial", _INITIAL_KEYS, {"mode", "state"})
-    analyses = []
-    for i, a in enumerate(r.array(top.get("analyses", []), "analyses")):
-        where = f"analyses[{i}]"
-        a = r.obj(a, where, _ANALYSIS_KEYS, {"name", "title", "grid", "metrics", "x"})
-        grid = a["grid"]
-        if not isinstance(grid, dict) or not all(isinstance(v, str) for v in grid.values()):
-            r.fail(f"{where}.grid", "expected an object of parameter: \"START:STOP:COUNT\"")
-        metrics = r.array(a["metrics"], f"{where}.metrics")
-        analyses.append(Analysis(r.string(a["name"], f"{where}.name"),
-                                 r.string(a["title"], f"{where}.title"), grid,
-                                 tuple(r.string(x, f"{where}.metrics") for x in metrics),
-                                 r.string(a["x"], f"{where}.x"),
-                                 r.string(a.get("group"), f"{where}.group", optional=True)
-                                 or None,
-                                 r.string(a.get("description"), f"{where}.description",
-                                          optional=True)))
+    analyses = [r.analysis(a, i) for i, a in enumerate(r.array(top.get("analyses", []),
+                                                                "analyses"))]
     try:
         return HybridAutomaton(
             name=name, description=r.string(top.get("description"), "description",
@@ -348,8 +252,120 @@ def from_dict(data: Any, *, source: str = "<dict>") -> HybridAutomaton:  # noqa:
             source=source, variables=variables, parameters=parameters,
             auxiliaries=auxiliaries, modes=modes, edges=edges,
             initial_mode=r.string(init["mode"], "initial.mode"),
-            initial=emap(init["state"], "initial.state"), analyses=analyses)
+            initial=r.emap(init["state"], "initial.state"), analyses=analyses)
     except StructureError as exc:
         # still a StructureError (``hybrid check`` reports each problem), naming the file
         exc.args = (f"{source}: {exc}",)
         raise exc from None
+
+
+class _ModelReader(_Reader):
+    """Reads the parts of a model document; ``names`` collects the symbols declared so far
+    (variables, then parameters, then auxiliaries: the expressions may use them)."""
+
+    def __init__(self, source: str):
+        super().__init__(source)
+        self.names: dict[str, sp.Symbol] = {}
+
+    def optional(self, value: Any, where: str) -> str:
+        return self.string(value, where, optional=True)
+
+    def variable(self, v: Any, i: int) -> Variable:
+        where = f"variables[{i}]"
+        v = self.obj(v, where, _VARIABLE_KEYS, {"name"})
+        vname = self.string(v["name"], f"{where}.name")
+        bounds = v.get("bounds", [None, None])
+        if not isinstance(bounds, list) or len(bounds) != 2:
+            self.fail(f"{where}.bounds", "expected [lower, upper] (null for none)")
+        lo, hi = (self.number(b, f"{where}.bounds", optional=True) for b in bounds)
+        sym = sp.Symbol(vname, real=True)
+        self.names[vname] = sym
+        return Variable(vname, sym, self.optional(v.get("unit"), f"{where}.unit"), (lo, hi),
+                        self.optional(v.get("description"), f"{where}.description"))
+
+    def parameter(self, p: Any, i: int) -> Parameter:
+        where = f"parameters[{i}]"
+        p = self.obj(p, where, _PARAMETER_KEYS, {"name", "value"})
+        pname = self.string(p["name"], f"{where}.name")
+        sym = sp.Symbol(pname, real=True)
+        self.names.setdefault(pname, sym)
+        return Parameter(pname, sym, self.number(p["value"], f"{where}.value"),
+                         self.optional(p.get("unit"), f"{where}.unit"),
+                         self.optional(p.get("description"), f"{where}.description"),
+                         self.optional(p.get("source"), f"{where}.source"))
+
+    def auxiliaries(self, raw: list) -> list[Auxiliary]:
+        """Every auxiliary's name first (they may use each other), then the expressions."""
+        aux_names = []
+        for i, a in enumerate(raw):
+            a = self.obj(a, f"auxiliaries[{i}]", _AUX_KEYS, {"name", "expr"})
+            aname = self.string(a["name"], f"auxiliaries[{i}].name")
+            self.names.setdefault(aname, sp.Symbol(aname, real=True))
+            aux_names.append(aname)
+        out = []
+        for i, (a, aname) in enumerate(zip(raw, aux_names)):
+            where = f"auxiliaries[{i}]"
+            out.append(Auxiliary(aname, sp.Symbol(aname, real=True),
+                                 self.expr(a["expr"], f"{where}.expr", self.names,
+                                           boolean=False),
+                                 self.optional(a.get("unit"), f"{where}.unit"),
+                                 self.optional(a.get("description"), f"{where}.description")))
+        return out
+
+    def emap(self, value: Any, where: str) -> dict:
+        """An object of variable: expression (a flow, a reset, the initial state)."""
+        if not isinstance(value, dict):
+            self.fail(where, f"expected an object of variable: expression, got "
+                      f"{type(value).__name__}")
+        out = {}
+        for key, text in value.items():
+            if key not in self.names:
+                self.fail(f"{where}.{key}", f"undefined symbol {key!r}")
+            out[self.names[key]] = self.expr(text, f"{where}.{key}", self.names, boolean=False)
+        return out
+
+    def mode(self, m: Any, i: int) -> Mode:
+        where = f"modes[{i}]"
+        m = self.obj(m, where, _MODE_KEYS, {"id", "flow"})
+        mid = self.string(m["id"], f"{where}.id")
+        where = f"mode '{mid}'"
+        terminal = m.get("terminal", False)
+        if not isinstance(terminal, bool):
+            self.fail(f"{where}.terminal", "expected true or false")
+        return Mode(mid, self.emap(m["flow"], f"{where}.flow"),
+                    self.expr(m.get("invariant", "true"), f"{where}.invariant", self.names,
+                              boolean=True),
+                    self.optional(m.get("label"), f"{where}.label"), terminal,
+                    self.optional(m.get("description"), f"{where}.description"))
+
+    def edge(self, e: Any, i: int) -> Edge:
+        where = f"edges[{i}]"
+        e = self.obj(e, where, _EDGE_KEYS, {"id", "source", "target"})
+        eid = self.string(e["id"], f"{where}.id")
+        where = f"edge '{eid}'"
+        priority = e.get("priority")
+        if priority is not None and (isinstance(priority, bool) or not isinstance(priority, int)):
+            self.fail(f"{where}.priority", "expected an integer or null")
+        impulse = e.get("impulse")
+        return Edge(eid, self.string(e["source"], f"{where}.source"),
+                    self.string(e["target"], f"{where}.target"),
+                    self.expr(e.get("guard", "true"), f"{where}.guard", self.names,
+                              boolean=True),
+                    self.emap(e.get("reset", {}), f"{where}.reset"), priority,
+                    self.optional(e.get("description"), f"{where}.description"),
+                    None if impulse is None else
+                    self.expr(impulse, f"{where}.impulse", self.names, boolean=False))
+
+    def analysis(self, a: Any, i: int) -> Analysis:
+        where = f"analyses[{i}]"
+        a = self.obj(a, where, _ANALYSIS_KEYS, {"name", "title", "grid", "metrics", "x"})
+        grid = a["grid"]
+        if not isinstance(grid, dict) or not all(isinstance(v, str) for v in grid.values()):
+            self.fail(f"{where}.grid", "expected an object of parameter: \"START:STOP:COUNT\"")
+        metrics = self.array(a["metrics"], f"{where}.metrics")
+        return Analysis(self.string(a["name"], f"{where}.name"),
+                        self.string(a["title"], f"{where}.title"), grid,
+                        tuple(self.string(x, f"{where}.metrics") for x in metrics),
+                        self.string(a["x"], f"{where}.x"),
+                        self.optional(a.get("group"), f"{where}.group") or None,
+                        self.optional(a.get("description"), f"{where}.description"))

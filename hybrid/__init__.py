@@ -11,18 +11,30 @@ Example
 >>> [m.id for m in H.modes], [e.id for e in H.edges]
 (['fall'], ['bounce'])
 """
-from .automaton import Analysis, Auxiliary, Edge, HybridAutomaton, Mode, Parameter, Variable
-from .builder import ModelBuilder
-from .errors import HybridError, ModelError, ModelNotFound, ParseError, Problem, StructureError
-from .expressions import parse_expr, to_text
-from .registry import available_models, load_model
-from .simulation import simulate
-from .sweeps import sweep
-from .trace import Event, Trace
+import importlib
 
-__all__ = [
-    "Analysis", "Auxiliary", "Edge", "HybridAutomaton", "Mode", "Parameter", "Variable",
-    "ModelBuilder", "HybridError", "ModelError", "ModelNotFound", "ParseError", "Problem",
-    "StructureError", "parse_expr", "to_text", "available_models", "load_model",
-    "simulate", "sweep", "Trace", "Event",
-]
+_WHERE = {
+    "Analysis": "automaton", "Auxiliary": "automaton", "Edge": "automaton",
+    "HybridAutomaton": "automaton", "Mode": "automaton", "Parameter": "automaton",
+    "Variable": "automaton", "ModelBuilder": "builder", "HybridError": "errors",
+    "ModelError": "errors", "ModelNotFound": "errors", "ParseError": "errors",
+    "Problem": "errors", "StructureError": "errors", "parse_expr": "expressions",
+    "to_text": "expressions", "available_models": "registry", "load_model": "registry",
+    "simulate": "simulation", "sweep": "sweeps", "Trace": "trace", "Event": "trace",
+}
+"""Public name -> the submodule that defines it: imported on first use, so that
+``import hybrid`` (and ``hybrid --help``) costs nothing until something is needed."""
+
+__all__ = list(_WHERE)
+
+
+def __getattr__(name: str):
+    if name in _WHERE:
+        value = getattr(importlib.import_module(f".{_WHERE[name]}", __name__), name)
+        globals()[name] = value
+        return value
+    raise AttributeError(f"module 'hybrid' has no attribute {name!r}")
+
+
+def __dir__() -> list[str]:
+    return sorted(list(globals()) + __all__)

@@ -22,6 +22,7 @@ True
 """
 from __future__ import annotations
 
+import ast
 import importlib
 import importlib.util
 import inspect
@@ -33,10 +34,13 @@ from dataclasses import dataclass
 from importlib.metadata import entry_points
 from pathlib import Path
 from types import ModuleType
+from typing import TYPE_CHECKING
 
-from .automaton import HybridAutomaton
 from .errors import HybridError, ModelError, ModelNotFound
 from .io import file_kind
+
+if TYPE_CHECKING:  # pragma: no cover
+    from .automaton import HybridAutomaton
 
 __all__ = ["load_model", "available_models", "ModelInfo", "FILE_LOADERS", "GROUP"]
 
@@ -82,22 +86,93 @@ def _describe(exc: BaseException) -> str:
 
 
 def available_models() -> dict[str, ModelInfo]:
-    """Every model registered in the ``hybrid.models`` entry-point group, by name."""
+    """Every model registered in the ``hybrid.models`` entry-point group, by name.
+
+    A model's summary (the first line of its module's docstring) and variants are read
+    from its source without running it, when the source says them plainly (a literal
+    ``VARIANTS``) and every module it imports exists; otherwise the module is imported.
+    A model that cannot be imported is listed as unusable rather than hiding the others.
+    """
     out = {}
     for name, target in sorted(_registered().items()):
         try:
-            module = _import(target)
+            variants, doc = _metadata(target)
         except HybridError as exc:  # one broken package must not hide the other models
             log.warning("model %r: %s", name, exc)
             out[name] = ModelInfo(name, target, (), f"(unusable: {exc})")
             continue
-        doc = (module.__doc__ or "").strip().splitlines()
-        out[name] = ModelInfo(name, target, tuple(getattr(module, "VARIANTS", ("default",))),
-                              doc[0] if doc else "")
+        lines = (doc or "").strip().splitlines()
+        out[name] = ModelInfo(name, target, variants, lines[0] if lines else "")
     return out
 
 
-def _build(module: ModuleType, variant: str | None, where: str) -> HybridAutomaton:
+def _metadata(target: str) -> tuple[tuple[str, ...], str | None]:
+    """``(VARIANTS, docstring)`` of a model module: from its source when that says them
+    (no code of it runs), else by importing it."""
+    found = _static_metadata(target.split(":")[0])
+    if found is not None:
+        return found
+    module = _import(target)
+    return tuple(getattr(module, "VARIANTS", ("default",))), module.__doc__
+
+
+def _static_metadata(module_name: str) -> tuple[tuple[str, ...], str | None] | None:
+    try:
+        spec = importlib.util.find_spec(module_name)
+    except (ImportError, ValueError):
+        return None
+    if spec is None or not spec.origin or not spec.origin.endswith(".py"):
+        return None
+    try:
+        tree = ast.parse(Path(spec.origin).read_text(encoding="utf-8"))
+    except (OSError, SyntaxError, ValueError):
+        return None
+    variants: tuple[str, ...] = ("default",)
+    for node in tree.body:
+        if isinstance(node, ast.Assign) and any(isinstance(t, ast.Name) and t.id == "VARIANTS"
+                                                for t in node.targets):
+            try:
+                variants = tuple(ast.literal_eval(node.value))
+            except ValueError:
+                return None
+        missing = _missing_import(node, module_name, spec)
+        if missing is not None:
+            raise ModelNotFound(f"model module {module_name!r} cannot be imported: No module "
+                                f"named {missing!r}")
+    return variants, ast.get_docstring(tree)
+
+
+def _missing_import(node: ast.stmt, module_name: str, spec) -> str | None:
+    """The first module a top-level import statement names that does not exist."""
+    if isinstance(node, ast.Import):
+        names = [alias.name for alias in node.names]
+    elif isinstance(node, ast.ImportFrom) and node.module and node.level == 0:
+        names = [node.module]
+    elif isinstance(node, ast.ImportFrom) and node.level > 0:
+        # a module of the same package: looked for on disk (find_spec would run the
+        # package's own __init__, the code this reading avoids)
+        folder = Path(spec.origin).parent
+        for _ in range(node.level - 1):
+            folder = folder.parent
+        if node.module is None:
+            return None
+        target = folder.joinpath(*node.module.split("."))
+        if target.with_suffix(".py").is_file() or (target / "__init__.py").is_file():
+            return None
+        return node.module
+    else:
+        return None
+    for name in names:
+        try:
+            if importlib.util.find_spec(name) is None:
+                return name
+        except (ImportError, ValueError):
+            return name
+    return None
+
+
+def _build(module: ModuleType, variant: str | None, where: str) -> "HybridAutomaton":
+    from .automaton import HybridAutomaton
     build: Callable | None = getattr(module, "build", None)
     if not callable(build):
         raise ModelNotFound(f"{where}: defines no build() function")
@@ -115,7 +190,7 @@ def _build(module: ModuleType, variant: str | None, where: str) -> HybridAutomat
     return H
 
 
-def _load_file(path: Path, variant: str | None, init: str | None = None) -> HybridAutomaton:
+def _load_file(path: Path, variant: str | None, init: str | None = None) -> "HybridAutomaton":
     suffix = path.suffix.lower()
     if not path.exists():
         raise ModelNotFound(f"{path}: no such file")
@@ -148,7 +223,7 @@ def _load_file(path: Path, variant: str | None, init: str | None = None) -> Hybr
     return loader(path, init=init)
 
 
-def load_model(reference: str, *, init: str | None = None) -> HybridAutomaton:
+def load_model(reference: str, *, init: str | None = None) -> "HybridAutomaton":
     """Resolve a model reference into an automaton.
 
     Parameters

@@ -213,3 +213,25 @@ def test_usage_errors_exit_2_with_one_line(args):
     assert result.stderr.count("\n") == 1 and result.stderr.startswith("hybrid")
     assert ": error: " in result.stderr and "--help)" in result.stderr
     assert "Traceback" not in result.stderr and "usage:" not in result.stderr
+
+
+@pytest.mark.parametrize("args, absent", [
+    (["--help"], ("sympy", "scipy", "z3", "numpy", "hybrid.automaton")),
+    (["list"], ("sympy", "scipy", "z3", "numpy", "hybrid.automaton")),
+])
+def test_help_and_list_import_nothing_heavy(args, absent):
+    """``hybrid --help`` and ``hybrid list`` start at once: they import none of the
+    toolkit's heavy modules (a list of modules, not a timing)."""
+    code = ("import sys, contextlib, io\n"
+            "from reports.cli import main\n"
+            "with contextlib.redirect_stdout(io.StringIO()):\n"
+            "    try:\n"
+            f"        main({args!r})\n"
+            "    except SystemExit:\n"
+            "        pass\n"
+            "print(' '.join(sorted(m for m in sys.modules)))\n")
+    env = dict(os.environ, PYTHONPATH=str(ROOT))
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         env=env, timeout=120, cwd=ROOT).stdout.split()
+    for name in absent:
+        assert name not in out, name

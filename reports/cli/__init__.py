@@ -1,8 +1,8 @@
 """The ``hybrid`` command line: a thin layer over the library.
 
-Each subcommand is a module of this package defining ``HELP``, ``add_arguments(parser)``
-and ``run(args) -> int``. Errors in the user's input print one line on stderr and exit
-with status 2; no traceback.
+Each subcommand is a module of this package defining ``add_arguments(parser)`` and
+``run(args) -> int``; its one-line help is in :data:`COMMANDS`. Errors in the user's input
+print one line on stderr and exit with status 2; no traceback.
 
 Example
 -------
@@ -12,7 +12,6 @@ from __future__ import annotations
 
 import argparse
 import importlib
-import importlib.util
 import sys
 
 from hybrid.errors import HybridError
@@ -21,16 +20,21 @@ from .common import SafeOutput, UsageError, printable
 
 __all__ = ["main", "COMMANDS"]
 
-COMMANDS = ("list", "show", "check", "reach", "simulate", "sweep", "crosscheck", "calibrate",
-            "report", "export")
-"""Subcommands in the order ``hybrid --help`` lists them; module ``reports.cli.cmd_NAME``."""
-
-
-def _modules():
-    for name in COMMANDS:
-        module_name = f"{__name__}.cmd_{name}"
-        if importlib.util.find_spec(module_name) is not None:
-            yield name, importlib.import_module(module_name)
+COMMANDS: dict[str, str] = {
+    "list": "list the registered models",
+    "show": "show a model's variables, parameters, modes and edges",
+    "check": "check a model formally (z3): determinism, coverage, resets, flows, graph, Zeno",
+    "reach": "enumerate mode sequences and decide them with bounded model checking (z3)",
+    "simulate": "simulate a model and print its events, status and metrics",
+    "sweep": "simulate a model over a parameter grid (JSONL output, resumable, parallel)",
+    "crosscheck": "cross-validate simulation and reachability over a sweep (jumps, sequences, "
+                  "engines)",
+    "calibrate": "fit parameters to event times and state values of a targets file",
+    "report": "write the full report of a model: index.html, report.md, report.json, sweep.jsonl",
+    "export": "export a model as JSON, SpaceEx XML (with its .cfg) or Graphviz DOT",
+}
+"""Subcommand -> its one-line help, in the order ``hybrid --help`` lists them; each is the
+module ``reports.cli.cmd_NAME``, imported only when that subcommand runs."""
 
 
 class _Parser(argparse.ArgumentParser):
@@ -40,22 +44,27 @@ class _Parser(argparse.ArgumentParser):
         self.exit(2, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
 
 
-def build_parser() -> argparse.ArgumentParser:
+def build_parser(command: str | None = None) -> argparse.ArgumentParser:
+    """The parser of ``hybrid``; with ``command``, the arguments of that subcommand only
+    (its module is imported then, and no other: ``hybrid --help`` imports none)."""
     parser = _Parser(
         prog="hybrid", description="Declare, check, simulate and report on hybrid automata.")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     sub.required = True
-    for name, module in _modules():
-        p = sub.add_parser(name, help=module.HELP, description=module.HELP)
-        module.add_arguments(p)
-        p.set_defaults(_run=module.run)
+    for name, text in COMMANDS.items():
+        p = sub.add_parser(name, help=text, description=text)
+        if command is None or name == command:
+            module = importlib.import_module(f"{__name__}.cmd_{name}")
+            module.add_arguments(p)
+            p.set_defaults(_run=module.run)
     return parser
 
 
 def main(argv: list[str] | None = None) -> int:
     """Run the command line; returns the exit status (0 ok, 1 findings, 2 bad input)."""
-    parser = build_parser()
-    args = parser.parse_args(argv)
+    argv = sys.argv[1:] if argv is None else list(argv)
+    command = argv[0] if argv and argv[0] in COMMANDS else ""
+    args = build_parser(command).parse_args(argv)
     stdout = sys.stdout
     sys.stdout = SafeOutput(stdout)
     try:

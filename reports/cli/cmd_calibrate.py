@@ -5,8 +5,6 @@ from hybrid.calibrate import calibrate, load_targets
 
 from .common import add_model_argument, load, print_json
 
-HELP = "fit parameters to event times and state values of a targets file"
-
 
 def add_arguments(parser) -> None:
     add_model_argument(parser)

@@ -17,8 +17,6 @@ from .common import UsageError, add_init_argument, add_model_argument, load, pri
 
 __all__ = ["HELP", "add_arguments", "run", "format_report"]
 
-HELP = "check a model formally (z3): determinism, coverage, resets, flows, graph, Zeno"
-
 
 def add_arguments(parser) -> None:
     add_model_argument(parser)

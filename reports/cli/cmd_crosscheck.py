@@ -20,8 +20,6 @@ from .common import UsageError, add_model_argument, load, print_json
 
 __all__ = ["HELP", "add_arguments", "run", "format_result"]
 
-HELP = "cross-validate simulation and reachability over a sweep (jumps, sequences, engines)"
-
 
 def add_arguments(parser) -> None:
     add_model_argument(parser)

@@ -18,8 +18,6 @@ from hybrid.spaceex import to_spaceex_files
 from .common import (UsageError, add_init_argument, add_model_argument,
                      load, write_atomic)
 
-HELP = "export a model as JSON, SpaceEx XML (with its .cfg) or Graphviz DOT"
-
 
 def add_arguments(parser) -> None:
     add_model_argument(parser)

@@ -5,8 +5,6 @@ from hybrid.registry import available_models
 
 from .common import print_json
 
-HELP = "list the registered models"
-
 
 def add_arguments(parser) -> None:
     parser.add_argument("--json", action="store_true", help="print JSON")

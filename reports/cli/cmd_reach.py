@@ -21,8 +21,6 @@ from .common import UsageError, add_model_argument, load, print_json
 __all__ = ["HELP", "add_arguments", "run", "format_result", "add_reach_arguments",
            "reach_options"]
 
-HELP = "enumerate mode sequences and decide them with bounded model checking (z3)"
-
 
 def add_reach_arguments(parser) -> None:
     """The bounds and solver options shared by ``reach`` and ``crosscheck``."""

@@ -22,8 +22,6 @@ from .common import UsageError, add_model_argument, print_json
 
 __all__ = ["HELP", "add_arguments", "run"]
 
-HELP = "write the full report of a model: index.html, report.md, report.json, sweep.jsonl"
-
 
 def add_arguments(parser) -> None:
     add_model_argument(parser)

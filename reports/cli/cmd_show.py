@@ -10,8 +10,6 @@ from hybrid.printing import format_automaton
 
 from .common import add_init_argument, add_model_argument, load, print_json
 
-HELP = "show a model's variables, parameters, modes and edges"
-
 
 def add_arguments(parser) -> None:
     add_model_argument(parser)

@@ -13,8 +13,6 @@ from hybrid.trace import Trace
 from .common import (UsageError, add_init_argument, add_model_argument,
                      load, print_json, write_atomic)
 
-HELP = "simulate a model and print its events, status and metrics"
-
 
 def add_arguments(parser) -> None:
     add_model_argument(parser)

@@ -18,8 +18,6 @@ from hybrid.sweeps import dask_executor, sweep
 from .cmd_simulate import plot_format
 from .common import UsageError, add_model_argument, load, write_atomic
 
-HELP = "simulate a model over a parameter grid (JSONL output, resumable, parallel)"
-
 
 def add_arguments(parser) -> None:
     add_model_argument(parser)

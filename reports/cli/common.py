@@ -3,11 +3,12 @@ from __future__ import annotations
 
 import json
 import sys
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
-from hybrid.automaton import HybridAutomaton
 from hybrid.io import write_atomic
-from hybrid.registry import load_model
+
+if TYPE_CHECKING:  # pragma: no cover
+    from hybrid.automaton import HybridAutomaton
 
 __all__ = ["UsageError", "load", "add_model_argument", "add_init_argument", "print_json",
            "write_atomic", "printable", "SafeOutput"]
@@ -17,11 +18,12 @@ class UsageError(Exception):
     """Bad command-line input that argparse cannot see (exit status 2)."""
 
 
-def load(reference: str, *, init: str | None = None) -> HybridAutomaton:
+def load(reference: str, *, init: str | None = None) -> "HybridAutomaton":
     """Load a model reference; errors propagate as one-line ``HybridError``.
 
     ``init`` is the ``--init`` option: an initial condition for SpaceEx model files.
     """
+    from hybrid.registry import load_model
     return load_model(reference) if init is None else load_model(reference, init=init)
 
 

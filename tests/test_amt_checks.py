@@ -23,11 +23,13 @@ def published_report():
     return check(load_model("amt_synchronizer:as_published"))
 
 
+@pytest.mark.slow
 def test_corrected_model_has_no_error_and_only_zeno_warnings(corrected_report):
     assert corrected_report.ok
     assert {f.check for f in corrected_report.warnings} <= {"zeno"}
 
 
+@pytest.mark.slow
 def test_printed_model_has_errors(published_report):
     assert not published_report.ok
     kinds = {(f.check, e) for f in published_report.errors for e in f.edges}
@@ -36,6 +38,7 @@ def test_printed_model_has_errors(published_report):
     assert {f.mode for f in published_report.errors if f.check == "flows"} == {"S11", "S12"}
 
 
+@pytest.mark.slow
 def test_every_published_finding_maps_to_a_deviation_row(published_report):
     ids = {d.id for d in DEVIATIONS}
     for f in published_report.findings:
@@ -45,9 +48,10 @@ def test_every_published_finding_maps_to_a_deviation_row(published_report):
         assert rows and set(rows) <= ids, f
 
 
+@pytest.mark.slow
 def test_g12_witness_lands_outside_the_lower_wall_invariant(published_report):
     """Substitute the witness: the post-state of g12 violates I7 (printed pi/N vs pi/(2N))."""
-    from verify.checks._base import prepare
+    from verify.checks import prepare
     H = prepare(load_model("amt_synchronizer:as_published"))  # the checks' exact model
     finding = next(f for f in published_report.errors if f.check == "resets" and "g12" in f.edges)
     post = {H.variable(k).symbol: sp.Rational(v) for k, v in finding.witness.to_dict()["post"].items()}
@@ -57,6 +61,7 @@ def test_g12_witness_lands_outside_the_lower_wall_invariant(published_report):
     assert H.mode("S7").invariant.xreplace(post) == sp.false
 
 
+@pytest.mark.slow
 def test_generated_docs_are_up_to_date():
     proc = subprocess.run([sys.executable, str(ROOT / "docs" / "generate.py"), "--check"],
                           capture_output=True, text=True, timeout=300)

@@ -159,6 +159,7 @@ def test_bouncing_ball_report_loads_cleanly_with_every_figure_drawn(browser, tmp
                 {"mode_graph", "trajectory", "coverage"})
 
 
+@pytest.mark.slow
 def test_synchronizer_report_loads_cleanly_and_gives_the_screenshot(browser, tmp_path):
     render_report("amt_synchronizer", tmp_path / "sync", progress=False)
     _check_page(browser, tmp_path / "sync" / "index.html",

@@ -1,6 +1,7 @@
 """Canonical witnesses (verify.smt.solve): the same query gives the same state whatever
 first model z3 finds, and the state is the simplest one the rules of docs/checks.md
 give."""
+import pytest
 import sympy as sp
 from hypothesis import given, settings
 from hypothesis import strategies as st
@@ -69,6 +70,7 @@ def test_other_first_models_give_the_same_canonical_state(system, corner):
     assert all(isinstance(v, sp.Rational) for v in plain.model.values())
 
 
+@pytest.mark.slow
 def test_the_printed_synchronizer_witnesses_do_not_depend_on_the_solver_seed(monkeypatch):
     """The finding that changed with z3 5.5 (g4's reset) and all the others: z3 with
     another random seed finds other first models (shown first), the report is the same."""

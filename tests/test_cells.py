@@ -72,6 +72,7 @@ def test_bad_cell_options_are_refused(options, message):
         _tank(**options)
 
 
+@pytest.mark.slow
 def test_cells_run_on_a_dask_cluster(tmp_path):
     pytest.importorskip("distributed")
     from hybrid.sweeps import dask_executor

@@ -71,6 +71,7 @@ def synchronizer_check():
                       reach_options={"proof_depth": 2, "witness_grid": 2})
 
 
+@pytest.mark.slow
 def test_synchronizer_small_grid_has_no_contradiction_and_engines_agree(synchronizer_check):
     r = synchronizer_check
     assert r.ok and r.runs == 8 and r.engines_compared == 8
@@ -80,6 +81,7 @@ def test_synchronizer_small_grid_has_no_contradiction_and_engines_agree(synchron
     assert not r.feasible_not_simulated and len(r.confirmed_witnesses) >= 2
 
 
+@pytest.mark.slow
 def test_synchronizer_coverage_explains_every_edge_no_run_fired(synchronizer_check):
     cov = synchronizer_check.coverage
     H = load_model("amt_synchronizer")
@@ -91,6 +93,7 @@ def test_synchronizer_coverage_explains_every_edge_no_run_fired(synchronizer_che
     assert cov.edges["g1"] == 8 and cov.edges["g48"] == 8
 
 
+@pytest.mark.slow
 def test_json_has_the_contract_keys(synchronizer_check):
     d = synchronizer_check.to_dict()
     assert {"runs", "contradictions", "engine_disagreements", "simulated_sequences",

@@ -31,6 +31,7 @@ def test_water_tank_has_one_sequence_and_its_witness_has_the_analytic_times():
     assert [float(j.t) for j in s.witness.jumps] == pytest.approx([2.0, 5.0], abs=1e-8)
 
 
+@pytest.mark.slow
 def test_sect_41_sequence_is_feasible_and_its_witness_replays(synchronizer_reach):
     r = synchronizer_reach
     s = r.sequence(SECT_41)
@@ -47,6 +48,7 @@ def test_sect_41_sequence_is_feasible_and_its_witness_replays(synchronizer_reach
                                                         abs=1e-7)
 
 
+@pytest.mark.slow
 def test_synchronizer_counts_add_up_and_the_wrong_ring_direction_is_refuted(synchronizer_reach):
     c = synchronizer_reach.counts
     assert c["graph"] == 16889 == c["feasible"] + c["infeasible"] + c["unknown"]
@@ -57,6 +59,7 @@ def test_synchronizer_counts_add_up_and_the_wrong_ring_direction_is_refuted(sync
                                                       for s in infeasible)
 
 
+@pytest.mark.slow
 def test_free_parameters_give_witnesses_inside_the_interval():
     H = load_model("amt_synchronizer")
     free = parse_free(H, ["dtheta0=-pi/N:pi/N", "Fs=100:300"])
@@ -110,6 +113,7 @@ def test_cli_reach_prints_json_and_refuses_bad_input_with_exit_2():
     assert "Traceback" not in bad.stderr and len(bad.stderr.strip().splitlines()) == 1
 
 
+@pytest.mark.slow
 def test_reach_of_the_printed_synchronizer_treats_its_tan_theta_guards_as_unknown():
     """Regression: tan(theta_gr) in the printed guards made the witness scan raise."""
     from hybrid.registry import load_model

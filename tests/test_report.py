@@ -353,6 +353,7 @@ def sync_report(tmp_path_factory):
     return out, result
 
 
+@pytest.mark.slow
 def test_synchronizer_report_simulates_each_shared_grid_point_once(sync_report):
     out, _ = sync_report
     doc = json.loads((out / "report.json").read_text())
@@ -372,6 +373,7 @@ def test_synchronizer_report_simulates_each_shared_grid_point_once(sync_report):
     assert by_name["force_sweep"]["case"] == "I_max_source"
 
 
+@pytest.mark.slow
 def test_synchronizer_report_shows_every_section_and_the_default_run(sync_report):
     out, result = sync_report
     page = (out / "index.html").read_text()
@@ -386,6 +388,7 @@ def test_synchronizer_report_shows_every_section_and_the_default_run(sync_report
         assert f"<code>{e.edge}</code>" in page
 
 
+@pytest.mark.slow
 def test_synchronizer_sweep_and_crosscheck_agree_on_the_simulated_sequences(sync_report):
     out, result = sync_report
     doc = json.loads((out / "report.json").read_text())

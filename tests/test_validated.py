@@ -155,6 +155,7 @@ def synchronizer():
     return load_model("amt_synchronizer")
 
 
+@pytest.mark.slow
 def test_synchronizer_box_runs_contain_the_simulated_runs(synchronizer):
     H = synchronizer
     box = {"Fs": (100.0, 100.5), "dtheta0": (0.0, 1e-4)}
@@ -170,6 +171,7 @@ def test_synchronizer_box_runs_contain_the_simulated_runs(synchronizer):
         assert inside and any(edges == e for b in inside for e, _ in b.runs)
 
 
+@pytest.mark.slow
 def test_synchronizer_proof_rules_out_the_mirror_modes_on_a_box(synchronizer):
     H = synchronizer
     r = validated_runs(H, free={"Fs": (100.0, 100.5), "dtheta0": (0.0, 1e-4)}, max_boxes=400)
@@ -220,6 +222,7 @@ def test_worker_processes_give_the_same_proof():
     assert len(two.boxes) == 8   # four pieces per worker
 
 
+@pytest.mark.slow
 def test_the_whole_initial_set_reaches_sigma13_by_two_prefixes(synchronizer):
     H = synchronizer
     N = H.parameter_values["N"]
@@ -320,18 +323,23 @@ TOYS = {
 }
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("name", sorted(TOYS))
 def test_every_decided_box_holds_the_sequence_of_every_run_in_it(name):
     H, box, t_end = TOYS[name]
     r = validated_runs(H, free={"p": box}, t_end=t_end, max_boxes=400)
-    fired = set()
+    fired, checked = set(), 0
     for p in np.linspace(*box, 201):
         trace = simulate(H, parameters={"p": float(p)}, t_end=t_end)
         edges = tuple(e.edge for e in trace.events)
         fired |= set(edges)
         inside = [b for b in r.boxes if b.box["p"][0] <= p <= b.box["p"][1]]
+        assert inside, p                        # the boxes cover the whole initial set
         if all(b.decided for b in inside):
             assert any(edges == e for b in inside for e, _ in b.runs), (p, edges)
+            checked += 1
+    # the proof decides almost all of the set, so almost every run was checked
+    assert r.volume(decided=False) < 1e-4 and checked >= 199, (checked, r.volume(False))
     assert not fired & set(r.never_fired)
 
 

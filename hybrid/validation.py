@@ -27,7 +27,7 @@ from __future__ import annotations
 import math
 import re
 from numbers import Real
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import networkx as nx
 import sympy as sp
@@ -36,17 +36,16 @@ from .errors import Problem
 from .expressions import (CONSTANTS, FUNCTIONS, KEYWORDS, NAME_PATTERN, check_size,
                           is_condition)
 
-if TYPE_CHECKING:  # pragma: no cover
-    from .automaton import HybridAutomaton
-
 __all__ = ["validate", "is_finite_number", "ANALYSIS_NAME"]
 
 ANALYSIS_NAME = r"[A-Za-z0-9][A-Za-z0-9_.-]{0,63}"
 """What an analysis name looks like (it becomes part of a report's file names)."""
 
 
-def validate(H: "HybridAutomaton") -> list[Problem]:
-    """Every structural problem of ``H`` (empty when it is well formed)."""
+def validate(H: Any) -> list[Problem]:
+    """Every structural problem of ``H``, a :class:`hybrid.automaton.HybridAutomaton`
+    being built (empty when it is well formed; the automaton module calls this, so this
+    one does not import it)."""
     v = _Validation(H)
     v.names()
     v.auxiliaries()
@@ -67,7 +66,7 @@ def is_finite_number(value: Any) -> bool:
 class _Validation:
     """The rules, one method per part of the automaton; ``problems`` collects them."""
 
-    def __init__(self, H: "HybridAutomaton"):
+    def __init__(self, H: Any):
         self.H = H
         self.problems: list[Problem] = []
         self.state = {v.symbol for v in H.variables}
@@ -237,7 +236,7 @@ class _Validation:
                              name)
 
 
-def _size_problems(H: "HybridAutomaton") -> list[Problem]:
+def _size_problems(H: Any) -> list[Problem]:
     """Expressions that are too large once auxiliaries are expanded (see
     :func:`hybrid.expressions.check_size`): a chain of auxiliaries that use each other
     twice doubles at each link, and would exhaust time and memory downstream."""

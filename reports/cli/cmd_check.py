@@ -15,7 +15,7 @@ from verify.findings import SEVERITIES, CheckReport, Finding
 
 from .common import UsageError, add_init_argument, add_model_argument, load, print_json
 
-__all__ = ["HELP", "add_arguments", "run", "format_report"]
+__all__ = ["add_arguments", "run", "format_report"]
 
 
 def add_arguments(parser) -> None:

@@ -18,7 +18,7 @@ from verify.validated.cells import DEFAULT_CELLS
 from .cmd_reach import add_reach_arguments, reach_options
 from .common import UsageError, add_model_argument, load, print_json
 
-__all__ = ["HELP", "add_arguments", "run", "format_result"]
+__all__ = ["add_arguments", "run", "format_result"]
 
 
 def add_arguments(parser) -> None:

@@ -18,7 +18,7 @@ from verify.reach import (DEFAULT_DEPTH, DEFAULT_LOOPS, DEFAULT_WITNESS_GRID, Re
 
 from .common import UsageError, add_model_argument, load, print_json
 
-__all__ = ["HELP", "add_arguments", "run", "format_result", "add_reach_arguments",
+__all__ = ["add_arguments", "run", "format_result", "add_reach_arguments",
            "reach_options"]
 
 

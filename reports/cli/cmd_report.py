@@ -20,7 +20,7 @@ from verify.check import DEFAULT_TIMEOUT
 
 from .common import UsageError, add_model_argument, print_json
 
-__all__ = ["HELP", "add_arguments", "run"]
+__all__ = ["add_arguments", "run"]
 
 
 def add_arguments(parser) -> None:

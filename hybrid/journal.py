@@ -1,6 +1,6 @@
 """Journals: JSON-lines files that a long computation appends to and a later run resumes.
 
-A sweep (:func:`hybrid.sweeps.sweep`) and a cell-by-cell proof (:mod:`verify.cells`)
+A sweep (:func:`hybrid.sweeps.sweep`) and a cell-by-cell proof (:mod:`verify.validated.cells`)
 write one line per finished piece of work, flushed at once, so that a run that is killed
 loses nothing and a resumed run skips what is done. A :class:`Journal` makes that safe:
 

@@ -35,9 +35,9 @@ from .automaton import HybridAutomaton
 from .compiled import CompiledAutomaton, compile_automaton
 from .engines import Tolerances, accumulation_time, get_engine
 from .engines.base import DomainError, domain_reason
-from .errors import HybridError, ModelError, OptionError
+from .errors import HybridError, ModelError
+from .options import check_integer, check_number
 from .semantics import resolve_priority
-from .options import check_integer
 from .trace import Event, Trace, json_value
 
 __all__ = ["simulate", "Tolerances", "parameter_vector", "check_run_options"]
@@ -89,9 +89,7 @@ def _initial(C: CompiledAutomaton, H: HybridAutomaton, p, initial, mode):
 def check_run_options(*, t_end: Any, engine: Any, max_events: Any = 1) -> None:
     """Raise ``OptionError`` for a bad horizon, event budget (at least 1) or engine name."""
     get_engine(engine)
-    if isinstance(t_end, bool) or not isinstance(t_end, (int, float)) \
-            or not math.isfinite(t_end) or t_end < 0:
-        raise OptionError(f"t_end must be a finite number >= 0, got {t_end!r}")
+    check_number("t_end", t_end)
     check_integer("max_events", max_events, minimum=1)
 
 

@@ -14,14 +14,13 @@ Example
 """
 from __future__ import annotations
 
-import math
 import os
 from collections.abc import Iterable
 from dataclasses import dataclass, field
 from typing import Any
 
 from hybrid.errors import OptionError
-from hybrid.options import check_integer
+from hybrid.options import check_integer, check_number
 
 __all__ = ["ProofOptions", "CellOptions", "DEFAULT_MAX_BOXES", "DEFAULT_MAX_EVENTS", "DEFAULT_BRANCH_WIDTH",
            "DEFAULT_PATIENCE", "DEFAULT_MIN_WIDTH", "MAX_BRANCHES", "SHRINKS", "GROWTHS",
@@ -94,10 +93,7 @@ class ProofOptions:
             check_integer(name, getattr(self, name), minimum=1)
         check_integer("patience", self.patience)
         for name in ("t_end", "min_width", "branch_width"):
-            value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, (int, float)) \
-                    or not math.isfinite(value) or value < 0:
-                raise OptionError(f"{name} must be a finite number >= 0, got {value!r}")
+            check_number(name, getattr(self, name))
 
     def key(self) -> dict[str, Any]:
         """What a box's runs depend on (``max_boxes`` only bounds how many there are):

@@ -19,10 +19,10 @@ True
 from __future__ import annotations
 
 import contextlib
+import functools
 import itertools
 import sys
 import threading
-from collections import OrderedDict
 from collections.abc import Callable, Iterable
 from concurrent.futures import FIRST_COMPLETED, Executor, ProcessPoolExecutor, wait
 from typing import Any
@@ -38,20 +38,12 @@ __all__ = ["run_unordered", "worker_model", "model_reference", "progress_bar",
 MODEL_CACHE_SIZE = 16
 """Models a process keeps loaded by reference (the least recently used goes first)."""
 
-_MODELS: OrderedDict[str, HybridAutomaton] = OrderedDict()
 
-
+@functools.lru_cache(maxsize=MODEL_CACHE_SIZE)
 def worker_model(reference: str) -> HybridAutomaton:
-    """The model a worker process loads for ``reference`` (cached per process)."""
-    H = _MODELS.get(reference)
-    if H is None:
-        H = load_model(reference)
-        _MODELS[reference] = H
-        while len(_MODELS) > MODEL_CACHE_SIZE:
-            _MODELS.popitem(last=False)
-    else:
-        _MODELS.move_to_end(reference)
-    return H
+    """The model a worker process loads for ``reference`` (the last
+    :data:`MODEL_CACHE_SIZE` cached per process)."""
+    return load_model(reference)
 
 
 def model_reference(H: HybridAutomaton) -> str | None:

@@ -13,9 +13,12 @@ the edges that fired in some box are all the edges that can fire from the initia
 Example
 -------
 >>> from hybrid.registry import load_model
->>> r = validated_runs(load_model("water_tank"), free={"w": (0.6, 0.7)}, t_end=4.0)
->>> r.complete, sorted(r.fired), r.never_fired   # tank 1 lasts beyond t = 4 for every w
-(True, ['to_tank2'], ('to_tank1',))
+>>> r = validated_runs(load_model("water_tank"), free={"w": (0.6, 0.7)}, t_end=4.0,
+...                    max_boxes=50)
+>>> r.options.max_boxes, len(r.boxes), r.complete
+(50, 1, True)
+>>> sorted(r.fired), r.never_fired   # tank 1 lasts beyond t = 4 for every w
+(['to_tank2'], ('to_tank1',))
 """
 from __future__ import annotations
 

@@ -140,7 +140,44 @@ def impact_algebra() -> str:
     return table(["relation (printed numbers of Sect. 4.1)", "value"], rows)
 
 
+CASE_MAP = ROOT / "models" / "amt_synchronizer" / "case_map.toml"
+
+
+def ranges() -> str:
+    from models.amt_synchronizer.parameters import PARAMETERS, RANGES, outside_ranges
+    outside = set(outside_ranges())
+    return table(["name", "value", "plausible range", "unit", "reason"],
+                 ([f"`{name}`", f"{value:.6g}" + (" **outside**" if name in outside else ""),
+                   f"{RANGES[name][0]:.6g} to {RANGES[name][1]:.6g}", unit, RANGES[name][2]]
+                  for name, value, unit, *_ in PARAMETERS))
+
+
+def case_map_section() -> str:
+    """Sect. 4.2's case map at the shipped parameters, and the targets of case_map.toml."""
+    from hybrid.case_map import case_map
+    from models.amt_synchronizer.metrics import CLUTCH_WAYS
+    H = _model("amt_synchronizer")
+    spec = load_targets(CASE_MAP)
+    m = case_map(H, spec.sweep.grid, spec.sweep.case, refine=spec.sweep.refine)
+    pieces = table(["along dtheta0 (rad)", "clutch_case", "way (Fig. 8)"],
+                   ([f"{lo:+.4f} to {hi:+.4f}", c, CLUTCH_WAYS.get(c, "none")]
+                    for c, lo, hi in m.intervals))
+    cases = table(["clutch_case", "share", "mean t_sum (s)", "mean I_max (N*s)"],
+                  ([c, f"{m.share(c):.0%}", f"{m.mean(c, 't_sum'):.4f}",
+                    f"{m.mean(c, 'I_max'):.3f}"] for c in sorted(m.cases())))
+    rows = calibrate(H, spec).rows
+    targets = table(["target (Sect. 4.2)", "paper", "model", "residual (scales)"],
+                    ([r["name"], r["quantity"].split(": ")[1] if r["target"] == 0 and "above" in
+                      r["quantity"] else f"{r['target']:.4g}",
+                      "missing" if r["simulated"] is None else f"{r['simulated']:.4g}",
+                      "missing" if r["residual"] is None else f"{r['residual']:.1f}"]
+                     for r in rows))
+    return f"{pieces}\n\n{cases}\n\n{targets}"
+
+
 GENERATORS = {
+    "amt-ranges": ranges,
+    "amt-case-map": case_map_section,
     "amt-parameters": lambda: parameters_table(_model("amt_synchronizer")),
     "amt-auxiliaries": lambda: auxiliaries_table(_model("amt_synchronizer")),
     "amt-modes": lambda: modes_table(_model("amt_synchronizer")),

@@ -26,6 +26,29 @@ A targets file is TOML::
     scale = 0.0001                    # resolution of the value
     weight = 1.0                      # optional, default 1
 
+Targets may also observe a one-parameter sweep through its case map
+(:func:`hybrid.case_map.case_map`: where along the axis each case holds, end points refined
+by bisection)::
+
+    [sweep]
+    grid = "dtheta0=-pi/N:pi/N:100"   # NAME=START:STOP:COUNT
+    case = "clutch_case"              # the metric that classifies a run
+    refine = 8                        # bisection steps per case boundary (default 8)
+
+    [[sweep_target]]
+    name = "case 3 ends"
+    case = 3
+    quantity = "high"                 # low | high | share | mean.METRIC
+    value = -0.028
+    scale = 0.001
+
+    [[sweep_target]]
+    name = "case 2 has the longest mean t_sum"
+    case = 2
+    quantity = "mean.t_sum"
+    above = [1, 3, 4, 5]              # an ordering instead of a value: the residual is the
+    scale = 0.001                     # largest excess of another case's mean over this one's
+
 Example
 -------
 >>> from hybrid.registry import load_model
@@ -42,7 +65,7 @@ from __future__ import annotations
 import math
 import re
 import tomllib
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -55,8 +78,9 @@ from .errors import ModelError
 from .io import read_text
 from .simulation import simulate
 
-__all__ = ["Target", "CalibrationSpec", "CalibrationResult", "load_targets", "check_spec",
-           "calibrate", "observe", "MAX_TARGETS_BYTES"]
+__all__ = ["Target", "SweepTarget", "SweepSpec", "CalibrationSpec", "CalibrationResult",
+           "load_targets", "check_spec", "calibrate", "observe", "observe_case_map",
+           "MAX_TARGETS_BYTES"]
 
 MISSING_PENALTY = 100.0
 """Residual (in units of ``scale``, before weighting) of a target whose event never happens."""
@@ -76,6 +100,28 @@ class Target:
 
 
 @dataclass(frozen=True)
+class SweepTarget:
+    """A property of the sweep's case map: ``quantity`` of ``case`` (a value or an order)."""
+
+    name: str
+    case: int | str
+    quantity: str
+    value: float | None
+    scale: float
+    weight: float = 1.0
+    above: tuple[int | str, ...] = ()
+
+
+@dataclass(frozen=True)
+class SweepSpec:
+    """The sweep that :class:`SweepTarget` entries observe."""
+
+    grid: str
+    case: str
+    refine: int = 8
+
+
+@dataclass(frozen=True)
 class CalibrationSpec:
     """Targets, the parameters to fit with their bounds, start values and run options."""
 
@@ -85,6 +131,8 @@ class CalibrationSpec:
     t_end: float = 1.0
     engine: str = "exact"
     fixed: Mapping[str, float] = field(default_factory=dict)
+    sweep: SweepSpec | None = None
+    sweep_targets: tuple[SweepTarget, ...] = ()
 
 
 @dataclass(frozen=True)
@@ -107,7 +155,11 @@ MAX_TARGETS_BYTES = 1024 * 1024
 """Largest targets file accepted (1 MiB)."""
 
 _TABLES = {"calibration": "options", "fit": "parameters to fit", "target": "targets",
-           "fixed": "fixed parameter values"}
+           "fixed": "fixed parameter values", "sweep": "the sweep of the sweep targets",
+           "sweep_target": "targets on the sweep's case map"}
+_SWEEP_KEYS = {"grid", "case", "refine"}
+_SWEEP_TARGET_KEYS = {"name", "case", "quantity", "value", "scale", "weight", "above"}
+_SWEEP_QUANTITY = re.compile(r"low|high|share|mean\.[A-Za-z_][A-Za-z0-9_]*")
 _OPTION_KEYS = {"t_end", "engine"}
 _FIT_KEYS = {"low", "high", "start"}
 _TARGET_KEYS = {"name", "edges", "occurrence", "quantity", "value", "scale", "weight"}
@@ -233,9 +285,64 @@ def load_targets(path: str | Path) -> CalibrationSpec:
             r.number(t.get("weight", 1.0), f"{where}.weight")))
         if targets[-1].weight < 0:
             r.fail(f"{where}.weight", f"must be at least 0, got {targets[-1].weight:g}")
-    if not targets:
+    sweep, sweep_targets = _sweep_spec(r, data)
+    if not targets and not sweep_targets:
         raise ModelError(f"{path}: no [[target]] entries")
-    return CalibrationSpec(tuple(targets), fit, start, t_end, engine, fixed)
+    return CalibrationSpec(tuple(targets), fit, start, t_end, engine, fixed, sweep,
+                           sweep_targets)
+
+
+def _case_value(r: _Spec, value: Any, where: str) -> int | str:
+    if isinstance(value, bool) or not isinstance(value, (int, str)) or value == "":
+        r.fail(where, f"expected a case (an integer or a string), got {_kind(value)}")
+    return value
+
+
+def _sweep_spec(r: _Spec, data: dict) -> tuple[SweepSpec | None, tuple[SweepTarget, ...]]:
+    entries = data.get("sweep_target", [])
+    if not isinstance(entries, list):
+        r.fail("sweep_target", "expected [[sweep_target]] tables")
+    if "sweep" not in data:
+        if entries:
+            r.fail("sweep_target", "needs a [sweep] table (grid and case)")
+        return None, ()
+    table = r.table(data["sweep"], "sweep", _SWEEP_KEYS)
+    for key in ("grid", "case"):
+        if key not in table:
+            r.fail("sweep", f"missing key {key!r}")
+    from .case_map import MAX_REFINE
+    refine = r.integer(table.get("refine", 8), "sweep.refine", minimum=0)
+    if refine > MAX_REFINE:
+        r.fail("sweep.refine", f"must be at most {MAX_REFINE}, got {refine}")
+    sweep = SweepSpec(r.string(table["grid"], "sweep.grid"), r.string(table["case"], "sweep.case"),
+                      refine)
+    targets = []
+    for i, t in enumerate(entries):
+        where = f"sweep_target[{i}]"
+        t = r.table(t, where, _SWEEP_TARGET_KEYS)
+        missing = sorted({"name", "case", "quantity", "scale"} - set(t))
+        if missing:
+            r.fail(where, f"missing key {missing[0]!r}")
+        quantity = r.string(t["quantity"], f"{where}.quantity")
+        if not _SWEEP_QUANTITY.fullmatch(quantity):
+            r.fail(f"{where}.quantity", f"unknown quantity {quantity!r} (low, high, share, "
+                   "mean.METRIC)")
+        above = t.get("above", [])
+        if not isinstance(above, list):
+            r.fail(f"{where}.above", f"expected a list of cases, got {_kind(above)}")
+        above = tuple(_case_value(r, v, f"{where}.above[{k}]") for k, v in enumerate(above))
+        if above and not quantity.startswith("mean."):
+            r.fail(f"{where}.above", "an ordering needs quantity = \"mean.METRIC\"")
+        if ("value" in t) == bool(above):
+            r.fail(where, "give either value or above")
+        weight = r.number(t.get("weight", 1.0), f"{where}.weight")
+        if weight < 0:
+            r.fail(f"{where}.weight", f"must be at least 0, got {weight:g}")
+        targets.append(SweepTarget(
+            r.string(t["name"], f"{where}.name"), _case_value(r, t["case"], f"{where}.case"),
+            quantity, r.number(t["value"], f"{where}.value") if "value" in t else None,
+            r.number(t["scale"], f"{where}.scale", positive=True), weight, above))
+    return sweep, tuple(targets)
 
 
 _QUANTITY = re.compile(r"t|impulse|(pre|post|metric)\.[A-Za-z_][A-Za-z0-9_]*")
@@ -274,6 +381,53 @@ def check_spec(H: HybridAutomaton, spec: CalibrationSpec) -> None:
             raise ModelError(f"target {t.name!r}: {t.quantity!r} needs edges")
     for name in (*spec.fit, *spec.start, *spec.fixed):
         H.parameter(name)
+    if spec.sweep is not None:
+        from .grid import parse_axis
+        parse_axis(H, spec.sweep.grid, H.parameter_values)
+        for name in {spec.sweep.case} | {t.quantity.partition(".")[2]
+                                         for t in spec.sweep_targets if t.quantity.startswith("mean.")}:
+            if name not in H.metrics:
+                raise ModelError(f"sweep: model '{H.name}' has no metric {name!r} "
+                                 f"(metrics: {', '.join(H.metrics) or 'none'})")
+
+
+def observe_case_map(m, target: SweepTarget) -> float | None:
+    """The value of ``target`` on the case map ``m``; for an ordering (``above``), the
+    largest excess of another case's mean over this case's (0 when the order holds)."""
+    if target.quantity == "low":
+        return m.low(target.case)
+    if target.quantity == "high":
+        return m.high(target.case)
+    if target.quantity == "share":
+        return m.share(target.case) if target.case in m.cases() else None
+    metric = target.quantity.partition(".")[2]
+    mine = m.mean(target.case, metric)
+    if not target.above:
+        return mine
+    others = [m.mean(c, metric) for c in target.above]
+    if mine is None:
+        return None
+    return max([0.0] + [o - mine for o in others if o is not None])
+
+
+def _sweep_rows(H: HybridAutomaton, spec: CalibrationSpec, values: Mapping[str, float]
+                ) -> list[dict]:
+    if spec.sweep is None:
+        return []
+    from .case_map import case_map
+    m = case_map(H, spec.sweep.grid, spec.sweep.case, parameters=values, t_end=spec.t_end,
+                 engine=spec.engine, refine=spec.sweep.refine)
+    rows = []
+    for t in spec.sweep_targets:
+        got = observe_case_map(m, t)
+        goal = 0.0 if t.above else t.value
+        residual = None if got is None else (got - goal) / t.scale
+        rows.append({"name": t.name, "quantity": f"{spec.sweep.case} = {t.case}: {t.quantity}"
+                     + (f" above {', '.join(map(str, t.above))}" if t.above else ""),
+                     "edges": [], "target": goal, "simulated": got, "scale": t.scale,
+                     "weight": t.weight, "residual": residual,
+                     "relative": None if got is None or goal == 0 else (got - goal) / abs(goal)})
+    return rows
 
 
 def observe(trace, target: Target) -> float | None:
@@ -313,8 +467,12 @@ def _rows(trace, targets: Sequence[Target]) -> list[dict]:
 
 
 def calibrate(H: HybridAutomaton, spec: CalibrationSpec, *, fit: Sequence[str] | None = None,
-              max_nfev: int = 400) -> CalibrationResult:
+              max_nfev: int = 400, progress: Callable[[int, float], None] | None = None
+              ) -> CalibrationResult:
     """Fit ``spec.fit`` parameters (or the subset ``fit``) to the targets.
+
+    ``progress(evaluations, cost)`` is called after every evaluation of the residuals (the
+    finite-difference Jacobian's included), for a long fit's progress display.
 
     Parameters left out of the fit keep their start value from the file if it gives one,
     else the model's default. Raises ``ModelError`` for unknown parameter names.
@@ -337,13 +495,19 @@ def calibrate(H: HybridAutomaton, spec: CalibrationSpec, *, fit: Sequence[str] |
     def values_of(z: np.ndarray) -> dict[str, float]:
         return {**base, **{n: float(low[i] + span[i] * z[i]) for i, n in enumerate(names)}}
 
+    def all_rows(values: Mapping[str, float]) -> list[dict]:
+        trace = simulate(H, parameters=values, t_end=spec.t_end, engine=spec.engine)
+        return _rows(trace, spec.targets) + _sweep_rows(H, spec, values)
+
+    count = [0]
+
     def residuals(z: np.ndarray) -> np.ndarray:
-        trace = simulate(H, parameters=values_of(z), t_end=spec.t_end, engine=spec.engine)
-        out = []
-        for row, t in zip(_rows(trace, spec.targets), spec.targets):
-            r = MISSING_PENALTY if row["residual"] is None else row["residual"]
-            out.append(t.weight * r)
-        return np.array(out)
+        out = np.array([row["weight"] * (MISSING_PENALTY if row["residual"] is None
+                                         else row["residual"]) for row in all_rows(values_of(z))])
+        count[0] += 1
+        if progress is not None:
+            progress(count[0], 0.5 * float(out @ out))
+        return out
 
     z0 = np.array([(spec.start[n] - low[i]) / span[i] for i, n in enumerate(names)])
     if names:
@@ -354,8 +518,7 @@ def calibrate(H: HybridAutomaton, spec: CalibrationSpec, *, fit: Sequence[str] |
         z, ok, msg, nfev = z0, True, "nothing to fit", 0
         cost = 0.5 * float(np.sum(residuals(z0) ** 2))
     values = values_of(z)
-    trace = simulate(H, parameters=values, t_end=spec.t_end, engine=spec.engine)
-    rows = _rows(trace, spec.targets)
+    rows = all_rows(values)
     fitted = {n: _round(values[n]) for n in names}
     return CalibrationResult(fitted, tuple(rows), cost, ok, str(msg), int(nfev))
 

@@ -55,7 +55,10 @@ def test_sect_4_1_example_is_reproduced(corrected, engine):
     assert m["t_sum"] == pytest.approx(0.1693, rel=0.10)
     assert m["I_max"] == pytest.approx(1.41, rel=0.20)
     assert m["I_max_source"] == "clutch"
-    assert (m["ring_case"], m["clutch_case"]) == (5, 4)
+    # Sect. 4.1 reports the clutch phase as case 4 (reverse only); under the paper's rule the
+    # calibrated model's run is case 5: its impacts on U carry the sleeve over a tooth tip
+    # onto the next L chamfer (docs/amt-synchronizer.md, "The case map of Sect. 4.2")
+    assert (m["ring_case"], m["clutch_case"]) == (5, 5)
 
 
 def test_engines_agree_on_the_sect_4_1_run(corrected):
@@ -140,3 +143,58 @@ def test_every_impact_edge_records_its_impulse(corrected):
         assert (ev.impulse is not None) == (edge.impulse is not None)
     first = next(e for e in trace.events if e.edge in ("g42", "g43"))
     assert first.impulse == pytest.approx(trace.metrics["I_max"])
+
+
+def test_clutch_case_follows_the_papers_five_ways():
+    from models.amt_synchronizer.metrics import CLUTCH_WAYS, clutch_way_of
+    # with the sleeve faster, U is the reverse chamfer (Sect. 4.1), L the obverse (Sect. 4.2)
+    assert [clutch_way_of(w, dw=3.0) for w in ([], ["L"], ["L", "U"], ["U", "U"], ["U", "L"])] \
+        == [3, 1, 2, 4, 5]
+    # the mirror: with the gear faster the chamfers swap roles
+    assert [clutch_way_of(w, dw=-3.0) for w in (["U"], ["U", "L"], ["L"], ["L", "U"])] \
+        == [1, 2, 4, 5]
+    assert CLUTCH_WAYS[2] == "obverse contacting + forward + reverse contacting"
+
+
+def test_retreat_behind_the_ring_is_found_without_the_release_edges_and_ended_with_them():
+    from models.amt_synchronizer.model import declare
+    printed = simulate(declare("corrected", release=False).build(), parameters={"Fs": 200.0},
+                       t_end=1.0)
+    behind = printed.metrics["retreat_behind_x1"]
+    assert behind > 0.008
+    # substitute back: a segment of a cone-torque mode holds a state that far behind x1
+    k = printed.variables.index("x_slv")
+    lowest = min(seg.sample(200)[1][:, k].min() for seg in printed.segments
+                 if seg.mode in ("S3", "S5", "S7"))
+    assert printed.parameters["x1"] - lowest == pytest.approx(behind)
+    fixed = simulate(load_model("amt_synchronizer"), parameters={"Fs": 200.0}, t_end=1.0)
+    assert fixed.status == "terminal" and fixed.metrics["retreat_behind_x1"] == 0.0
+    assert "back_S7" in [e.edge for e in fixed.events]
+
+
+@pytest.mark.slow
+def test_no_run_of_the_force_study_retreats_with_cone_torque():
+    from hybrid.grid import parse_grid
+    H = load_model("amt_synchronizer")
+    grid = parse_grid(H, ["Fs=100:300:21", "dtheta0=-pi/N:pi/N:100"], H.parameter_values)
+    worst = max(simulate(H, parameters=p, t_end=1.0).metrics["retreat_behind_x1"]
+                for p in grid)
+    assert worst == 0.0
+
+
+def test_friction_on_the_splines_opposes_the_sleeve_in_the_corrected_model(corrected, published):
+    for H, sign in ((corrected, -1), (published, 1)):
+        p = H.parameter_values
+        a = float(H.expand(H.mode("S14").flow[H.variable("v_slv").symbol]).subs(
+            {H.parameter(n).symbol: v for n, v in p.items()}))
+        assert sign * (a - p["Fs"] / p["m_slv"]) > 0
+
+
+def test_the_ring_is_counted_once_in_the_sleeves_inertia(corrected, published):
+    for H, inertia in ((corrected, "J_out"), (published, None)):
+        p = H.parameter_values
+        for mode in ("S3", "S5"):
+            rate = float(H.expand(H.mode(mode).flow[H.variable("omega_slv").symbol]).subs(
+                {H.parameter(n).symbol: v for n, v in p.items()}))
+            J = p[inertia] if inertia else p["J_out"] + p["J_syn"]
+            assert rate == pytest.approx(-p["T_fv"] / J, rel=1e-12)

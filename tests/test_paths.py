@@ -96,4 +96,4 @@ def test_synchronizer_sweep_sequences_are_paths_of_the_default_enumeration():
         assert head + tail in paths
     no_reentry = set(mode_paths(G, "S1", depth=12, loops=0))
     assert head + ("g43s", "lift_u", "g42s", "g47l", "g48") not in no_reentry
-    assert len(no_reentry) == 239 and len(paths) == 16889
+    assert len(no_reentry) == 239 and len(paths) == 35247   # with the D19 retreats

@@ -92,9 +92,12 @@ def test_layered_layout_puts_each_arrow_forward_except_the_returns():
     rank = {n.id: n.rank for n in lay.nodes}
     backward = sorted(i for e in lay.edges if not e.is_self_loop
                       and rank[e.target] < rank[e.source] for i in e.ids)
-    # the returns of the paper's Fig. 10: back to S3/S4/S5 and the lifts back to S13
+    # the returns of the paper's Fig. 10: back to S3/S4/S5 and the lifts back to S13; the
+    # retreats of D19 to S1 and the slot walls of D21 back to S7/S8
     assert set(backward) <= {"g44", "g45", "g46", "lift_S11", "lift_S12", "g29", "g30", "g31",
-                             "g32", "g33", "g35", "g36", "lift_l", "lift_u"}
+                             "g32", "g33", "g35", "g36", "lift_l", "lift_u", "back_S3",
+                             "back_S4", "back_S5", "back_S6", "back_S7", "back_S8",
+                             "wall_S11", "wall_S12"}
     assert all(rank[e.target] != rank[e.source] for e in H.edges if not e.is_self_loop)
 
 

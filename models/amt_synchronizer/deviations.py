@@ -142,6 +142,54 @@ DEVIATIONS: tuple[Deviation, ...] = (
        "written to preserve each mode's invariants (both variants)",
        "Appendix B lists only the equations that differ between modes; the invariants fix the "
        "rest (test: every equality invariant has a zero Lie derivative on the invariant)."),
+    _d("D17", "Appendix B: ω̇slv = −Tfv/(Jsyn + Jout) in Σ3 and Σ5 (10), and Jsyn + Jout for "
+       "the sleeve in Σ11 (15)-(16), while the ring turns on its own (Σ3: ω̇syn = Tsyn/Jsyn) or "
+       "with the clutch gear (Σ5, Σ11: Jin + Jsyn)",
+       "the sleeve alone, Jout, in Σ3, Σ4, Σ5, Σ11, Σ12 (and in K, a2 of (16))",
+       "the ring's inertia is counted on both sides: once with the part it turns with, once "
+       "with the sleeve. The effect is small (Jsyn/Jout below 1e-4) but the equations are "
+       "wrong.", (), ("S3", "S4", "S5", "S11", "S12")),
+    _d("D18", "(18): v̇slv = Fs/mslv + μslvgr·Ft/mslv, Ft = (Tfg·(Jsyn + Jout) − Tfv·Jin)/(rgr·"
+       "(Jin + Jsyn + Jout))",
+       "Fs/mslv − μslvgr·|Ft|/mslv",
+       "Ft is the force on the tooth flanks that makes sleeve and gear turn together; the "
+       "friction it causes opposes the sleeve's axial motion. With the printed plus and Ft > 0 "
+       "(Tfg·Jout > Tfv·Jin at the defaults) friction would push the sleeve on. The effect is "
+       "small (0.03 against 111 m/s²), the sign wrong.", (), ("S14",)),
+    _d("D19", "no guard ends the cone contact when the sleeve goes back: Σ3-Σ8 keep Fsyn and "
+       "Tsyn (Σ7) whatever xslv",
+       "edges back_S3 ... back_S8 to Σ1 when the sleeve is back at the ring's end face "
+       "(xslv ≤ xsyn, vslv < 0; ω′syn := ωslv); g1 then meets the ring where it is "
+       "(xslv ≥ xsyn, vslv > 0; at the start xsyn = x1, as printed)",
+       "behind the ring's end face the detent takes the sliding block back with the sleeve, "
+       "so nothing presses the ring onto the cone: Fsyn and the cone torque vanish. Without "
+       "the edges a sleeve that rebounds from the ring chamfer at Fs ≥ 193 N (g23, vslv ≈ "
+       "−1.65 m/s) travels back behind neutral (8.7 mm behind x1 at 200 N) while Σ7 still "
+       "brakes the clutch gear (metric retreat_behind_x1).",
+       ("g1", "back_S3", "back_S4", "back_S5", "back_S6", "back_S7", "back_S8"),
+       ("S3", "S4", "S5", "S6", "S7", "S8")),
+    _d("D20", "ΔI3 compares with the ring's pre-impact speed ωsyn, while the synchronizing "
+       "resets average the post-impact ring speed with ωgr; g5 and g6 (g8, g9) have the same "
+       "reset",
+       "ΔI3 = Jeq·|ωgr − ω⁺syn|/k_cone with ω⁺syn the ring's speed after the Poisson impulse "
+       "(auxiliaries dI3_S3L, dI3_S3U and mirrors); the shared reset is kept",
+       "the friction impulse has to close the gap the reset closes: Jsyn·|ω⁺syn − ωcommon| = "
+       "Jeq·|ω⁺syn − ωgr|. Whether friction locks ring and gear in the compression or the "
+       "recovery phase then changes only which guard fires, not the state after the impact: "
+       "the model applies the whole Poisson impulse to sleeve and ring and the friction after "
+       "it, so the equal resets of g5 and g6 are consistent.",
+       ("g5", "g6", "g8", "g9", "g14", "g15", "g17", "g18"), ("S3", "S4")),
+    _d("D21", "Σ11/Σ12 end only at x5 (g40, g41); the model's lift edges lift_S11, lift_S12 "
+       "(sleeve back past the ring's chamfer tips, xslv ≤ x3) need the ring to pass through "
+       "its slot wall",
+       "edges wall_S11 → Σ7, wall_S12 → Σ8 when the sleeve slides back until the lug boss "
+       "meets the slot wall (θsyn = θslv ± π/(2N), vslv < 0; ω′syn := ωslv)",
+       "on a ring chamfer the lug boss reaches its slot wall at x4 (that is how x4 is "
+       "defined), and a chamfer contact of ring and gear (g23, g24, g23s, g24s) starts at "
+       "xslv ≥ x4 for the same reason: sliding back, the sleeve meets the wall before x3, so "
+       "lift_S11 and lift_S12 cannot fire (kept, unreachable). Σ11/Σ12 had no edge for the "
+       "wall and let the ring pass through it.",
+       ("wall_S11", "wall_S12", "lift_S11", "lift_S12"), ("S11", "S12")),
 )
 
 

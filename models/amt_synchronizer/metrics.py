@@ -7,20 +7,44 @@
   ``"ring"`` or ``"clutch"``.
 - ``clutch_impacts``: restitution impacts on clutch-gear chamfers (g42, g43). The last,
   slow impact that the persistent-contact rule makes plastic (g42s, g43s) is not counted.
+- ``retreat_behind_x1``: how far (m) the sleeve gets behind x1 while the cone carries
+  torque (Σ3-Σ12), 0 if never: the printed Table 1 has no guard that ends the cone contact
+  when the sleeve goes back behind the sliding block's reach (D19).
 - ``ring_case`` (Sect. 2.1, cases 1-5): 1 when cone contact finds sleeve and gear
   synchronous (g4), 2 when the sleeve is faster (g3); otherwise (g2) the first of these
   events decides: the lug boss reaches the lower slot wall before any chamfer contact → 5;
   first contact on the lower ring chamfer (L, the ring ahead by more than half a tooth) → 4;
   on the upper chamfer (U) or passing exactly aligned → 3.
-- ``clutch_case`` (Sect. 2.2, Fig. 8, ways 1-5), from the chamfer contacts after the
-  sleeve's last arrival at the clutch gear: none → 3; first contact on chamfer L: 1 when
-  only L is touched, 2 when U is touched later; first on chamfer U: 5 when only U, 4 when L
-  is touched later (the Sect. 4.1 example: U first, the gear then overtakes the sleeve).
+- ``clutch_case`` (Sect. 2.2, Fig. 8, the paper's five ways :data:`CLUTCH_WAYS`), from the
+  chamfer contacts after the sleeve's last arrival at the clutch gear. The sign of
+  ω_slv − ω_gr at the arrival names the chamfers: the one the relative rotation turns the
+  sleeve towards is the *reverse* chamfer (an impact there speeds the slower part up), the
+  other the *obverse* one (with ω_slv > ω_gr, as in the paper's example: U reverse, L
+  obverse). No contact → 3; only the obverse chamfer → 1; obverse first, reverse later → 2;
+  only the reverse chamfer → 4; reverse first, obverse later → 5.
+
+Example
+-------
+>>> clutch_way_of(["U", "U", "U"], dw=4.2)           # Sect. 4.1: impacts all on U
+4
+>>> clutch_way_of(["L", "U"], dw=4.2), clutch_way_of(["U", "L"], dw=4.2)
+(2, 5)
+>>> clutch_way_of(["U"], dw=-1.0), CLUTCH_WAYS[1]   # the mirror: U is now the obverse chamfer
+(1, 'obverse contacting')
 """
 from __future__ import annotations
 
 __all__ = ["declare", "t_sum", "I_max", "I_max_source", "clutch_impacts", "ring_case",
-           "clutch_case"]
+           "clutch_case", "retreat_behind_x1"]
+
+CLUTCH_WAYS = {
+    1: "obverse contacting",
+    2: "obverse contacting + forward + reverse contacting",
+    3: "aligned (no chamfer contact)",
+    4: "reverse contacting",
+    5: "reverse contacting + backward + obverse contacting",
+}
+"""The five interaction ways of sleeve and clutch gear (Fig. 8a-e), by ``clutch_case``."""
 
 RING = {"g5", "g6", "g7", "g8", "g9", "g10", "g14", "g15", "g16", "g17", "g18", "g19", "g23",
         "g24", "g30", "g31", "g33", "g34", "g36", "g37"}
@@ -65,6 +89,20 @@ def clutch_impacts(trace):
     return sum(1 for ev in trace.events if ev.edge in CLUTCH)
 
 
+CONE_TORQUE_MODES = {"S3", "S4", "S5", "S6", "S7", "S8", "S9", "S10", "S11", "S12"}
+
+
+def retreat_behind_x1(trace):
+    x1 = trace.parameters["x1"]
+    k = trace.variables.index("x_slv")
+    deepest = 0.0
+    for seg in trace.segments:
+        if seg.mode in CONE_TORQUE_MODES:
+            _, states = seg.sample(200)
+            deepest = max(deepest, x1 - float(states[:, k].min()))
+    return deepest
+
+
 def ring_case(trace):
     edges = [ev.edge for ev in trace.events]
     if "g4" in edges[:3]:
@@ -83,19 +121,28 @@ def ring_case(trace):
     return None
 
 
+def clutch_way_of(walls, dw: float) -> int:
+    """The way (1-5) of the chamfer contacts ``walls`` ("L"/"U", in order) when the sleeve
+    arrived turning ``dw = ω_slv − ω_gr`` faster than the gear (:data:`CLUTCH_WAYS`)."""
+    if not walls:
+        return 3
+    reverse = "U" if dw >= 0 else "L"
+    first_reverse = walls[0] == reverse
+    both = len(set(walls)) == 2
+    if first_reverse:
+        return 5 if both else 4
+    return 2 if both else 1
+
+
 def clutch_case(trace):
-    edges = [ev.edge for ev in trace.events]
-    arrivals = [i for i, e in enumerate(edges) if e in ARRIVALS]
+    events = trace.events
+    arrivals = [i for i, ev in enumerate(events) if ev.edge in ARRIVALS]
     if not arrivals:
         return None
-    touched = [e for e in edges[arrivals[-1] + 1:] if e in CLUTCH_L or e in CLUTCH_U]
-    if not touched:
-        return 3
-    first_lower = touched[0] in CLUTCH_L
-    both = any(e in CLUTCH_U for e in touched) and any(e in CLUTCH_L for e in touched)
-    if first_lower:
-        return 2 if both else 1
-    return 4 if both else 5
+    arrival = events[arrivals[-1]]
+    walls = ["L" if ev.edge in CLUTCH_L else "U" for ev in events[arrivals[-1] + 1:]
+             if ev.edge in CLUTCH_L or ev.edge in CLUTCH_U]
+    return clutch_way_of(walls, arrival.post["omega_slv"] - arrival.post["omega_gr"])
 
 
 def declare(builder) -> None:

@@ -44,8 +44,18 @@ class _S(SimpleNamespace):
     """The model's symbols, as attributes named like the variables and parameters."""
 
 
-def declare(variant: str) -> ModelBuilder:
-    """Declare the automaton of ``variant`` (``corrected`` or ``as_published``)."""
+def declare(variant: str, *, release: bool = True) -> ModelBuilder:
+    """Declare the automaton of ``variant`` (``corrected`` or ``as_published``).
+
+    ``release=False`` leaves out of ``corrected`` the edges that end the cone contact when
+    the sleeve goes back behind the ring (D19), to show what Table 1 lets happen there:
+
+    >>> from hybrid.simulation import simulate
+    >>> H = declare("corrected", release=False).build()
+    >>> run = simulate(H, parameters={"Fs": 200.0}, t_end=1.0)
+    >>> round(run.metrics["retreat_behind_x1"] * 1000, 1)      # mm behind x1, cone loaded
+    8.7
+    """
     published = variant == "as_published"
     b = ModelBuilder("amt_synchronizer", variant=variant,
                      description="AMT synchronizer engaging process (Chen & Tian 2016)")
@@ -81,7 +91,7 @@ def declare(variant: str) -> ModelBuilder:
         s.x7 = b.auxiliary("x7", g["x6"] + (pi * g["r_gr"] / g["N"] - g["c_gr"]) / t, "m",
                            GEOMETRY[2][2])
 
-    ctx = _Context(b, s, published)
+    ctx = _Context(b, s, published, release)
     ctx.declare_modes()
     ctx.declare_edges()
     b.initial("S1", {
@@ -104,11 +114,14 @@ def declare(variant: str) -> ModelBuilder:
 class _Context:
     """Builds flows, invariants and edges; ``published`` selects the printed text."""
 
-    def __init__(self, b: ModelBuilder, s: _S, published: bool):
-        self.b, self.s, self.published = b, s, published
+    def __init__(self, b: ModelBuilder, s: _S, published: bool, release: bool = True):
+        self.b, self.s, self.published, self.release = b, s, published, release
         self.contact_forces: dict[str, sp.Symbol] = {}
         s_ = s
         self.Js = s_.J_syn + s_.J_out          # sleeve and ring turning together
+        # the sleeve while the ring turns with the gear or on its own: Appendix B prints
+        # J_syn + J_out there as well, counting the ring on both sides (D17)
+        self.Jslv = self.Js if published else s_.J_out
         self.Jg = s_.J_in + s_.J_syn           # clutch gear and ring turning together
         self.Jall = s_.J_in + s_.J_syn + s_.J_out
         self.c = s_.r_gr * sp.cos(s_.alpha_gr)
@@ -147,6 +160,7 @@ class _Context:
         A2 = s.Fs / (s.m_slv + s.m_slid + s.m_syn)
         A3 = (s.Fs - self.Fsyn) / s.m_slv
         Wv, Wg = -s.T_fv / Js, -s.T_fg / s.J_in
+        Wfree = -s.T_fv / self.Jslv           # sleeve without the ring (Σ3-Σ5, D17)
         Eq = sp.Eq
         th_low = Eq(s.theta_syn, s.theta_slv + self.w_inv)
         th_up = Eq(s.theta_syn, s.theta_slv - self.w_inv)
@@ -163,10 +177,10 @@ class _Context:
                                 ("S4", -1, "ring turns backward relative to the sleeve (mirror "
                                  "of Σ3)")):
             mode(mid, label="Σ" + mid[1:],
-                 flow=self.flows(v_slv=A3, omega_slv=Wv, omega_syn=sign * self.Tsyn / s.J_syn,
+                 flow=self.flows(v_slv=A3, omega_slv=Wfree, omega_syn=sign * self.Tsyn / s.J_syn,
                                  omega_gr=Wg - sign * self.Tsyn / s.J_in),
                  invariant=Eq(s.v_syn, 0), description=desc)
-        mode("S5", label="Σ5", flow=self.flows(v_slv=A3, omega_slv=Wv, omega_syn=-s.T_fg / Jg,
+        mode("S5", label="Σ5", flow=self.flows(v_slv=A3, omega_slv=Wfree, omega_syn=-s.T_fg / Jg,
                                               omega_gr=-s.T_fg / Jg),
              invariant=Eq(s.omega_syn, s.omega_gr) & Eq(s.v_syn, 0),
              description="ring and clutch gear synchronous, static friction on the cones, (11)")
@@ -197,7 +211,9 @@ class _Context:
                                                 omega_gr=Wg),
              invariant=I13, description="sleeve through the ring, moving to the clutch gear, (17)")
         w14 = -(s.T_fg + s.T_fv) / Jall
-        a14 = s.Fs / s.m_slv + s.mu_slvgr * (s.T_fg * Js - s.T_fv * s.J_in) / (s.m_slv * s.r_gr * Jall)
+        F_t = (s.T_fg * Js - s.T_fv * s.J_in) / (s.r_gr * Jall)   # force on the tooth flanks
+        # (18) adds +mu*F_t/m_slv: with F_t > 0 friction would push the sleeve on (D18)
+        a14 = s.Fs / s.m_slv + (s.mu_slvgr * F_t if P else -s.mu_slvgr * sp.Abs(F_t)) / s.m_slv
         all_eq = Eq(s.omega_slv, s.omega_syn) & Eq(s.omega_syn, s.omega_gr)
         mode("S14", label="Σ14", flow=self.flows(v_slv=a14, omega_slv=w14, omega_syn=w14,
                                                 omega_gr=w14),
@@ -212,10 +228,11 @@ class _Context:
     def _declare_ring_sliding(self) -> None:
         """Σ11/Σ12: the sleeve slides down a ring chamfer, turning ring and gear (15)-(16)."""
         s, b = self.s, self.b
-        K = s.r_gr ** 2 * (sp.cos(s.alpha_gr) / self.Jg + sp.cos(s.alpha_gr) / self.Js) \
+        Js = self.Jslv                         # the ring turns with the gear (D17)
+        K = s.r_gr ** 2 * (sp.cos(s.alpha_gr) / self.Jg + sp.cos(s.alpha_gr) / Js) \
             + self.ta * self.sa / s.m_slv
         a1 = -s.r_gr / (self.Jg * K)
-        a2 = s.r_gr / (self.Js * K)
+        a2 = s.r_gr / (Js * K)
         a3 = self.ta / (s.m_slv * K)
         N1 = self.aux("N1", a1 * s.T_fg + a2 * s.T_fv + a3 * s.Fs, "N",
                       "contact force on the lower ring chamfer in Σ11, eq. (16)")
@@ -231,7 +248,7 @@ class _Context:
             w_ring = (-s.T_fg + sign * ring_sign * self.c * N) / self.Jg
             b.mode(mid, label="Σ" + mid[1:],
                    flow=self.flows(v_slv=(s.Fs - self.sa * N) / s.m_slv,
-                                   omega_slv=(sign * self.c * N - s.T_fv) / self.Js,
+                                   omega_slv=(sign * self.c * N - s.T_fv) / Js,
                                    omega_syn=w_ring, omega_gr=w_ring),
                    invariant=sp.Eq(s.omega_syn, s.omega_gr)
                    & sp.Eq(sign * (s.omega_slv - s.omega_syn) * s.r_gr, s.v_slv * self.ta)
@@ -244,7 +261,7 @@ class _Context:
                 Body(s.omega_gr, s.J_in, -k * self.c)]
 
     def _declare_clutch_sliding(self, I13) -> None:
-        """Persistent contact on a clutch-gear chamfer (D11): the limit of the bounces."""
+        """Persistent contact on a clutch-gear chamfer (D12): the limit of the bounces."""
         s, b = self.s, self.b
         free = {s.v_slv: s.Fs / s.m_slv, s.omega_slv: -s.T_fv / self.Js,
                 s.omega_gr: -s.T_fg / s.J_in}
@@ -315,7 +332,11 @@ class _Context:
         dw = s.omega_slv - s.omega_gr
         # g1: sliding block meets the ring: plastic impact, eq. (6)
         block = poisson_impact([Body(s.v_slv, s.m_slv + s.m_slid, 1), Body(s.v_syn, s.m_syn, -1)], 0)
-        self.edge("g1", "S1", "S2", s.x_slv >= s.x1, dict(block.post), impulse=block.impulse,
+        # corrected: the block meets the ring where the ring is (x1 at first; x_syn after a
+        # retreat left the ring at the cone, D19), approaching
+        reach = s.x_slv >= s.x1 if self.published or not self.release \
+            else (s.x_slv >= s.x_syn) & (s.v_slv > 0)
+        self.edge("g1", "S1", "S2", reach, dict(block.post), impulse=block.impulse,
                   desc="sliding block contacts the ring's end face (N*s)")
         # g2-g4: the ring's cone meets the clutch gear's cone: the ring stops axially
         stop_ring = {s.v_syn: 0}
@@ -333,6 +354,8 @@ class _Context:
         self._synchronous_edges()
         self._wall_edges()
         self._clutch_edges()
+        if not self.published and self.release:
+            self._retreat_edges()
 
     # Σ3/Σ4 -------------------------------------------------------------------------------------
     def ring_free_impact(self, wall: str):
@@ -346,9 +369,10 @@ class _Context:
         s, P = self.s, self.published
         n = mode[1:]
         Jeq = s.J_syn * s.J_in / (s.J_syn + s.J_in)
-        dI3 = self.aux(f"dI3_{mode}", Jeq * sp.Abs(s.omega_gr - s.omega_syn) / self.kc, "N*s",
-                       f"minimum chamfer impulse whose cone friction synchronizes ring and gear "
-                       f"in Σ{n}")
+        what = f"minimum chamfer impulse whose cone friction synchronizes ring and gear in Σ{n}"
+        if P:
+            dI3 = self.aux(f"dI3_{mode}", Jeq * sp.Abs(s.omega_gr - s.omega_syn) / self.kc,
+                           "N*s", what)
         walls = ("L", "U") if sign > 0 else ("U", "L")  # the mirror swaps the chamfers
         for w, (g_sync1, g_sync2, g_none) in zip(walls, (ids[0:3], ids[3:6])):
             bodies = self.ring_free_impact(w)
@@ -359,11 +383,14 @@ class _Context:
             total = dI1 + dI2
             post = apply_impulse(bodies, total)
             ring_after = post[s.omega_syn]
+            if not P:  # the speed gap the friction closes is the one the reset closes (D20)
+                dI3 = self.aux(f"dI3_{mode}{w}", Jeq * sp.Abs(s.omega_gr - ring_after)
+                               / self.kc, "N*s", f"{what}, chamfer {w}")
             common = (s.J_syn * ring_after + s.J_in * s.omega_gr) / (s.J_syn + s.J_in)
             sync = {s.v_slv: post[s.v_slv], s.omega_slv: post[s.omega_slv],
                     s.omega_syn: common, s.omega_gr: common}
             # too small to synchronize: the Poisson impact of Sect. 3.3 alone; the cone
-            # friction keeps acting through the torque T_syn of the flow (D16)
+            # friction keeps acting through the torque T_syn of the flow (D15)
             nosync = {s.v_slv: post[s.v_slv], s.omega_slv: post[s.omega_slv],
                       s.omega_syn: ring_after}
             contact = self.ring_contact(w) & self.approaching(bodies)
@@ -447,7 +474,7 @@ class _Context:
                       reset, 0, total, f"chamfer {wall} impact lifts the lug boss off the wall (N*s)")
 
     def _ring_plastic_edge(self, eid: str, wall: str) -> None:
-        """Slow impact on a chamfer of ring and gear in Σ5: plastic, then Σ11/Σ12 (D11)."""
+        """Slow impact on a chamfer of ring and gear in Σ5: plastic, then Σ11/Σ12 (D12)."""
         s = self.s
         bodies = self.coupled_impact(wall)
         hit = poisson_impact(bodies, s.zeta)
@@ -493,6 +520,22 @@ class _Context:
                       s.J_syn * sp.Abs(s.omega_syn - s.omega_slv),
                       "sleeve engages with the ring (angular impulse, N*m*s)")
 
+    def _retreat_edges(self) -> None:
+        """The sleeve going back: the sliding block leaves the ring, or the ring's lug boss
+        meets the slot wall while the sleeve slides back up a ring chamfer (D19, D21)."""
+        s = self.s
+        for mode in ("S3", "S4", "S5", "S6", "S7", "S8"):
+            self.edge(f"back_{mode}", mode, "S1", (s.x_slv <= s.x_syn) & (s.v_slv < 0),
+                      {s.omega_syn: s.omega_slv}, 8, s.J_syn * sp.Abs(s.omega_syn - s.omega_slv),
+                      "sleeve back behind the ring's end face: the sliding block takes the "
+                      "ring's axial force off, the cone torque stops (angular impulse, N*m*s)")
+        for mode, wall_mode, pos in (("S11", "S7", self.w_inv), ("S12", "S8", -self.w_inv)):
+            self.edge(f"wall_{mode}", mode, wall_mode,
+                      sp.Eq(s.theta_syn, s.theta_slv + pos) & (s.v_slv < 0),
+                      {s.omega_syn: s.omega_slv}, 0, s.J_syn * sp.Abs(s.omega_syn - s.omega_slv),
+                      "sleeve slides back up the ring chamfer until the lug boss meets the slot "
+                      "wall (angular impulse, N*m*s)")
+
     # Σ13-Σ15 ---------------------------------------------------------------------------------------
     def _clutch_edges(self) -> None:
         s, P = self.s, self.published
@@ -532,14 +575,14 @@ class _Context:
             self.edge("w13lo", "S13", "S13", (psi + pi / s.N <= 0) & (psi + 3 * pi / s.N > 0)
                       & (s.omega_slv < s.omega_gr),
                       {s.theta_gr: s.theta_gr - pitch}, 6,
-                      desc="sleeve tooth passes to the next tooth space of the gear (D9)")
+                      desc="sleeve tooth passes to the next tooth space of the gear (D11)")
             self.edge("w13hi", "S13", "S13", (psi - pi / s.N >= 0) & (psi - 3 * pi / s.N < 0)
                       & (s.omega_slv > s.omega_gr),
                       {s.theta_gr: s.theta_gr + pitch}, 6,
-                      desc="sleeve tooth passes to the previous tooth space of the gear (D9)")
+                      desc="sleeve tooth passes to the previous tooth space of the gear (D11)")
 
     def _plastic_edge(self, eid, wall, bodies, hit, contact, dI1) -> None:
-        """Slow last impact on a clutch chamfer: plastic, then sliding contact (D11)."""
+        """Slow last impact on a clutch chamfer: plastic, then sliding contact (D12)."""
         s = self.s
         slide = "slide_lower" if wall == "L" else "slide_upper"
         N = self.contact_forces[wall]

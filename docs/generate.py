@@ -92,9 +92,9 @@ def deviations() -> str:
                  ([d.id, d.printed, d.model, d.reason] for d in DEVIATIONS))
 
 
-def calibration() -> str:
+def calibration(path: Path = TARGETS) -> str:
     H = _model("amt_synchronizer")
-    spec = load_targets(TARGETS)
+    spec = load_targets(path)
     result = calibrate(H, spec)
     params = table(["parameter", "start", "fitted", "unit"],
                    ([f"`{n}`", f"{spec.start[n]:.6g}", f"{v:.6g}", H.parameter(n).unit]
@@ -175,8 +175,32 @@ def case_map_section() -> str:
     return f"{pieces}\n\n{cases}\n\n{targets}"
 
 
+PLAUSIBLE = ROOT / "models" / "amt_synchronizer" / "targets_plausible.toml"
+
+
+def plausible_fit() -> str:
+    """The joint fit within RANGES, the Sect. 4.1 run and the case map at its values."""
+    from hybrid.case_map import case_map
+    from hybrid.simulation import simulate
+    H = _model("amt_synchronizer")
+    spec = load_targets(PLAUSIBLE)
+    result = calibrate(H, spec)
+    values = {**spec.fixed, **result.values}
+    run = simulate(H, parameters=values, t_end=spec.t_end, engine=spec.engine)
+    m = case_map(H, spec.sweep.grid, spec.sweep.case, parameters=values,
+                 refine=spec.sweep.refine)
+    pieces = ", ".join(f"{c} on [{lo:+.4f}, {hi:+.4f}]" for c, lo, hi in m.intervals)
+    shares = ", ".join(f"{c}: {m.share(c):.0%}" for c in sorted(m.cases()))
+    return (calibration(PLAUSIBLE) + f"\n\nAt the fitted values the Sect. 4.1 run visits "
+            f"{' → '.join(x for x in run.modes if x.startswith('S'))} (clutch_case "
+            f"{run.metrics['clutch_case']}, t_sum {run.metrics['t_sum']:.4f} s, I_max "
+            f"{run.metrics['I_max']:.3f} N·s); along Δθ: {pieces}; shares {shares}; "
+            f"x2 − x1 = {(values['x2'] - values['x1']) * 1000:+.4f} mm.")
+
+
 GENERATORS = {
     "amt-ranges": ranges,
+    "amt-plausible-fit": lambda: plausible_fit(),
     "amt-case-map": case_map_section,
     "amt-parameters": lambda: parameters_table(_model("amt_synchronizer")),
     "amt-auxiliaries": lambda: auxiliaries_table(_model("amt_synchronizer")),

@@ -64,7 +64,7 @@ def model_reference(H: HybridAutomaton) -> str | None:
     return None
 
 
-def progress_bar(total: int, initial: int, progress: bool | None, name: str,
+def progress_bar(total: int | None, initial: int, progress: bool | None, name: str,
                  unit: str = "run"):
     """A tqdm bar on stderr counting ``unit``s, shown when ``progress`` is true or, when it
     is None, when stderr is a terminal; else a context that yields None.

@@ -1,5 +1,6 @@
 """The synchronizer model of Chen & Tian (2016): structure, the Sect. 4.1 run, its physics."""
 import math
+from pathlib import Path
 
 import pytest
 import sympy as sp
@@ -198,3 +199,23 @@ def test_the_ring_is_counted_once_in_the_sleeves_inertia(corrected, published):
                 {H.parameter(n).symbol: v for n, v in p.items()}))
             J = p[inertia] if inertia else p["J_out"] + p["J_syn"]
             assert rate == pytest.approx(-p["T_fv"] / J, rel=1e-12)
+
+
+def test_every_parameter_has_a_plausible_range_and_the_shipped_exceptions_are_documented():
+    from models.amt_synchronizer.parameters import PARAMETERS, RANGES, outside_ranges
+    assert set(RANGES) == {name for name, *_ in PARAMETERS}
+    assert all(low <= high and reason for low, high, reason in RANGES.values())
+    # the Sect. 4.1 fit needs these two outside (docs/amt-synchronizer.md, "Plausible ranges")
+    assert outside_ranges() == ["J_syn", "F_fs"]
+    doc = (Path(__file__).resolve().parents[1] / "docs" / "amt-synchronizer.md").read_text()
+    flagged = [line.split("`")[1] for line in doc.splitlines() if "**outside**" in line]
+    assert flagged == outside_ranges()
+
+
+def test_the_plausible_fit_is_bounded_by_the_ranges():
+    from hybrid.calibrate import load_targets
+    from models.amt_synchronizer.parameters import RANGES
+    root = Path(__file__).resolve().parents[1] / "models" / "amt_synchronizer"
+    spec = load_targets(root / "targets_plausible.toml")
+    assert {n: b for n, b in spec.fit.items()} == {n: RANGES[n][:2] for n in spec.fit}
+    assert len(spec.fit) == 15 and spec.sweep is not None

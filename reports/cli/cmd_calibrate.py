@@ -12,6 +12,11 @@ def add_arguments(parser) -> None:
     parser.add_argument("--fit", action="append", metavar="NAME",
                         help="fit only this parameter (repeatable; default: all in the file)")
     parser.add_argument("--json", action="store_true", help="print JSON")
+    progress = parser.add_mutually_exclusive_group()
+    progress.add_argument("--progress", dest="progress", action="store_true", default=None,
+                          help="count the evaluations and show the cost on stderr (default: on "
+                          "a terminal)")
+    progress.add_argument("--no-progress", dest="progress", action="store_false")
 
 
 def _fmt(x) -> str:
@@ -21,7 +26,12 @@ def _fmt(x) -> str:
 def run(args) -> int:
     H = load(args.model)
     spec = load_targets(args.targets)
-    result = calibrate(H, spec, fit=args.fit)
+    from hybrid.jobs import progress_bar
+    with progress_bar(None, 0, args.progress, "calibrate", unit="evaluation") as bar:
+        def show(count: int, cost: float) -> None:
+            bar.update(1)
+            bar.set_postfix_str(f"cost {cost:.4g}", refresh=False)
+        result = calibrate(H, spec, fit=args.fit, progress=None if bar is None else show)
     if args.json:
         print_json(result.to_json())
         return 0

@@ -18,7 +18,7 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from hybrid.calibrate import calibrate, load_targets  # noqa: E402
+from hybrid.calibrate import load_targets  # noqa: E402
 from hybrid.registry import load_model  # noqa: E402
 from reports.markdown import (auxiliaries_table, edges_table, modes_table,  # noqa: E402
                               parameters_table, table)
@@ -92,20 +92,33 @@ def deviations() -> str:
                  ([d.id, d.printed, d.model, d.reason] for d in DEVIATIONS))
 
 
-def calibration(path: Path = TARGETS) -> str:
+def calibration() -> str:
+    """The fit's parameters (start, shipped, range) and every residual at the shipped values
+    (tests/test_calibrate.py re-runs the fit and compares it with the shipped values)."""
+    from hybrid.calibrate import evaluate
+    from models.amt_synchronizer.parameters import RANGES
     H = _model("amt_synchronizer")
-    spec = load_targets(path)
-    result = calibrate(H, spec)
-    params = table(["parameter", "start", "fitted", "unit"],
-                   ([f"`{n}`", f"{spec.start[n]:.6g}", f"{v:.6g}", H.parameter(n).unit]
-                    for n, v in result.values.items()))
-    rows = table(["target", "paper", "model", "residual (resolutions)", "weight"],
-                 ([r["name"], f"{r['target']:.6g}",
-                   "—" if r["simulated"] is None else f"{r['simulated']:.4g}",
-                   "missing" if r["residual"] is None else f"{r['residual']:.1f}", r["weight"]]
-                  for r in result.rows))
-    return (f"{params}\n\n{rows}\n\nCost {result.cost:.1f} after {result.nfev} evaluations "
-            f"({result.message}).")
+    spec = load_targets(TARGETS)
+    params = table(["parameter", "start", "fitted (shipped)", "range", "unit"],
+                   ([f"`{n}`", f"{spec.start[n]:.6g}", f"{H.parameter(n).value:.6g}",
+                     f"{RANGES[n][0]:.6g} to {RANGES[n][1]:.6g}", H.parameter(n).unit]
+                    for n in spec.fit))
+    rows = evaluate(H, spec)
+    cost = 0.5 * sum((r["weight"] * (100.0 if r["residual"] is None else r["residual"])) ** 2
+                     for r in rows)
+
+    def goal(r: dict) -> str:
+        if r["quantity"].startswith("constraint"):
+            return r["quantity"].removeprefix("constraint ")
+        if " above " in r["quantity"]:
+            return "longer than cases " + r["quantity"].split(" above ")[1]
+        return f"{r['target']:.6g}"
+    residuals = table(["target", "paper", "model", "residual (resolutions)", "weight"],
+                      ([r["name"], goal(r),
+                        "—" if r["simulated"] is None else f"{r['simulated']:.4g}",
+                        "missing" if r["residual"] is None else f"{r['residual']:.1f}",
+                        r["weight"]] for r in rows))
+    return f"{params}\n\n{residuals}\n\nCost {cost:.1f} at the shipped values."
 
 
 def impact_algebra() -> str:
@@ -140,9 +153,6 @@ def impact_algebra() -> str:
     return table(["relation (printed numbers of Sect. 4.1)", "value"], rows)
 
 
-CASE_MAP = ROOT / "models" / "amt_synchronizer" / "case_map.toml"
-
-
 def ranges() -> str:
     from models.amt_synchronizer.parameters import PARAMETERS, RANGES, outside_ranges
     outside = set(outside_ranges())
@@ -157,7 +167,7 @@ def case_map_section() -> str:
     from hybrid.case_map import case_map
     from models.amt_synchronizer.metrics import CLUTCH_WAYS
     H = _model("amt_synchronizer")
-    spec = load_targets(CASE_MAP)
+    spec = load_targets(TARGETS)
     m = case_map(H, spec.sweep.grid, spec.sweep.case, refine=spec.sweep.refine)
     pieces = table(["along dtheta0 (rad)", "clutch_case", "way (Fig. 8)"],
                    ([f"{lo:+.4f} to {hi:+.4f}", c, CLUTCH_WAYS.get(c, "none")]
@@ -165,42 +175,11 @@ def case_map_section() -> str:
     cases = table(["clutch_case", "share", "mean t_sum (s)", "mean I_max (N*s)"],
                   ([c, f"{m.share(c):.0%}", f"{m.mean(c, 't_sum'):.4f}",
                     f"{m.mean(c, 'I_max'):.3f}"] for c in sorted(m.cases())))
-    rows = calibrate(H, spec).rows
-    targets = table(["target (Sect. 4.2)", "paper", "model", "residual (scales)"],
-                    ([r["name"], r["quantity"].split(": ")[1] if r["target"] == 0 and "above" in
-                      r["quantity"] else f"{r['target']:.4g}",
-                      "missing" if r["simulated"] is None else f"{r['simulated']:.4g}",
-                      "missing" if r["residual"] is None else f"{r['residual']:.1f}"]
-                     for r in rows))
-    return f"{pieces}\n\n{cases}\n\n{targets}"
-
-
-PLAUSIBLE = ROOT / "models" / "amt_synchronizer" / "targets_plausible.toml"
-
-
-def plausible_fit() -> str:
-    """The joint fit within RANGES, the Sect. 4.1 run and the case map at its values."""
-    from hybrid.case_map import case_map
-    from hybrid.simulation import simulate
-    H = _model("amt_synchronizer")
-    spec = load_targets(PLAUSIBLE)
-    result = calibrate(H, spec)
-    values = {**spec.fixed, **result.values}
-    run = simulate(H, parameters=values, t_end=spec.t_end, engine=spec.engine)
-    m = case_map(H, spec.sweep.grid, spec.sweep.case, parameters=values,
-                 refine=spec.sweep.refine)
-    pieces = ", ".join(f"{c} on [{lo:+.4f}, {hi:+.4f}]" for c, lo, hi in m.intervals)
-    shares = ", ".join(f"{c}: {m.share(c):.0%}" for c in sorted(m.cases()))
-    return (calibration(PLAUSIBLE) + f"\n\nAt the fitted values the Sect. 4.1 run visits "
-            f"{' → '.join(x for x in run.modes if x.startswith('S'))} (clutch_case "
-            f"{run.metrics['clutch_case']}, t_sum {run.metrics['t_sum']:.4f} s, I_max "
-            f"{run.metrics['I_max']:.3f} N·s); along Δθ: {pieces}; shares {shares}; "
-            f"x2 − x1 = {(values['x2'] - values['x1']) * 1000:+.4f} mm.")
+    return f"{pieces}\n\n{cases}"
 
 
 GENERATORS = {
     "amt-ranges": ranges,
-    "amt-plausible-fit": lambda: plausible_fit(),
     "amt-case-map": case_map_section,
     "amt-parameters": lambda: parameters_table(_model("amt_synchronizer")),
     "amt-auxiliaries": lambda: auxiliaries_table(_model("amt_synchronizer")),

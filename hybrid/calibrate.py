@@ -38,7 +38,7 @@ by bisection)::
     [[sweep_target]]
     name = "case 3 ends"
     case = 3
-    quantity = "high"                 # low | high | share | mean.METRIC
+    quantity = "high"                 # low | high | share | mean.METRIC | min.METRIC
     value = -0.028
     scale = 0.001
 
@@ -48,6 +48,15 @@ by bisection)::
     quantity = "mean.t_sum"
     above = [1, 3, 4, 5]              # an ordering instead of a value: the residual is the
     scale = 0.001                     # largest excess of another case's mean over this one's
+
+Constraints keep the fitted parameters physically consistent where a box cannot (a ring's
+inertia follows from its mass and radius); the residual is the violation over ``scale``::
+
+    [[constraint]]
+    name = "ring inertia at least m*r_cone^2"
+    expr = "J_syn - m_syn*r_cone**2"  # an expression of the parameters (the model grammar)
+    low = 0.0                         # and/or high
+    scale = 1e-6
 
 Example
 -------
@@ -74,12 +83,12 @@ import numpy as np
 from scipy.optimize import least_squares
 
 from .automaton import HybridAutomaton
-from .errors import ModelError
+from .errors import ModelError, OptionError
 from .io import read_text
 from .simulation import simulate
 
-__all__ = ["Target", "SweepTarget", "SweepSpec", "CalibrationSpec", "CalibrationResult",
-           "load_targets", "check_spec", "calibrate", "observe", "observe_case_map",
+__all__ = ["Target", "SweepTarget", "SweepSpec", "Constraint", "CalibrationSpec", "CalibrationResult",
+           "load_targets", "check_spec", "calibrate", "evaluate", "observe", "observe_case_map",
            "MAX_TARGETS_BYTES"]
 
 MISSING_PENALTY = 100.0
@@ -113,6 +122,18 @@ class SweepTarget:
 
 
 @dataclass(frozen=True)
+class Constraint:
+    """``low <= expr <= high`` over the parameter values (either bound may be missing)."""
+
+    name: str
+    expr: str
+    low: float | None
+    high: float | None
+    scale: float
+    weight: float = 1.0
+
+
+@dataclass(frozen=True)
 class SweepSpec:
     """The sweep that :class:`SweepTarget` entries observe."""
 
@@ -133,6 +154,7 @@ class CalibrationSpec:
     fixed: Mapping[str, float] = field(default_factory=dict)
     sweep: SweepSpec | None = None
     sweep_targets: tuple[SweepTarget, ...] = ()
+    constraints: tuple[Constraint, ...] = ()
 
 
 @dataclass(frozen=True)
@@ -156,10 +178,12 @@ MAX_TARGETS_BYTES = 1024 * 1024
 
 _TABLES = {"calibration": "options", "fit": "parameters to fit", "target": "targets",
            "fixed": "fixed parameter values", "sweep": "the sweep of the sweep targets",
-           "sweep_target": "targets on the sweep's case map"}
+           "sweep_target": "targets on the sweep's case map",
+           "constraint": "relations the parameters must keep"}
+_CONSTRAINT_KEYS = {"name", "expr", "low", "high", "scale", "weight"}
 _SWEEP_KEYS = {"grid", "case", "refine"}
 _SWEEP_TARGET_KEYS = {"name", "case", "quantity", "value", "scale", "weight", "above"}
-_SWEEP_QUANTITY = re.compile(r"low|high|share|mean\.[A-Za-z_][A-Za-z0-9_]*")
+_SWEEP_QUANTITY = re.compile(r"low|high|share|(mean|min)\.[A-Za-z_][A-Za-z0-9_]*")
 _OPTION_KEYS = {"t_end", "engine"}
 _FIT_KEYS = {"low", "high", "start"}
 _TARGET_KEYS = {"name", "edges", "occurrence", "quantity", "value", "scale", "weight"}
@@ -289,7 +313,33 @@ def load_targets(path: str | Path) -> CalibrationSpec:
     if not targets and not sweep_targets:
         raise ModelError(f"{path}: no [[target]] entries")
     return CalibrationSpec(tuple(targets), fit, start, t_end, engine, fixed, sweep,
-                           sweep_targets)
+                           sweep_targets, _constraints(r, data))
+
+
+def _constraints(r: _Spec, data: dict) -> tuple[Constraint, ...]:
+    entries = data.get("constraint", [])
+    if not isinstance(entries, list):
+        r.fail("constraint", "expected [[constraint]] tables")
+    out = []
+    for i, c in enumerate(entries):
+        where = f"constraint[{i}]"
+        c = r.table(c, where, _CONSTRAINT_KEYS)
+        missing = sorted({"name", "expr", "scale"} - set(c))
+        if missing:
+            r.fail(where, f"missing key {missing[0]!r}")
+        if "low" not in c and "high" not in c:
+            r.fail(where, "needs low, high or both")
+        low = r.number(c["low"], f"{where}.low") if "low" in c else None
+        high = r.number(c["high"], f"{where}.high") if "high" in c else None
+        if low is not None and high is not None and not low <= high:
+            r.fail(where, f"low {low:g} must not exceed high {high:g}")
+        weight = r.number(c.get("weight", 1.0), f"{where}.weight")
+        if weight < 0:
+            r.fail(f"{where}.weight", f"must be at least 0, got {weight:g}")
+        out.append(Constraint(r.string(c["name"], f"{where}.name"),
+                              r.string(c["expr"], f"{where}.expr"), low, high,
+                              r.number(c["scale"], f"{where}.scale", positive=True), weight))
+    return tuple(out)
 
 
 def _case_value(r: _Spec, value: Any, where: str) -> int | str:
@@ -326,7 +376,7 @@ def _sweep_spec(r: _Spec, data: dict) -> tuple[SweepSpec | None, tuple[SweepTarg
         quantity = r.string(t["quantity"], f"{where}.quantity")
         if not _SWEEP_QUANTITY.fullmatch(quantity):
             r.fail(f"{where}.quantity", f"unknown quantity {quantity!r} (low, high, share, "
-                   "mean.METRIC)")
+                   "mean.METRIC, min.METRIC)")
         above = t.get("above", [])
         if not isinstance(above, list):
             r.fail(f"{where}.above", f"expected a list of cases, got {_kind(above)}")
@@ -381,11 +431,17 @@ def check_spec(H: HybridAutomaton, spec: CalibrationSpec) -> None:
             raise ModelError(f"target {t.name!r}: {t.quantity!r} needs edges")
     for name in (*spec.fit, *spec.start, *spec.fixed):
         H.parameter(name)
+    from .grid import evaluate_value
+    for c in spec.constraints:
+        try:
+            evaluate_value(H, c.expr, H.parameter_values, what=f"constraint {c.name!r}")
+        except (ModelError, OptionError) as exc:
+            raise ModelError(f"constraint {c.name!r}: {exc}") from None
     if spec.sweep is not None:
         from .grid import parse_axis
         parse_axis(H, spec.sweep.grid, H.parameter_values)
         for name in {spec.sweep.case} | {t.quantity.partition(".")[2]
-                                         for t in spec.sweep_targets if t.quantity.startswith("mean.")}:
+                                         for t in spec.sweep_targets if "." in t.quantity}:
             if name not in H.metrics:
                 raise ModelError(f"sweep: model '{H.name}' has no metric {name!r} "
                                  f"(metrics: {', '.join(H.metrics) or 'none'})")
@@ -400,7 +456,9 @@ def observe_case_map(m, target: SweepTarget) -> float | None:
         return m.high(target.case)
     if target.quantity == "share":
         return m.share(target.case) if target.case in m.cases() else None
-    metric = target.quantity.partition(".")[2]
+    kind, _, metric = target.quantity.partition(".")
+    if kind == "min":
+        return m.min(target.case, metric)
     mine = m.mean(target.case, metric)
     if not target.above:
         return mine
@@ -408,6 +466,22 @@ def observe_case_map(m, target: SweepTarget) -> float | None:
     if mine is None:
         return None
     return max([0.0] + [o - mine for o in others if o is not None])
+
+
+def _constraint_rows(H: HybridAutomaton, spec: CalibrationSpec, values: Mapping[str, float]
+                     ) -> list[dict]:
+    from .grid import evaluate_value
+    full = {**H.parameter_values, **values}
+    rows = []
+    for c in spec.constraints:
+        got = float(evaluate_value(H, c.expr, full, what=f"constraint {c.name!r}"))
+        below = 0.0 if c.low is None else max(0.0, c.low - got)
+        above = 0.0 if c.high is None else max(0.0, got - c.high)
+        bound = c.low if below or c.high is None else c.high
+        rows.append({"name": c.name, "quantity": f"constraint {c.expr}", "edges": [],
+                     "target": bound, "simulated": got, "scale": c.scale, "weight": c.weight,
+                     "residual": (above - below) / c.scale, "relative": None})
+    return rows
 
 
 def _sweep_rows(H: HybridAutomaton, spec: CalibrationSpec, values: Mapping[str, float]
@@ -466,6 +540,23 @@ def _rows(trace, targets: Sequence[Target]) -> list[dict]:
     return rows
 
 
+def _all_rows(H: HybridAutomaton, spec: CalibrationSpec, values: Mapping[str, float]
+              ) -> list[dict]:
+    trace = simulate(H, parameters=values, t_end=spec.t_end, engine=spec.engine)
+    return (_rows(trace, spec.targets) + _sweep_rows(H, spec, values)
+            + _constraint_rows(H, spec, values))
+
+
+def evaluate(H: HybridAutomaton, spec: CalibrationSpec,
+             values: Mapping[str, float] | None = None) -> list[dict]:
+    """The residual rows of every target, sweep target and constraint of ``spec`` at
+    ``values`` (default: the model's own parameter values, ``spec.fixed`` applied), without
+    fitting anything; the rows have the form of :attr:`CalibrationResult.rows`.
+    """
+    check_spec(H, spec)
+    return _all_rows(H, spec, {**dict(spec.fixed), **dict(values or {})})
+
+
 def calibrate(H: HybridAutomaton, spec: CalibrationSpec, *, fit: Sequence[str] | None = None,
               max_nfev: int = 400, progress: Callable[[int, float], None] | None = None
               ) -> CalibrationResult:
@@ -496,8 +587,7 @@ def calibrate(H: HybridAutomaton, spec: CalibrationSpec, *, fit: Sequence[str] |
         return {**base, **{n: float(low[i] + span[i] * z[i]) for i, n in enumerate(names)}}
 
     def all_rows(values: Mapping[str, float]) -> list[dict]:
-        trace = simulate(H, parameters=values, t_end=spec.t_end, engine=spec.engine)
-        return _rows(trace, spec.targets) + _sweep_rows(H, spec, values)
+        return _all_rows(H, spec, values)
 
     count = [0]
 

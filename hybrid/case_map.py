@@ -84,6 +84,12 @@ class CaseMap:
                   if c == case and isinstance(m.get(metric), (int, float))]
         return sum(values) / len(values) if values else None
 
+    def min(self, case: Any, metric: str) -> float | None:
+        """Least ``metric`` over the grid points of ``case`` (``None`` if none has one)."""
+        values = [float(m[metric]) for _, c, m in self.points
+                  if c == case and isinstance(m.get(metric), (int, float))]
+        return min(values) if values else None
+
     def to_json(self) -> dict[str, Any]:
         return {"axis": self.axis, "start": self.start, "stop": self.stop,
                 "intervals": [{"case": c, "low": lo, "high": hi} for c, lo, hi in self.intervals]}

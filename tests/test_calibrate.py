@@ -55,3 +55,32 @@ def test_calibration_reproduces_the_shipped_synchronizer_parameters():
     # the start values differ from the shipped ones: the fit did work
     assert any(not math.isclose(spec.start[n], H.parameter(n).value, rel_tol=1e-3)
                for n in result.values)
+
+
+def test_a_constraint_holds_the_fit_where_a_box_cannot(tmp_path):
+    """The first bounce at 1 s wants h0 = g/2 = 4.905 m; a constraint h0 - 2*v0 <= 4 with
+    v0 = 0 keeps it near 4 (the hinge residual grows with the violation)."""
+    path = tmp_path / "t.toml"
+    path.write_text('[calibration]\nt_end = 3.0\n[fit.h0]\nlow = 1.0\nhigh = 30.0\nstart = 2.0\n'
+                    '[[target]]\nname = "first bounce"\nedges = ["bounce"]\nquantity = "t"\n'
+                    'value = 1.0\nscale = 0.01\n'
+                    '[[constraint]]\nname = "not above 4 m"\nexpr = "h0 - 2*v0"\nhigh = 4.0\n'
+                    'scale = 0.001\n')
+    result = calibrate(load_model("bouncing_ball"), load_targets(path))
+    assert 4.0 < result.values["h0"] < 4.01
+    row = result.rows[-1]
+    assert row["simulated"] == pytest.approx(result.values["h0"]) and row["residual"] > 0
+
+
+@pytest.mark.parametrize("body, message", [
+    ('[[constraint]]\nname = "x"\nexpr = "h0"\nscale = 1\n', "needs low, high or both"),
+    ('[[constraint]]\nname = "x"\nexpr = "h0"\nlow = 2\nhigh = 1\nscale = 1\n',
+     "low 2 must not exceed high 1"),
+    ('[[constraint]]\nname = "x"\nexpr = "__import__(1)"\nlow = 0\nscale = 1\n', "constraint 'x'"),
+])
+def test_bad_constraints_are_refused_before_anything_runs(tmp_path, body, message):
+    path = tmp_path / "t.toml"
+    path.write_text('[[target]]\nname = "b"\nedges = ["bounce"]\nquantity = "t"\nvalue = 1\n'
+                    'scale = 1\n' + body)
+    with pytest.raises(ModelError, match=message):
+        calibrate(load_model("bouncing_ball"), load_targets(path))

@@ -77,7 +77,13 @@ def test_synchronizer_small_grid_has_no_contradiction_and_engines_agree(synchron
     assert r.ok and r.runs == 8 and r.engines_compared == 8
     assert not r.contradictions and not r.engine_disagreements
     assert sum(s["runs"] for s in r.simulated_sequences) == 8
-    assert all(s["status"] == "feasible" for s in r.simulated_sequences)
+    # every simulated sequence within the enumeration's 12 transitions is proved feasible; at
+    # 300 N the sleeve goes back behind the ring once (D19) and its 13 transitions are
+    # beyond the enumeration: unknown, never infeasible
+    for s in r.simulated_sequences:
+        short = len(s["edges"]) <= 12
+        assert s["status"] == ("feasible" if short else "unknown"), s
+        assert short or "back_S7" in s["edges"]
     assert not r.feasible_not_simulated and len(r.confirmed_witnesses) >= 2
 
 
@@ -87,10 +93,14 @@ def test_synchronizer_coverage_explains_every_edge_no_run_fired(synchronizer_che
     H = load_model("amt_synchronizer")
     assert set(cov.edges) == {e.id for e in H.edges}
     assert set(cov.unexercised) == set(cov.explanations)
-    assert cov.explanations["g3"]["kind"] == "unreachable"   # refuted from the initial set
+    # g3 (cone contact with the sleeve faster) is refuted on the first approach, but after a
+    # retreat (D19) the sleeve meets the ring again with the gear braked: not refuted there
+    assert cov.explanations["g3"]["kind"] == "undecided"
     assert all(x["kind"] in ("witness", "unreachable", "dead", "undecided")
                for x in cov.explanations.values())
-    assert cov.edges["g1"] == 8 and cov.edges["g48"] == 8
+    retreats = sum(s["runs"] for s in synchronizer_check.simulated_sequences
+                   if "back_S7" in s["edges"])
+    assert retreats > 0 and cov.edges["g1"] == 8 + retreats and cov.edges["g48"] == 8
 
 
 @pytest.mark.slow

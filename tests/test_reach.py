@@ -51,7 +51,7 @@ def test_sect_41_sequence_is_feasible_and_its_witness_replays(synchronizer_reach
 @pytest.mark.slow
 def test_synchronizer_counts_add_up_and_the_wrong_ring_direction_is_refuted(synchronizer_reach):
     c = synchronizer_reach.counts
-    assert c["graph"] == 16889 == c["feasible"] + c["infeasible"] + c["unknown"]
+    assert c["graph"] == 35247 == c["feasible"] + c["infeasible"] + c["unknown"]   # D19 retreats
     assert synchronizer_reach.refuted() == [("g1", "g3"), ("g1", "g4")]
     assert synchronizer_reach.verdict(("g1", "g3", "g20"))[:2] == ("infeasible", 2)
     infeasible = [s for s in synchronizer_reach.sequences if s.status == "infeasible"]

@@ -402,7 +402,10 @@ def test_synchronizer_sweep_and_crosscheck_agree_on_the_simulated_sequences(sync
     assert doc["crosscheck"]["contradictions"] == []
     feasible = {" ".join(q["edges"]) for q in doc["reach"]["sequences"]
                 if q["status"] == "feasible"}
-    assert set(ours) <= feasible
+    # the sequences within the enumeration's 12 transitions are proved feasible; the runs
+    # that retreat behind the ring once (D19) take 13 and more
+    assert {q for q in ours if len(q.split()) <= 12} <= feasible
+    assert all("back_S7" in q for q in ours if len(q.split()) > 12)
     assert result.summary["reach"]["graph_paths"] == len(doc["reach"]["sequences"])
 
 

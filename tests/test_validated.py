@@ -223,14 +223,18 @@ def test_worker_processes_give_the_same_proof():
 
 
 @pytest.mark.slow
-def test_the_whole_initial_set_reaches_sigma13_by_two_prefixes(synchronizer):
+def test_the_whole_initial_set_reaches_sigma13_by_three_prefixes(synchronizer):
     H = synchronizer
     N = H.parameter_values["N"]
     whole = {"Fs": (100.0, 300.0), "dtheta0": (-math.pi / N, math.pi / N)}
     r = validated_runs(H, free=whole, stop_at=["S13"], max_boxes=400)
     assert r.complete
+    # directly, or (at high forces) after the sleeve rebounds from the ring chamfer (g23),
+    # goes back behind the ring (D19) and meets it again, with or without a second impact
+    retreat = ("g1", "g2", "g11", "g23", "g25", "back_S7", "g1", "g2")
     prefixes = {("g1", "g2", "g11", "g25", "g34", "g38", "g40"),
-                ("g1", "g2", "g11", "g23", "g25", "g34", "g38", "g40")}
+                retreat + ("g12", "g34", "g38", "g40"),
+                retreat + ("g7", "g12", "g34", "g38", "g40")}
     assert set(r.sequences) == prefixes
     assert all(status == "stopped" for b in r.boxes for _, status in b.runs)
     rng = random.Random(11)

@@ -10,6 +10,10 @@
 - ``retreat_behind_x1``: how far (m) the sleeve gets behind x1 while the cone carries
   torque (Σ3-Σ12), 0 if never: the printed Table 1 has no guard that ends the cone contact
   when the sleeve goes back behind the sliding block's reach (D19).
+- ``reverse_miss``: after a first clutch contact on the obverse chamfer, how close (rad,
+  around the gear) the sleeve's tooth comes to the reverse chamfer before it engages; 0 or
+  less when it touches it (case 2 or 5), ``None`` when the first contact is not obverse. The
+  case-2 boundary of Sect. 4.2 is where it reaches 0, so a calibration can aim at it.
 - ``ring_case`` (Sect. 2.1, cases 1-5): 1 when cone contact finds sleeve and gear
   synchronous (g4), 2 when the sleeve is faster (g3); otherwise (g2) the first of these
   events decides: the lug boss reaches the lower slot wall before any chamfer contact → 5;
@@ -34,8 +38,10 @@ Example
 """
 from __future__ import annotations
 
+import math
+
 __all__ = ["declare", "t_sum", "I_max", "I_max_source", "clutch_impacts", "ring_case",
-           "clutch_case", "retreat_behind_x1"]
+           "clutch_case", "retreat_behind_x1", "reverse_miss"]
 
 CLUTCH_WAYS = {
     1: "obverse contacting",
@@ -101,6 +107,45 @@ def retreat_behind_x1(trace):
             _, states = seg.sample(200)
             deepest = max(deepest, x1 - float(states[:, k].min()))
     return deepest
+
+
+ENGAGE = {"g47", "g47l", "g47u"}
+CLUTCH_PHASE_MODES = {"S13", "slide_lower", "slide_upper"}
+
+
+def reverse_miss(trace):
+    events = trace.events
+    arrivals = [i for i, ev in enumerate(events) if ev.edge in ARRIVALS]
+    if not arrivals:
+        return None
+    arrival = events[arrivals[-1]]
+    dw = arrival.post["omega_slv"] - arrival.post["omega_gr"]
+    reverse = "U" if dw >= 0 else "L"
+    contacts = [ev for ev in events[arrivals[-1] + 1:] if ev.edge in CLUTCH_L | CLUTCH_U]
+    if not contacts or ("U" if contacts[0].edge in CLUTCH_U else "L") == reverse:
+        return None
+    start = contacts[0].t
+    end = next((ev.t for ev in events if ev.edge in ENGAGE and ev.t >= start), trace.t_end)
+    p = trace.parameters
+    half, k = math.pi / p["N"], math.tan(p["alpha_gr"]) / p["r_gr"]
+    ix, its, itg = (trace.variables.index(n) for n in ("x_slv", "theta_slv", "theta_gr"))
+    closest = math.inf
+    for seg in trace.segments:
+        if seg.mode not in CLUTCH_PHASE_MODES or seg.t1 < start or seg.t0 > end:
+            continue
+        _, states = seg.sample(200)
+        depth = states[:, ix] - p["x6"]
+        psi = states[:, its] - states[:, itg]
+        inside = depth >= 0
+        if not inside.any():
+            continue
+        wall = half - k * depth[inside]
+        gap = wall - psi[inside] if reverse == "U" else psi[inside] + wall
+        closest = min(closest, float(gap.min()))
+    touched = any(ev.edge in (CLUTCH_U if reverse == "U" else CLUTCH_L) for ev in contacts)
+    if touched:
+        return min(0.0, closest)
+    return None if closest == math.inf else closest
 
 
 def ring_case(trace):

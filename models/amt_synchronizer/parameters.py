@@ -1,10 +1,11 @@
 """Parameters of the AMT synchronizer model: value, unit, description and source.
 
 The paper (Chen & Tian 2016, Appendix A) names the configuration parameters but gives no
-values. Each value here is physically plausible for a passenger-car or light-truck
-synchronizer; the ones marked ``calibrated`` are produced by
+values. Each value here lies in the plausible range :data:`RANGES` gives with its reason
+(the model is a light-commercial-vehicle AMT); the ones marked ``calibrated`` are produced by
 ``hybrid calibrate amt_synchronizer --targets models/amt_synchronizer/targets.toml``
-from the Sect. 4.1 narrative (docs/amt-synchronizer.md lists the residuals).
+from the Sect. 4.1 narrative and the Sect. 4.2 case map (docs/amt-synchronizer.md lists the
+residuals).
 """
 from __future__ import annotations
 
@@ -15,25 +16,25 @@ Spec = tuple[str, float, str, str, str]
 
 PARAMETERS: tuple[Spec, ...] = (
     # -- masses and inertias (Appendix A) -------------------------------------------------
-    ("m_slv", 0.898224, "kg", "mass of the sleeve", "calibrated (sleeves weigh 0.3-1.2 kg)"),
-    ("m_syn", 0.08, "kg", "mass of the synchro ring", "brass/steel ring of ~90 mm diameter"),
+    ("m_slv", 1.09001, "kg", "mass of the sleeve", "calibrated (a light-truck or van sleeve: RANGES)"),
+    ("m_syn", 0.0500925, "kg", "mass of the synchro ring", "calibrated (a small brass ring: RANGES, at its lower end)"),
     ("m_slid", 0.03, "kg", "mass of the sliding blocks", "three small struts/blocks"),
     ("J_out", 8.0, "kg*m^2", "equivalent moment of inertia at the transmission output shaft",
      "vehicle of 1,500 kg, 0.3 m wheels, final drive 4: 1500*0.3^2/4^2"),
-    ("J_syn", 5.5467e-05, "kg*m^2", "moment of inertia of the synchro ring",
-     "calibrated (Sect. 4.1's ring timing; below RANGES, which a ring of m_syn at "
-     "r >= r_cone needs)"),
-    ("J_in", 0.014837, "kg*m^2", "equivalent moment of inertia at the clutch gear",
+    ("J_syn", 4.99429e-05, "kg*m^2", "moment of inertia of the synchro ring",
+     "calibrated (m_syn*r_cone^2 <= J_syn <= m_syn*(r_gr + 0.01)^2: constraints of "
+     "the fit)"),
+    ("J_in", 0.0121489, "kg*m^2", "equivalent moment of inertia at the clutch gear",
      "calibrated (clutch disc, input and counter shafts reflected: 0.005-0.03)"),
     # -- geometry (Appendix A, Figs. 2-3) -------------------------------------------------
-    ("r_gr", 0.045, "m", "radius of the clutch gear (dog teeth pitch radius)",
-     "passenger-car synchronizers: 35-55 mm"),
-    ("r_cone", 0.040, "m", "mean radius of the cone of friction", "slightly below r_gr"),
-    ("alpha_cone", 0.1134, "rad", "conical angle of synchro ring and clutch gear",
-     "6.5 degrees, the usual single-cone angle"),
+    ("r_gr", 0.0549947, "m", "radius of the clutch gear (dog teeth pitch radius)",
+     "calibrated (35-55 mm synchronizers: RANGES, at its upper end)"),
+    ("r_cone", 0.0309266, "m", "mean radius of the cone of friction", "calibrated (a few millimetres inside r_gr)"),
+    ("alpha_cone", 0.1102, "rad", "conical angle of synchro ring and clutch gear",
+     "calibrated (6.3 degrees; single cones of 6-8 degrees)"),
     ("alpha_slv", 0.7854, "rad", "inner angle of the sleeve (detent groove of the plunger)",
      "45 degrees"),
-    ("alpha_gr", 0.958075, "rad", "tooth chamfer angle of sleeve, synchro ring and clutch gear, "
+    ("alpha_gr", 0.950437, "rad", "tooth chamfer angle of sleeve, synchro ring and clutch gear, "
      "measured from the axial direction", "calibrated (the chamfer relation "
      "tan(alpha_gr) = circumferential/axial travel of Table 1)"),
     ("N", 48, "1", "tooth number of sleeve and clutch gear",
@@ -43,32 +44,31 @@ PARAMETERS: tuple[Spec, ...] = (
      "paper, Sect. 3.3"),
     ("mu_slvgr", 0.1, "1", "dynamic friction coefficient between splined teeth of sleeve "
      "and clutch gear", "lubricated steel on steel"),
-    ("mu_cone", 0.1, "1", "dynamic friction coefficient between the cones of friction",
-     "brass cone in transmission oil"),
+    ("mu_cone", 0.129225, "1", "dynamic friction coefficient between the cones of friction",
+     "calibrated (brass or sintered cone in oil: 0.06-0.13)"),
     # -- axial positions of the sleeve (Appendix A), metres from neutral -----------------
-    ("x1", 0.00188126, "m", "sliding block contacts the synchro ring's end face",
+    ("x1", 0.00148895, "m", "sliding block contacts the synchro ring's end face",
      "calibrated (ring starts moving at 0.0059 s)"),
-    ("x2", 0.00195743, "m", "inner cone of the ring contacts the outer cone of the clutch gear",
+    ("x2", 0.00153886, "m", "inner cone of the ring contacts the outer cone of the clutch gear",
      "calibrated (cone contact at 0.0061 s)"),
-    ("x3", 0.00304803, "m", "sleeve teeth start to contact the ring's tooth chamfers",
+    ("x3", 0.00211034, "m", "sleeve teeth start to contact the ring's tooth chamfers",
      "calibrated; geometry sets x4 - x3 = x5 - x4 = pi*r_gr/(2*N*tan(alpha_gr))"),
-    ("x6", 0.0077718, "m", "sleeve teeth start to contact the clutch gear's chamfers",
+    ("x6", 0.00696835, "m", "sleeve teeth start to contact the clutch gear's chamfers",
      "calibrated (first clutch impact at 0.1413 s)"),
-    ("c_gr", 0.0001, "m", "circumferential clearance on each side of a sleeve tooth in the "
+    ("c_gr", 0.000203708, "m", "circumferential clearance on each side of a sleeve tooth in the "
      "clutch gear's tooth space (sets x7; the chamfer walls end 2*c_gr apart)",
-     "0.1 mm, usual spline backlash (Sect. 4.2's aligned window asks for about 0.3 mm: "
-     "models/amt_synchronizer/case_map.toml)"),
-    ("x8", 0.0114946, "m", "sleeve at the self-locking position of the clutch gear",
+     "calibrated (the aligned window of Sect. 4.2)"),
+    ("x8", 0.0109357, "m", "sleeve at the self-locking position of the clutch gear",
      "calibrated (done at 0.1693 s)"),
     # -- inputs, disturbances, thresholds ---------------------------------------------------
     ("Fs", 100.0, "N", "shifting force on the sleeve", "paper, Sect. 4.1"),
-    ("T_fg", 1.10351, "N*m", "drag torque at the clutch gear (churning, bearings)",
-     "calibrated (1-3 N*m typical)"),
+    ("T_fg", 0.201558, "N*m", "drag torque at the clutch gear (churning, bearings)",
+     "calibrated (0.2-4 N*m: RANGES, at its lower end)"),
     ("T_fv", 10.0, "N*m", "equivalent drag torque of the vehicle at the output shaft",
      "rolling resistance of 1,500 kg at low speed reflected through the final drive"),
-    ("F_fs", 86.8709, "N", "spring force of the spring plunger (detent)",
-     "calibrated (sleeve deceleration between cone contact and the ring chamfer; above "
-     "RANGES: 87 % of Fs as a pre-synchronizing force)"),
+    ("F_fs", 29.9998, "N", "spring force of the spring plunger (detent)",
+     "calibrated (a pre-synchronizing force of 30 % of Fs, the top of RANGES: the ring "
+     "timing of Sect. 4.1 pushes it there)"),
     ("eps_omega", 0.01, "rad/s", "speed difference below which sleeve and clutch gear count "
      "as synchronous (the paper's epsilon_omega -> 0+)", "small against 35 rad/s"),
     ("u_stick", 0.02, "m/s", "approach speed below which a clutch-chamfer impact is plastic "
@@ -113,9 +113,10 @@ RANGES: dict[str, tuple[float, float, str]] = {
     "m_slid": (0.01, 0.06, "three struts or sliding blocks with their springs"),
     "J_out": (2.0, 30.0, "vehicle of 1.5-3.5 t on 0.3-0.35 m wheels reflected through an "
               "overall ratio of 4-6"),
-    "J_syn": (1.28e-4, 2.42e-4, "geometry: the ring's mass lies between r_cone and about "
-              "r_gr + 10 mm, so m_syn*r_cone^2 <= J_syn <= m_syn*(r_gr + 0.01)^2 at the "
-              "defaults (0.08 kg, 40 mm, 45 mm)"),
+    "J_syn": (4.5e-5, 6.3e-4, "geometry: the ring's mass lies between r_cone and about "
+              "r_gr + 10 mm, so m_syn*r_cone^2 <= J_syn <= m_syn*(r_gr + 0.01)^2; the bounds "
+              "span the ranges of m_syn, r_cone and r_gr, and the two relations are "
+              "constraints of the calibration"),
     "J_in": (0.005, 0.03, "clutch disc, input shaft and counter-shaft gears reflected to "
              "the clutch gear"),
     "r_gr": (0.035, 0.055, "dog-tooth pitch radius of a 35-55 mm synchronizer"),
@@ -149,16 +150,17 @@ RANGES: dict[str, tuple[float, float, str]] = {
     "dtheta0": (-0.0655, 0.0655, "one tooth pitch: [-pi/N, pi/N] at N = 48"),
 }
 """Plausible range of every parameter: ``name -> (low, high, reason)``, in the units of
-:data:`PARAMETERS`. Two shipped values lie outside (J_syn below, F_fs above): the Sect. 4.1
-ring timing that the calibration fits needs them there (docs/amt-synchronizer.md,
-"Plausible ranges"); :func:`outside_ranges` lists them."""
+:data:`PARAMETERS`. The targets file fits within these bounds (a test checks that its
+bounds agree and that every shipped value lies inside: :func:`outside_ranges`)."""
 
 
 def outside_ranges(values: dict[str, float] | None = None) -> list[str]:
     """Names of the parameters whose value (default: the shipped one) is outside RANGES.
 
     >>> outside_ranges()
-    ['J_syn', 'F_fs']
+    []
+    >>> outside_ranges({"F_fs": 86.9})   # the 4.1-only fit of 2026-12-16
+    ['F_fs']
     """
     values = values or {name: value for name, value, *_ in PARAMETERS}
     return [name for name, value in values.items()

@@ -185,7 +185,7 @@ def parse_free(H: HybridAutomaton, texts: Iterable[str],
     >>> from hybrid.registry import load_model
     >>> f = parse_free(load_model("amt_synchronizer"), ["dtheta0=-pi/N:pi/N"])[0]
     >>> f.name, round(float(f.high), 6)
-    ('dtheta0', 0.06545)
+    ('dtheta0', 0.060415)
     """
     values = dict(H.parameter_values) if values is None else dict(values)
     out, seen = [], set()

@@ -13,9 +13,9 @@ from verify.reach import ReachResult, parse_free, reach, witness_points
 
 HYBRID = [sys.executable, "-m", "reports.cli"]
 REPO = Path(__file__).resolve().parents[1]
-SECT_41 = ("g1", "g2", "g11", "g25", "g34", "g38", "g40", "g42s", "g47l", "g48")
-SECT_41_EDGES = ("g1", "g2", "g11", "g25", "g34", "g38", "g40", "g43", "g43", "g43", "w13hi",
-                 "g42", "g42", "g42s", "g47l", "g48")
+SECT_41 = ("g1", "g2", "g11", "g25", "g34", "g38", "g40", "g43s", "g47u", "g48")
+SECT_41_EDGES = ("g1", "g2", "g11", "g25", "g34", "g38", "g40", "g43", "g43", "g43", "g43",
+                 "g43s", "g47u", "g48")
 
 
 @pytest.fixture(scope="module")
@@ -36,7 +36,7 @@ def test_sect_41_sequence_is_feasible_and_its_witness_replays(synchronizer_reach
     r = synchronizer_reach
     s = r.sequence(SECT_41)
     assert s.status == "feasible"
-    assert s.modes == ("S1", "S2", "S3", "S5", "S7", "S9", "S11", "S13", "slide_lower",
+    assert s.modes == ("S1", "S2", "S3", "S5", "S7", "S9", "S11", "S13", "slide_upper",
                        "S14", "S15")
     w = s.witness
     assert w.edges == SECT_41_EDGES
@@ -65,7 +65,8 @@ def test_free_parameters_give_witnesses_inside_the_interval():
     free = parse_free(H, ["dtheta0=-pi/N:pi/N", "Fs=100:300"])
     r = reach(H, free=free, proof_depth=0, witness_grid=3, depth=10, loops=0)
     feasible = [s for s in r.sequences if s.status == "feasible"]
-    assert len(feasible) >= 3
+    # the runs that go back behind the ring (Fs >= 140 N) take more than 10 transitions
+    assert len(feasible) >= 2
     for s in feasible:
         p = s.witness.parameters
         assert -free[0].high <= p["dtheta0"] <= free[0].high and 100 <= p["Fs"] <= 300

@@ -33,10 +33,17 @@ def _model(ref: str):
     return load_model(ref)
 
 
+CHECK_TIMEOUT = 20.0
+"""Seconds per solver query here: the command's 2 s default lets one query of the
+synchronizer's Zeno check (the cycle g7 -> g10) time out under load or with z3 4.15, and
+these pages must not depend on the machine's load (a finding the longer limit decides is the
+same finding the 2 s limit reports when it does not time out)."""
+
+
 @lru_cache(maxsize=None)
 def _check(ref: str) -> dict:
     from verify.check import check
-    return check(_model(ref)).to_dict()
+    return check(_model(ref), timeout=CHECK_TIMEOUT).to_dict()
 
 
 def _witness(f: dict) -> str:

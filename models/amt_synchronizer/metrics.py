@@ -113,15 +113,25 @@ ENGAGE = {"g47", "g47l", "g47u"}
 CLUTCH_PHASE_MODES = {"S13", "slide_lower", "slide_upper"}
 
 
-def reverse_miss(trace):
+def _clutch_phase(trace):
+    """The sleeve's last arrival at the clutch gear and the chamfer contacts after it
+    (``None`` when it never arrives)."""
     events = trace.events
     arrivals = [i for i, ev in enumerate(events) if ev.edge in ARRIVALS]
     if not arrivals:
         return None
-    arrival = events[arrivals[-1]]
+    last = arrivals[-1]
+    return events[last], [ev for ev in events[last + 1:] if ev.edge in CLUTCH_L | CLUTCH_U]
+
+
+def reverse_miss(trace):
+    phase = _clutch_phase(trace)
+    if phase is None:
+        return None
+    arrival, contacts = phase
+    events = trace.events
     dw = arrival.post["omega_slv"] - arrival.post["omega_gr"]
     reverse = "U" if dw >= 0 else "L"
-    contacts = [ev for ev in events[arrivals[-1] + 1:] if ev.edge in CLUTCH_L | CLUTCH_U]
     if not contacts or ("U" if contacts[0].edge in CLUTCH_U else "L") == reverse:
         return None
     start = contacts[0].t
@@ -180,13 +190,11 @@ def clutch_way_of(walls, dw: float) -> int:
 
 
 def clutch_case(trace):
-    events = trace.events
-    arrivals = [i for i, ev in enumerate(events) if ev.edge in ARRIVALS]
-    if not arrivals:
+    phase = _clutch_phase(trace)
+    if phase is None:
         return None
-    arrival = events[arrivals[-1]]
-    walls = ["L" if ev.edge in CLUTCH_L else "U" for ev in events[arrivals[-1] + 1:]
-             if ev.edge in CLUTCH_L or ev.edge in CLUTCH_U]
+    arrival, contacts = phase
+    walls = ["L" if ev.edge in CLUTCH_L else "U" for ev in contacts]
     return clutch_way_of(walls, arrival.post["omega_slv"] - arrival.post["omega_gr"])
 
 

@@ -163,7 +163,7 @@ def test_retreat_behind_the_ring_is_found_without_the_release_edges_and_ended_wi
     printed = simulate(declare("corrected", release=False).build(), parameters={"Fs": 200.0},
                        t_end=1.0)
     behind = printed.metrics["retreat_behind_x1"]
-    assert behind > 0.005   # 7.7 mm at the shipped parameters (docs, D19)
+    assert behind > 0.005   # 6.9 mm at the shipped parameters (docs, D19)
     # substitute back: a segment of a cone-torque mode holds a state that far behind x1
     k = printed.variables.index("x_slv")
     lowest = min(seg.sample(200)[1][:, k].min() for seg in printed.segments
@@ -226,14 +226,18 @@ def test_the_fit_is_bounded_by_the_ranges_and_the_geometry_holds(corrected):
 @pytest.mark.slow
 def test_the_case_map_of_sect_4_2():
     """Sect. 4.2 on the 100-point sweep: the order 2, 3, then 4 along dtheta, case 4 the
-    largest share, case 2 the longest mean t_sum, the end points of cases 2 and 3."""
+    largest share, case 2 the longest mean t_sum, the end points of cases 2 and 3 within
+    5 mrad of the paper's, both by grid point (the issue's measure) and refined."""
     from hybrid.case_map import case_map
     m = case_map(load_model("amt_synchronizer"), "dtheta0=-pi/N:pi/N:100", "clutch_case")
     order = m.cases()
     assert order.index(2) < order.index(3) < order.index(4)
     assert max(m.cases(), key=m.share) == 4 and 0.50 <= m.share(4) <= 0.70
     assert max(m.cases(), key=lambda c: m.mean(c, "t_sum")) == 2
-    assert abs(m.low(2) - -0.056) <= 0.005 and abs(m.high(2) - -0.043) <= 0.005
-    assert abs(m.low(3) - -0.042) <= 0.005
-    # the paper's -0.028 is missed by 6 mrad (the issue asks for 5): docs/amt-synchronizer.md
-    assert abs(m.high(3) - -0.028) <= 0.0065
+    paper = {2: (-0.056, -0.043), 3: (-0.042, -0.028)}
+    for case, (low, high) in paper.items():
+        assert abs(m.low(case) - low) <= 0.005 and abs(m.high(case) - high) <= 0.005
+        on_grid = [x for x, c, _ in m.points if c == case]
+        assert abs(min(on_grid) - low) <= 0.005 and abs(max(on_grid) - high) <= 0.005
+    grid_share_4 = sum(c == 4 for _, c, _ in m.points) / len(m.points)
+    assert 0.50 <= grid_share_4 <= 0.70

@@ -163,9 +163,9 @@ DEVIATIONS: tuple[Deviation, ...] = (
        "(xslv ≥ xsyn, vslv > 0; at the start xsyn = x1, as printed)",
        "behind the ring's end face the detent takes the sliding block back with the sleeve, "
        "so nothing presses the ring onto the cone: Fsyn and the cone torque vanish. Without "
-       "the edges a sleeve that rebounds from the ring chamfer (g23: vslv 0.86 → −1.73 m/s at "
-       "Fs = 140 N, the lowest force where it happens at the shipped parameters) travels "
-       "back behind neutral (12.6 mm behind x1 at 140 N, 7.7 mm at 200 N) while Σ7 still "
+       "the edges a sleeve that rebounds from the ring chamfer (g23: vslv 0.86 → −1.72 m/s at "
+       "Fs = 130 N, the lowest force where it happens at the shipped parameters) travels "
+       "back behind neutral (12.6 mm behind x1 at 130 N, 6.9 mm at 200 N) while Σ7 still "
        "brakes the clutch gear (metric retreat_behind_x1).",
        ("g1", "back_S3", "back_S4", "back_S5", "back_S6", "back_S7", "back_S8"),
        ("S3", "S4", "S5", "S6", "S7", "S8")),

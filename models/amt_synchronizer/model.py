@@ -54,7 +54,7 @@ def declare(variant: str, *, release: bool = True) -> ModelBuilder:
     >>> H = declare("corrected", release=False).build()
     >>> run = simulate(H, parameters={"Fs": 200.0}, t_end=1.0)
     >>> round(run.metrics["retreat_behind_x1"] * 1000, 1)      # mm behind x1, cone loaded
-    7.7
+    6.9
     """
     published = variant == "as_published"
     b = ModelBuilder("amt_synchronizer", variant=variant,

@@ -16,28 +16,28 @@ Spec = tuple[str, float, str, str, str]
 
 PARAMETERS: tuple[Spec, ...] = (
     # -- masses and inertias (Appendix A) -------------------------------------------------
-    ("m_slv", 1.09603, "kg", "mass of the sleeve",
+    ("m_slv", 1.00901, "kg", "mass of the sleeve",
      "calibrated (a light-truck or van sleeve: RANGES)"),
-    ("m_syn", 0.0500048, "kg", "mass of the synchro ring",
+    ("m_syn", 0.0516106, "kg", "mass of the synchro ring",
      "calibrated (a small brass ring: RANGES, at its lower end)"),
     ("m_slid", 0.03, "kg", "mass of the sliding blocks", "three small struts/blocks"),
     ("J_out", 8.0, "kg*m^2", "equivalent moment of inertia at the transmission output shaft",
      "vehicle of 1,500 kg, 0.3 m wheels, final drive 4: 1500*0.3^2/4^2"),
-    ("J_syn", 4.98308e-05, "kg*m^2", "moment of inertia of the synchro ring",
+    ("J_syn", 4.94832e-05, "kg*m^2", "moment of inertia of the synchro ring",
      "calibrated (m_syn*r_cone^2 <= J_syn <= m_syn*(r_gr + 0.01)^2: constraints of "
      "the fit)"),
-    ("J_in", 0.0122113, "kg*m^2", "equivalent moment of inertia at the clutch gear",
+    ("J_in", 0.0119767, "kg*m^2", "equivalent moment of inertia at the clutch gear",
      "calibrated (clutch disc, input and counter shafts reflected: 0.005-0.03)"),
     # -- geometry (Appendix A, Figs. 2-3) -------------------------------------------------
-    ("r_gr", 0.0546846, "m", "radius of the clutch gear (dog teeth pitch radius)",
+    ("r_gr", 0.0539822, "m", "radius of the clutch gear (dog teeth pitch radius)",
      "calibrated (35-55 mm synchronizers: RANGES)"),
-    ("r_cone", 0.0309903, "m", "mean radius of the cone of friction",
+    ("r_cone", 0.0309642, "m", "mean radius of the cone of friction",
      "calibrated (a few millimetres inside r_gr)"),
-    ("alpha_cone", 0.110315, "rad", "conical angle of synchro ring and clutch gear",
-     "calibrated (6.3 degrees; single cones of 6-8 degrees)"),
+    ("alpha_cone", 0.110898, "rad", "conical angle of synchro ring and clutch gear",
+     "calibrated (6.4 degrees; single cones of 6-8 degrees)"),
     ("alpha_slv", 0.7854, "rad", "inner angle of the sleeve (detent groove of the plunger)",
      "45 degrees"),
-    ("alpha_gr", 0.956578, "rad", "tooth chamfer angle of sleeve, synchro ring and clutch gear, "
+    ("alpha_gr", 0.962653, "rad", "tooth chamfer angle of sleeve, synchro ring and clutch gear, "
      "measured from the axial direction", "calibrated (the chamfer relation "
      "tan(alpha_gr) = circumferential/axial travel of Table 1)"),
     ("N", 52, "1", "tooth number of sleeve and clutch gear",
@@ -47,29 +47,29 @@ PARAMETERS: tuple[Spec, ...] = (
      "paper, Sect. 3.3"),
     ("mu_slvgr", 0.1, "1", "dynamic friction coefficient between splined teeth of sleeve "
      "and clutch gear", "lubricated steel on steel"),
-    ("mu_cone", 0.129255, "1", "dynamic friction coefficient between the cones of friction",
+    ("mu_cone", 0.127206, "1", "dynamic friction coefficient between the cones of friction",
      "calibrated (brass or sintered cone in oil: 0.06-0.13)"),
     # -- axial positions of the sleeve (Appendix A), metres from neutral -----------------
-    ("x1", 0.00148915, "m", "sliding block contacts the synchro ring's end face",
+    ("x1", 0.00152668, "m", "sliding block contacts the synchro ring's end face",
      "calibrated (ring starts moving at 0.0059 s)"),
-    ("x2", 0.00153902, "m", "inner cone of the ring contacts the outer cone of the clutch gear",
+    ("x2", 0.00157715, "m", "inner cone of the ring contacts the outer cone of the clutch gear",
      "calibrated (cone contact at 0.0061 s)"),
-    ("x3", 0.00222144, "m", "sleeve teeth start to contact the ring's tooth chamfers",
+    ("x3", 0.00233038, "m", "sleeve teeth start to contact the ring's tooth chamfers",
      "calibrated; geometry sets x4 - x3 = x5 - x4 = pi*r_gr/(2*N*tan(alpha_gr))"),
-    ("x6", 0.00698577, "m", "sleeve teeth start to contact the clutch gear's chamfers",
+    ("x6", 0.00719587, "m", "sleeve teeth start to contact the clutch gear's chamfers",
      "calibrated (first clutch impact at 0.1413 s)"),
-    ("c_gr", 0.000204613, "m", "circumferential clearance on each side of a sleeve tooth in the "
+    ("c_gr", 0.000186792, "m", "circumferential clearance on each side of a sleeve tooth in the "
      "clutch gear's tooth space (sets x7; the chamfer walls end 2*c_gr apart)",
      "calibrated (the aligned window of Sect. 4.2)"),
-    ("x8", 0.0108254, "m", "sleeve at the self-locking position of the clutch gear",
+    ("x8", 0.0107896, "m", "sleeve at the self-locking position of the clutch gear",
      "calibrated (done at 0.1693 s)"),
     # -- inputs, disturbances, thresholds ---------------------------------------------------
     ("Fs", 100.0, "N", "shifting force on the sleeve", "paper, Sect. 4.1"),
-    ("T_fg", 0.201369, "N*m", "drag torque at the clutch gear (churning, bearings)",
+    ("T_fg", 0.201377, "N*m", "drag torque at the clutch gear (churning, bearings)",
      "calibrated (0.2-4 N*m: RANGES, at its lower end)"),
     ("T_fv", 10.0, "N*m", "equivalent drag torque of the vehicle at the output shaft",
      "rolling resistance of 1,500 kg at low speed reflected through the final drive"),
-    ("F_fs", 26.9236, "N", "spring force of the spring plunger (detent)",
+    ("F_fs", 27.1305, "N", "spring force of the spring plunger (detent)",
      "calibrated (a pre-synchronizing force of 27 % of Fs, near the top of RANGES: the "
      "ring timing of Sect. 4.1 pushes it there)"),
     ("eps_omega", 0.01, "rad/s", "speed difference below which sleeve and clutch gear count "

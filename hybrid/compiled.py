@@ -19,7 +19,9 @@ for the ``math`` module with common-subexpression elimination; arguments are seq
 ``x`` (state, in variable order) and ``p`` (parameters, in declaration order).
 
 The cache key is the automaton's structure without parameter values, so
-``H.with_parameters(...)`` copies share one compilation.
+``H.with_parameters(...)`` copies share one compilation. Across processes, the generated
+code of each mode and edge is kept on disk (:mod:`hybrid.code_cache`: location,
+``--no-cache``, and why a cached entry cannot run anything but generated arithmetic).
 
 Example
 -------
@@ -43,14 +45,14 @@ from functools import cached_property
 import sympy as sp
 from sympy.printing.pycode import PythonCodePrinter
 
+from . import code_cache
 from .automaton import HybridAutomaton
 from .closed_form import MAX_ORDER, ExpressionTooLarge, lie_series
-from .guards import (Atom, AtomTable, Tree, compile_tree, lie_jet,
-                     polarities)
+from .guards import Atom, AtomTable, Tree, compile_tree, lie_jet, polarities
 from .semantics import JET_ORDER, TRUTH_TABLE
 
 __all__ = ["CompiledAutomaton", "CompiledMode", "CompiledEdge", "ExactForm",
-           "compile_automaton", "compile_key", "lambdify_real"]
+           "compile_automaton", "compile_key", "lambdify_real", "clear_compiled"]
 
 log = logging.getLogger(__name__)
 
@@ -161,7 +163,7 @@ class CompiledMode:
     label: str
     terminal: bool
     flow: Callable
-    functions: tuple[sp.Expr, ...]
+    functions: Sequence[sp.Expr]
     atoms: tuple[Atom, ...]
     values: Callable
     jets: Callable
@@ -211,8 +213,10 @@ class CompiledAutomaton:
         self.mode_index = {m.id: i for i, m in enumerate(H.modes)}
         self.labels = {m.id: m.label for m in H.modes}
         self.initial_mode = H.initial_mode
-        self.initial = _lambdify((), self.params,
-                                 [H.expand(H.initial[x]) for x in self.state])
+        self.disk = code_cache.CodeCache((compile_key(H), jet_order, max_order)) \
+            if code_cache.enabled() else None
+        self.initial = self._generated("initial", lambda: _lambdify(
+            (), self.params, [H.expand(H.initial[x]) for x in self.state]))
         self.edges = tuple(self._edge(H, i, e) for i, e in enumerate(H.edges))
         self._out: dict[int, list[CompiledEdge]] = {}
         for e in self.edges:
@@ -220,6 +224,23 @@ class CompiledAutomaton:
         self.mode_ids = tuple(m.id for m in H.modes)
         self.modes = _LazyModes(lambda i: self._mode(H, i, H.modes[i], max_order),
                                 len(H.modes))
+
+    def _generated(self, part: str, make: Callable[[], Callable]) -> Callable:
+        """One generated function: from the disk cache when it holds ``part``, else made
+        by ``make()`` and stored."""
+        if self.disk is not None:
+            hit = self.disk.load(part)
+            if hit is not None:
+                try:
+                    return code_cache.function_from_source(hit["sources"]["fn"])
+                except (KeyError, ValueError) as exc:
+                    log.debug("code cache: %s entry unusable: %s", part, exc)
+        fn = make()
+        if self.disk is not None:
+            source = code_cache.function_source(fn)
+            if source is not None:
+                self.disk.store(part, {"sources": {"fn": source}})
+        return fn
 
     def initial_state(self, p: Sequence[float]) -> tuple[float, ...]:
         """The model's initial state for parameter vector ``p``."""
@@ -229,23 +250,45 @@ class CompiledAutomaton:
     def _edge(self, H: HybridAutomaton, i: int, e) -> CompiledEdge:
         reset = None
         if e.reset:
-            reset = _Deferred(lambda: _lambdify(
-                self.state, self.params, [H.expand(e.reset.get(x, x)) for x in self.state]))
+            reset = _Deferred(lambda: self._generated(f"reset-{i}", lambda: _lambdify(
+                self.state, self.params, [H.expand(e.reset.get(x, x)) for x in self.state])))
         impulse = None
         if e.impulse is not None:
-            impulse = _Deferred(lambda: _lambdify(self.state, self.params,
-                                                  [H.expand(e.impulse)]))
+            impulse = _Deferred(lambda: self._generated(f"impulse-{i}", lambda: _lambdify(
+                self.state, self.params, [H.expand(e.impulse)])))
         return CompiledEdge(i, e.id, self.mode_index[e.source], self.mode_index[e.target],
                             e.priority, reset, impulse)
 
-    def _mode(self, H: HybridAutomaton, i: int, m, max_order: int) -> CompiledMode:
+    def _table(self, H: HybridAutomaton, i: int, m):
+        """The mode's flow, atom table, guards and invariant (expanded, decomposed)."""
         flow = {x: H.expand(m.flow[x]) for x in self.state}
         table = AtomTable(self.state)
-        out = self._out.get(i, [])
         guards = tuple(table.add(H.expand(H.edges[e.index].guard),
-                                 where=f"edge '{e.id}'") for e in out)
+                                 where=f"edge '{e.id}'") for e in self._out.get(i, []))
         invariant = _inequalities(table.add(H.expand(m.invariant),
                                             where=f"invariant of mode '{m.id}'"), table)
+        return flow, table, guards, invariant
+
+    def _mode(self, H: HybridAutomaton, i: int, m, max_order: int) -> CompiledMode:
+        part = f"mode-{i}"
+        if self.disk is not None:
+            hit = self.disk.load(part)
+            if hit is not None:
+                try:
+                    return _mode_from_payload(hit, i, m, self._out.get(i, []), self.jet_order,
+                                              lambda: tuple(self._table(H, i, m)[1].functions))
+                except (KeyError, TypeError, ValueError, IndexError) as exc:
+                    log.debug("code cache: mode %r entry unusable: %s", m.id, exc)
+        mode = self._compile_mode(H, i, m, max_order)
+        if self.disk is not None:
+            payload = _mode_payload(mode)
+            if payload is not None:
+                self.disk.store(part, payload)
+        return mode
+
+    def _compile_mode(self, H: HybridAutomaton, i: int, m, max_order: int) -> CompiledMode:
+        flow, table, guards, invariant = self._table(H, i, m)
+        out = self._out.get(i, [])
         functions = tuple(table.functions)
         derivs, scales = [], []
         for f in functions:
@@ -328,6 +371,94 @@ class _LazyModes(Sequence):
         return item
 
 
+class _LazyFunctions(Sequence):
+    """A cached mode's atom functions as sympy expressions, rebuilt only when asked for
+    (the engines need their number only)."""
+
+    def __init__(self, n: int, build: Callable[[], tuple]):
+        self._n, self._build, self._items = n, build, None
+
+    def __len__(self) -> int:
+        return self._n
+
+    def __getitem__(self, i):
+        if self._items is None:
+            self._items = self._build()
+        return self._items[i]
+
+
+_SOURCES = ("flow", "values", "jets", "slopes")
+
+
+def _tree_json(tree: Tree):
+    kind = tree[0]
+    if kind in ("and", "or"):
+        return [kind, [_tree_json(t) for t in tree[1]]]
+    if kind == "not":
+        return [kind, _tree_json(tree[1])]
+    return [kind, tree[1]]
+
+
+def _tree_from(data, n_atoms: int) -> Tree:
+    kind = data[0]
+    if kind in ("and", "or"):
+        return (kind, tuple(_tree_from(t, n_atoms) for t in data[1]))
+    if kind == "not":
+        return (kind, _tree_from(data[1], n_atoms))
+    if kind == "atom" and type(data[1]) is int and 0 <= data[1] < n_atoms:
+        return ("atom", data[1])
+    if kind == "const" and type(data[1]) is bool:
+        return ("const", data[1])
+    raise ValueError(f"not a condition tree: {data!r}")
+
+
+def _mode_payload(mode: CompiledMode) -> dict | None:
+    """What the disk cache keeps of a compiled mode (``None``: a function has no source)."""
+    fns = {name: getattr(mode, name) for name in _SOURCES}
+    if mode.exact is not None:
+        fns.update(state_coeffs=mode.exact.state_coeffs, atom_coeffs=mode.exact.atom_coeffs)
+    sources = {name: code_cache.function_source(fn) for name, fn in fns.items()}
+    if any(src is None for src in sources.values()):
+        return None
+    exact = None if mode.exact is None else {
+        "state_layout": [list(t) for t in mode.exact.state_layout],
+        "atom_layout": [list(t) for t in mode.exact.atom_layout], "degree": mode.exact.degree}
+    return {"sources": sources, "n_functions": len(mode.functions),
+            "atoms": [[a.function, a.op] for a in mode.atoms], "edges": list(mode.edges),
+            "guards": [_tree_json(g) for g in mode.guards],
+            "invariant": _tree_json(mode.invariant), "directions": list(mode.directions),
+            "exact": exact, "numeric_reason": mode.numeric_reason}
+
+
+def _mode_from_payload(data: dict, i: int, m, out: Sequence[CompiledEdge], jet_order: int,
+                       functions: Callable[[], tuple]) -> CompiledMode:
+    """The compiled mode a verified cache payload describes (checked against the model's
+    own edges; raises ``ValueError`` or ``KeyError`` where it does not fit)."""
+    n = data["n_functions"]
+    atoms = tuple(Atom(int(f), str(op)) for f, op in data["atoms"])
+    if type(n) is not int or any(not 0 <= a.function < n or a.op not in _BECOMES_TRUE
+                                 for a in atoms):
+        raise ValueError("atoms do not fit the functions")
+    if list(data["edges"]) != [e.index for e in out] or len(data["directions"]) != n:
+        raise ValueError("edges or directions do not fit the model")
+    fn = {name: code_cache.function_from_source(src)
+          for name, src in data["sources"].items() if src is not None}
+    exact = None
+    if data["exact"] is not None:
+        e = data["exact"]
+        exact = ExactForm(fn["state_coeffs"], tuple(tuple(t) for t in e["state_layout"]),
+                          fn["atom_coeffs"], tuple(tuple(t) for t in e["atom_layout"]),
+                          int(e["degree"]))
+    return CompiledMode(
+        index=i, id=m.id, label=m.label, terminal=m.terminal, flow=fn["flow"],
+        functions=_LazyFunctions(n, functions), atoms=atoms, values=fn["values"],
+        jets=fn["jets"], jet_order=jet_order, edges=tuple(data["edges"]),
+        guards=tuple(_tree_from(g, len(atoms)) for g in data["guards"]),
+        invariant=_tree_from(data["invariant"], len(atoms)),
+        directions=tuple(int(d) for d in data["directions"]), slopes=fn["slopes"],
+        exact=exact, numeric_reason=str(data["numeric_reason"]))
+
+
 def _layout(series: Sequence[Sequence]) -> tuple[tuple[int, int], ...]:
     out, offset = [], 0
     for s in series:
@@ -374,6 +505,13 @@ def compile_key(H: HybridAutomaton) -> tuple:
               for e in H.edges),
         H.initial_mode, emap(H.initial),
     )
+
+
+def clear_compiled() -> None:
+    """Forget every compilation of this process (the disk cache stays): the next
+    :func:`compile_automaton` compiles, or reads the disk cache, anew."""
+    _CACHE.clear()
+    _BY_ID.clear()
 
 
 def compile_automaton(H: HybridAutomaton, *, jet_order: int = JET_ORDER) -> CompiledAutomaton:

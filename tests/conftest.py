@@ -1,8 +1,11 @@
 """Shared fixtures: small models built fresh for each test, and the test-data folder."""
 from __future__ import annotations
 
+import atexit
 import os
+import shutil
 import sys
+import tempfile
 from pathlib import Path
 
 import pytest
@@ -12,6 +15,13 @@ from hybrid.builder import ModelBuilder
 from hybrid.registry import GROUP
 
 DATA = Path(__file__).parent / "data"
+
+# The compiled-code cache of the test session lives in a folder of its own (inherited by
+# the command-line runs and worker processes the tests start), never in the user's.
+_CACHE = tempfile.mkdtemp(prefix="hybrid-test-cache-")
+os.environ["HYBRID_CACHE_DIR"] = _CACHE
+os.environ.pop("HYBRID_NO_CACHE", None)
+atexit.register(shutil.rmtree, _CACHE, ignore_errors=True)
 
 # sympy is slow to build large trees: no per-example deadline. On CI the examples are
 # derandomized so that a run is reproducible.

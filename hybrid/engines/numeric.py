@@ -26,9 +26,6 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 
-from scipy.integrate import solve_ivp
-from scipy.optimize import brentq
-
 from ..compiled import CompiledMode
 from ..trace import Segment
 from .base import DomainError, Engine, Outcome, classify, decide
@@ -123,6 +120,9 @@ class NumericEngine(Engine):
             if t >= t_stop:
                 return Outcome("horizon", t, x, "numeric", (), tuple(pieces))
             events, index, signs = self._events(mode, t, x, p)
+            from scipy.integrate import (
+                solve_ivp,  # here: a run of closed forms never needs scipy
+            )
             sol = solve_ivp(fun, (t, t_stop), x, method=tol.ode_method, rtol=tol.ode_rtol,
                             atol=tol.ode_atol, events=events or None, dense_output=True)
             if sol.status < 0:
@@ -171,6 +171,7 @@ class NumericEngine(Engine):
         for j, start in enumerate(signs):
             if j not in roots and not zero[j] and start and sign[j] != start:
                 g = events[index.index(j)]
+                from scipy.optimize import brentq
                 root = brentq(lambda s: g(s, sol.sol(s)), t, t_new, xtol=4 * _EPS,
                               rtol=4 * _EPS)
                 missed.append((root, j))

@@ -12,8 +12,10 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import os
 import sys
 
+from hybrid.code_cache import NO_CACHE_ENV
 from hybrid.errors import HybridError
 
 from .common import SafeOutput, UsageError, printable
@@ -53,6 +55,10 @@ def build_parser(command: str | None = None) -> argparse.ArgumentParser:
     sub.required = True
     for name, text in COMMANDS.items():
         p = sub.add_parser(name, help=text, description=text)
+        p.add_argument("--no-cache", action="store_true",
+                       help="neither read nor write the compiled-code cache "
+                            "($HYBRID_CACHE_DIR, else ~/.cache/hybrid-verify; "
+                            "docs/performance.md)")
         if command is None or name == command:
             module = importlib.import_module(f"{__name__}.cmd_{name}")
             module.add_arguments(p)
@@ -65,6 +71,8 @@ def main(argv: list[str] | None = None) -> int:
     argv = sys.argv[1:] if argv is None else list(argv)
     command = argv[0] if argv and argv[0] in COMMANDS else ""
     args = build_parser(command).parse_args(argv)
+    if args.no_cache:  # in the environment, so that worker processes inherit it
+        os.environ[NO_CACHE_ENV] = "1"
     stdout = sys.stdout
     sys.stdout = SafeOutput(stdout)
     try:

@@ -1,0 +1,125 @@
+"""What a user feels at the command line: start-up, compilation, sweep cost per run.
+
+Each figure is the CPU time of a ``hybrid`` command's whole process tree (the command and
+the worker processes it waits for: ``resource.getrusage(RUSAGE_CHILDREN)`` around the
+run), measured three ways side by side in one run:
+
+* ``no cache``: ``--no-cache``, every process compiles the model (the path before the
+  compiled-code cache);
+* ``cold``: an empty cache folder (compiles and writes the cache);
+* ``warm``: the cache folder the cold run left.
+
+Rows: ``hybrid simulate amt_synchronizer --json``; ``hybrid list``; ``hybrid show
+bouncing_ball``; the fixed cost of ``hybrid sweep amt_synchronizer`` (a 1-point sweep);
+the marginal CPU per engagement of the exact and numeric engines (a 101-point sweep minus
+the 1-point one, over 100); the paper's 21 x 100 study with ``--workers 2`` (wall time
+too). ``--report`` adds ``hybrid report amt_synchronizer`` (about a minute per column).
+
+Run from the repository root::
+
+    python benchmarks/bench_startup.py            # about 3 minutes on 2 cores
+    python benchmarks/bench_startup.py --report   # + the report, about 4 minutes more
+"""
+from __future__ import annotations
+
+import argparse
+import os
+import resource
+import shutil
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+HYBRID = [sys.executable, "-m", "reports.cli"]
+GRID = "dtheta0=-pi/N:pi/N:{n}"
+
+
+def timed(args: list[str], env: dict[str, str]) -> tuple[float, float]:
+    """(CPU seconds of the process tree, wall seconds) of one command; it must succeed."""
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
+    t0 = time.perf_counter()
+    done = subprocess.run(HYBRID + args, env=env, stdout=subprocess.DEVNULL,
+                          stderr=subprocess.PIPE, text=True, check=False)
+    wall = time.perf_counter() - t0
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    if done.returncode != 0:
+        raise SystemExit(f"failed: hybrid {' '.join(args)}: {done.stderr.strip()}")
+    cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
+    return cpu, wall
+
+
+def sweep(n: int, out: Path, engine: str = "exact", workers: int = 1) -> list[str]:
+    return ["sweep", "amt_synchronizer", "--grid", GRID.format(n=n), "--engine", engine,
+            "--workers", str(workers), "--out", str(out), "--no-progress"]
+
+
+def measure(column: str, work: Path, report: bool) -> dict[str, float]:
+    cache = work / "cache"  # the cold column empties it before each row, warm reuses it
+    env = {**os.environ, "HYBRID_CACHE_DIR": str(cache)}
+    extra = ["--no-cache"] if column == "no cache" else []
+    rows: dict[str, float] = {}
+
+    def run(name: str, args: list[str], fresh: bool = False) -> tuple[float, float]:
+        if fresh and column == "cold":
+            shutil.rmtree(cache, ignore_errors=True)
+        cpu, wall = timed(args + extra, env)
+        rows[name] = cpu
+        return cpu, wall
+
+    run("simulate amt_synchronizer --json", ["simulate", "amt_synchronizer", "--json"],
+        fresh=True)
+    run("list", ["list"])
+    run("show bouncing_ball", ["show", "bouncing_ball"])
+    one, _ = run("sweep fixed cost (1 run)", sweep(1, work / "s1.jsonl"), fresh=True)
+    for engine in ("exact", "numeric"):
+        cpu, _ = timed(sweep(101, work / f"s101-{engine}.jsonl", engine) + extra, env)
+        base, _ = timed(sweep(1, work / f"s1-{engine}.jsonl", engine) + extra, env)
+        rows[f"ms per engagement, {engine}"] = 1000 * (cpu - base) / 100
+    rows["ratio numeric / exact"] = (rows["ms per engagement, numeric"]
+                                     / rows["ms per engagement, exact"])
+    if column == "cold":
+        shutil.rmtree(cache, ignore_errors=True)
+    study = ["sweep", "amt_synchronizer", "--grid", "Fs=100:300:21", "--grid",
+             GRID.format(n=100), "--workers", "2", "--out", str(work / "study.jsonl"),
+             "--no-progress"]
+    cpu, wall = timed(study + extra, env)
+    rows["21 x 100 study --workers 2, CPU"] = cpu
+    rows["21 x 100 study --workers 2, wall"] = wall
+    if report:
+        if column == "cold":
+            shutil.rmtree(cache, ignore_errors=True)
+        out = work / f"report-{column.replace(' ', '-')}"
+        cpu, wall = timed(["report", "amt_synchronizer", "-o", str(out)] + extra, env)
+        rows["report amt_synchronizer, CPU"] = cpu
+        rows["report amt_synchronizer, wall"] = wall
+    return rows
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--report", action="store_true", help="also time hybrid report")
+    args = ap.parse_args()
+    columns = ("no cache", "cold", "warm")
+    with tempfile.TemporaryDirectory(prefix="bench-startup-") as tmp:
+        work = Path(tmp)
+        results = {}
+        for column in columns:
+            print(f"measuring: {column} ...", file=sys.stderr, flush=True)
+            results[column] = measure(column, work, args.report)
+    names = list(results["no cache"])
+    width = max(len(n) for n in names)
+    print(f"{'seconds of CPU (process tree) unless said':{width}}  "
+          + "  ".join(f"{c:>9}" for c in columns) + "  no cache / warm")
+    for name in names:
+        values = [results[c][name] for c in columns]
+        ratio = values[0] / values[2] if values[2] else float("nan")
+        print(f"{name:{width}}  " + "  ".join(f"{v:9.3f}" for v in values)
+              + f"  {ratio:8.1f}x")
+    print(f"(python {sys.version.split()[0]}, {os.cpu_count()} cores, load average "
+          f"{os.getloadavg()[0]:.2f} at the end)")
+
+
+if __name__ == "__main__":
+    main()

@@ -37,7 +37,7 @@ import json
 import logging
 import os
 import stat
-from collections.abc import Callable, Iterable, Mapping, Sequence
+from collections.abc import Callable, Iterable, Iterator, Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -49,7 +49,8 @@ try:
 except ImportError:  # pragma: no cover - not on Windows: journals are not locked there
     fcntl = None
 
-__all__ = ["Journal", "HEADER_KEY", "VERSION", "MAX_JOURNAL_BYTES", "read_journal"]
+__all__ = ["Journal", "HEADER_KEY", "VERSION", "MAX_JOURNAL_BYTES", "read_journal",
+           "read_journal_lines"]
 
 log = logging.getLogger(__name__)
 
@@ -85,20 +86,24 @@ def _short(value: Any, width: int = 60) -> str:
     return text if len(text) <= width else text[:width - 3] + "..."
 
 
+def _parse_line(raw: bytes, path: Path, number: int) -> dict:
+    """One line as a JSON object (``number`` for the message)."""
+    try:
+        row = json.loads(raw)
+    except ValueError:
+        raise OptionError(f"{path}: line {number} is not JSON; not a journal of this "
+                          "toolkit (nothing was changed)") from None
+    if not isinstance(row, dict):
+        raise OptionError(f"{path}: line {number} is not a JSON object; not a journal "
+                          "of this toolkit (nothing was changed)")
+    return row
+
+
 def _parse_lines(data: bytes, path: Path) -> tuple[list[dict], int]:
     """Complete lines as JSON objects, and the length of the complete part."""
     end = data.rfind(b"\n") + 1
-    rows = []
-    for number, raw in enumerate(data[:end].splitlines(), 1):
-        try:
-            row = json.loads(raw)
-        except ValueError:
-            raise OptionError(f"{path}: line {number} is not JSON; not a journal of this "
-                              "toolkit (nothing was changed)") from None
-        if not isinstance(row, dict):
-            raise OptionError(f"{path}: line {number} is not a JSON object; not a journal "
-                              "of this toolkit (nothing was changed)")
-        rows.append(row)
+    rows = [_parse_line(raw, path, number)
+            for number, raw in enumerate(data[:end].splitlines(), 1)]
     return rows, end
 
 
@@ -127,6 +132,31 @@ def read_journal(path: str | os.PathLike, *, kind: str | None = None
     return None, rows
 
 
+def read_journal_lines(path: str | os.PathLike, *, kind: str
+                       ) -> Iterator[tuple[int, dict[str, Any]]]:
+    """``(line number, record)`` of each complete record of a ``kind`` journal, read line
+    by line (memory does not grow with the file); a truncated last line is skipped.
+
+    Raises
+    ------
+    OptionError
+        No header of ``kind``, or a line that is not a JSON object.
+    """
+    path = Path(path)
+    with open(path, "rb") as fh:
+        first = fh.readline()
+        if not first.endswith(b"\n"):
+            raise OptionError(f"{path}: holds no complete line; not a {kind} journal")
+        header = _parse_line(first, path, 1)
+        if header.get(HEADER_KEY) != kind:
+            raise OptionError(f"{path}: not a {kind} journal of this toolkit (its first line "
+                              "is no journal header)")
+        for number, raw in enumerate(fh, 2):
+            if not raw.endswith(b"\n"):
+                return  # a truncated last line: the run is not complete
+            yield number, _parse_line(raw, path, number)
+
+
 class Journal:
     """An open, locked journal (see the module docstring). Use :meth:`open`."""
 
@@ -143,7 +173,8 @@ class Journal:
     def open(cls, path: str | os.PathLike, *, kind: str, settings: Mapping[str, Any],
              resume: bool = False, force: bool = False,
              protect: Sequence[str | os.PathLike] = (),
-             legacy: Callable[[list[dict]], bool] | None = None) -> "Journal":
+             legacy: Callable[[list[dict]], bool] | None = None,
+             on_record: Callable[[dict], None] | None = None) -> "Journal":
         """Open ``path`` as the ``kind`` journal of a run with ``settings``.
 
         Parameters
@@ -158,6 +189,10 @@ class Journal:
         legacy : callable, optional
             Accepts the records of a file without a header (an older version's journal)
             when it returns True; such files are refused otherwise.
+        on_record : callable, optional
+            Called with each record read back, in file order, instead of keeping them in
+            :attr:`records` (which stays empty): the file is read line by line, so memory
+            does not grow with its size. Headerless files are refused then.
 
         Raises
         ------
@@ -190,7 +225,8 @@ class Journal:
         _OPEN.add(fd)
         try:
             _lock(fd, path)
-            records, keep, fresh = cls._read(fd, path, kind, settings, resume, legacy)
+            records, keep, fresh = cls._read(fd, path, kind, settings, resume, legacy,
+                                             on_record)
         except BaseException:
             _OPEN.discard(fd)
             os.close(fd)
@@ -201,13 +237,15 @@ class Journal:
 
     @staticmethod
     def _read(fd: int, path: Path, kind: str, settings: dict, resume: bool,
-              legacy) -> tuple[list[dict], int, bool]:
+              legacy, on_record=None) -> tuple[list[dict], int, bool]:
         """The records to keep, the bytes to keep, and whether to start afresh."""
         mode = os.fstat(fd).st_mode
         if not stat.S_ISREG(mode):
             raise OptionError(f"{path}: not a regular file ({file_kind(mode)})")
         if not resume:
             return [], 0, True
+        if on_record is not None:
+            return Journal._stream(fd, path, kind, settings, on_record)
         chunks, size = [], 0
         while size <= MAX_JOURNAL_BYTES:
             chunk = os.read(fd, 1 << 22)
@@ -232,6 +270,47 @@ class Journal:
                 return rows, end, False
             raise OptionError(f"{path}: not a {kind} journal of this toolkit (its first line "
                               "is no journal header; nothing was changed)")
+        Journal._check_header(header, path, kind, settings)
+        return rows[1:], end, False
+
+    @staticmethod
+    def _stream(fd: int, path: Path, kind: str, settings: dict,
+                on_record: Callable[[dict], None]) -> tuple[list[dict], int, bool]:
+        """:meth:`_read` line by line, each record passed to ``on_record``."""
+        end = number = 0
+        pending = b""
+        header = None
+        while True:
+            chunk = os.read(fd, 1 << 20)
+            if not chunk:
+                break
+            pending += chunk
+            *lines, pending = pending.split(b"\n")
+            for raw in lines:
+                number += 1
+                end += len(raw) + 1
+                if end > MAX_JOURNAL_BYTES:
+                    raise OptionError(f"{path}: larger than {MAX_JOURNAL_BYTES >> 30} GiB")
+                if header is None and not raw.strip():
+                    continue  # a file of blank lines is an empty journal
+                row = _parse_line(raw, path, number)
+                if header is None:
+                    header = row
+                    Journal._check_header(header, path, kind, settings)
+                else:
+                    on_record(row)
+        if header is None:
+            if not pending.strip():
+                return [], 0, True
+            raise OptionError(f"{path}: holds no complete line; not a journal of this "
+                              "toolkit (nothing was changed)")
+        return [], end, False
+
+    @staticmethod
+    def _check_header(header: dict, path: Path, kind: str, settings: dict) -> None:
+        if HEADER_KEY not in header:
+            raise OptionError(f"{path}: not a {kind} journal of this toolkit (its first line "
+                              "is no journal header; nothing was changed)")
         if header.get(HEADER_KEY) != kind:
             raise OptionError(f"{path}: a {header.get(HEADER_KEY)!r} journal, not a {kind} "
                               "journal")
@@ -244,7 +323,6 @@ class Journal:
             raise OptionError(f"{path}: written by another {kind} ({where}: {_short(old)} in "
                               f"the file, {_short(new)} now); use another file, or --force "
                               "to start it afresh")
-        return rows[1:], end, False
 
     # -- writing -------------------------------------------------------------------------
     def start(self) -> None:

@@ -36,6 +36,7 @@ from __future__ import annotations
 import contextlib
 import dataclasses
 import hashlib
+import itertools
 import json
 import logging
 import os
@@ -63,6 +64,11 @@ JOURNAL_KIND = "sweep"
 """The journal kind of a sweep's output file (:mod:`hybrid.journal`)."""
 
 
+FIELDS = ("all", "metrics")
+"""What a sweep line holds: ``all`` the trace JSON; ``metrics`` only ``index``, ``point``,
+``status``, ``message`` and ``metrics`` (the other parameter values are in the header)."""
+
+
 @dataclass(frozen=True)
 class SweepResult:
     """The runs of a sweep, sorted by index.
@@ -70,23 +76,29 @@ class SweepResult:
     Attributes
     ----------
     runs : tuple of dict
-        One parsed JSON line per run.
+        One parsed JSON line per run (empty when the sweep ran with ``keep=False``).
     path : str or None
         The JSONL file, when one was written.
     computed, resumed : int
         Runs computed now, and runs found already done in the file.
+    status_counts : dict
+        Status -> number of the runs computed now, in order of first appearance.
     """
 
     runs: tuple[dict[str, Any], ...] = field(repr=False)
     path: str | None
     computed: int
     resumed: int
+    status_counts: dict[str, int] = field(default_factory=dict)
 
     def __len__(self) -> int:
-        return len(self.runs)
+        return len(self.runs) if self.runs else self.computed + self.resumed
 
     def statuses(self) -> dict[str, int]:
-        """Status -> number of runs, in order of first appearance."""
+        """Status -> number of runs, in order of first appearance (without ``keep``: the
+        runs computed now only)."""
+        if not self.runs:
+            return dict(self.status_counts)
         out: dict[str, int] = {}
         for r in self.runs:
             out[r["status"]] = out.get(r["status"], 0) + 1
@@ -100,28 +112,37 @@ class _Options:
     t_end: float
     max_events: int
     tolerances: Tolerances | None
+    fields: str = "all"
 
 
 # -- workers ----------------------------------------------------------------------------
 def _line(H: HybridAutomaton, index: int, parameters: dict, point: dict,
-          options: _Options) -> str:
+          options: _Options) -> tuple[str, str]:
     try:
-        data = simulate(H, parameters=parameters, t_end=options.t_end, engine=options.engine,
-                        max_events=options.max_events,
-                        tolerances=options.tolerances).to_json()
+        trace = simulate(H, parameters=parameters, t_end=options.t_end, engine=options.engine,
+                         max_events=options.max_events, tolerances=options.tolerances)
+        if options.fields == "metrics":
+            data = {"status": trace.status, "message": trace.message,
+                    "metrics": trace.to_json()["metrics"]}
+        else:
+            data = trace.to_json()
     except HybridError as exc:
         data = {"model": H.name, "engine": options.engine, "parameters": parameters,
                 "status": "error", "message": str(exc), "t_end": None, "modes": [],
                 "events": [], "metrics": {}}
-    return json.dumps({"index": index, "point": point, **data}, ensure_ascii=False,
+        if options.fields == "metrics":
+            data = {k: data[k] for k in ("status", "message", "metrics")}
+    text = json.dumps({"index": index, "point": point, **data}, ensure_ascii=False,
                       allow_nan=False, separators=(",", ":"))
+    return text, data["status"]
 
 
 def _run_batch(model: str | HybridAutomaton, items: Sequence[tuple], options: _Options
-               ) -> list[tuple[int, str]]:
-    """Worker task: simulate a batch of ``(index, parameters, point)``; returns lines."""
+               ) -> list[tuple[int, str, str]]:
+    """Worker task: simulate a batch of ``(index, parameters, point)``; returns
+    ``(index, line, status)``."""
     H = worker_model(model) if isinstance(model, str) else model
-    return [(i, _line(H, i, params, point, options)) for i, params, point in items]
+    return [(i, *_line(H, i, params, point, options)) for i, params, point in items]
 
 
 def _transport(H: HybridAutomaton, reference: str | None) -> str | HybridAutomaton:
@@ -157,7 +178,7 @@ def read_results(path: str | os.PathLike) -> list[dict[str, Any]]:
     return rows
 
 
-def _settings(H: HybridAutomaton, items: Sequence[tuple], options: "_Options",
+def _settings(H: HybridAutomaton, items: "_Items", options: "_Options",
               base: Mapping[str, Any]) -> dict[str, Any]:
     """Everything a run's result depends on, for the journal's header."""
     try:
@@ -165,56 +186,113 @@ def _settings(H: HybridAutomaton, items: Sequence[tuple], options: "_Options",
         text = dumps(H)
     except (ValueError, HybridError):  # a .py model with expressions JSON cannot hold
         text = repr(compile_key(H))
-    points = json.dumps([it[2] for it in items], sort_keys=True, allow_nan=False)
+    fingerprint = getattr(items.points, "fingerprint", None)
+    points = json.dumps(fingerprint() if fingerprint is not None else list(items.points),
+                        sort_keys=True, allow_nan=False)
     tol = options.tolerances if options.tolerances is not None else Tolerances()
-    return {"model": H.name, "variant": H.variant,
-            "structure": hashlib.sha256(text.encode("utf-8")).hexdigest()[:16],
-            "parameters": {k: v for k, v in sorted(base.items())},
-            "engine": options.engine, "t_end": options.t_end,
-            "max_events": options.max_events, "tolerances": dataclasses.asdict(tol),
-            "runs": len(items),
-            "points": hashlib.sha256(points.encode("utf-8")).hexdigest()[:16]}
+    settings = {"model": H.name, "variant": H.variant,
+                "structure": hashlib.sha256(text.encode("utf-8")).hexdigest()[:16],
+                "parameters": {k: v for k, v in sorted(base.items())},
+                "engine": options.engine, "t_end": options.t_end,
+                "max_events": options.max_events, "tolerances": dataclasses.asdict(tol),
+                "runs": len(items),
+                "points": hashlib.sha256(points.encode("utf-8")).hexdigest()[:16]}
+    if fingerprint is not None:
+        settings["sampling"] = fingerprint()
+    if options.fields != "all":  # absent for "all": journals written before stay valid
+        settings["fields"] = options.fields
+    return settings
 
 
-def _resume(path: Path, records: Sequence[dict], items: Sequence[tuple]) -> dict[int, dict]:
-    done: dict[int, dict] = {}
-    for number, row in enumerate(records, 2):
+class _Done:
+    """The runs found in a journal being resumed: their indices (one byte per run of the
+    sweep) and, when the caller keeps results, their rows."""
+
+    def __init__(self, path: Path, items: "_Items", keep: bool):
+        self.path, self.items, self.keep = path, items, keep
+        self.seen = bytearray(len(items))
+        self.rows: dict[int, dict] = {}
+        self.count = 0
+        self.number = 1
+
+    def add(self, row: dict) -> None:
+        self.number += 1
         i = row.get("index")
-        if not isinstance(i, int) or not 0 <= i < len(items) or \
-                row.get("point") != json.loads(json.dumps(items[i][2])):
-            raise OptionError(f"{path}: line {number} does not belong to this sweep "
+        if type(i) is not int or not 0 <= i < len(self.items) or \
+                row.get("point") != json.loads(json.dumps(self.items.point(i))):
+            raise OptionError(f"{self.path}: line {self.number} does not belong to this sweep "
                               "(different grid, samples or model); use another --out file")
-        if i in done:
-            log.warning("%s: run %d appears twice; keeping the first", path, i)
-            continue
-        done[i] = row
-    return done
+        if self.seen[i]:
+            log.warning("%s: run %d appears twice; keeping the first", self.path, i)
+            return
+        self.seen[i] = 1
+        self.count += 1
+        if self.keep:
+            self.rows[i] = row
 
 
 # -- the driver -----------------------------------------------------------------------
+class _Items(Sequence):
+    """Item ``i`` of a sweep, ``(i, parameters, point)``, made when asked for: a sweep of
+    a million samples never holds its points."""
+
+    def __init__(self, points: Sequence[Mapping[str, Any]], defaults: Mapping[str, Any]):
+        self.points, self.defaults = points, dict(defaults)
+
+    def __len__(self) -> int:
+        return len(self.points)
+
+    def point(self, i: int) -> dict:
+        return dict(self.points[i])
+
+    def __getitem__(self, i):
+        point = self.point(i)
+        params = dict(self.defaults)
+        params.update(point)
+        return (i, params, point)
+
+
 def _items(H: HybridAutomaton, points: Iterable[Mapping[str, Any]],
-           base: Mapping[str, Any] | None) -> list[tuple]:
+           base: Mapping[str, Any] | None) -> _Items:
     defaults = dict(H.parameter_values)
     if base:
         defaults.update(base)
-    items = []
-    for i, point in enumerate(points):
-        params = dict(defaults)
-        params.update(point)
-        items.append((i, params, dict(point)))
-    names = set(defaults)
+    lazy = isinstance(points, Sequence) and hasattr(points, "fingerprint")
+    if isinstance(points, Grid):
+        points = _GridPoints(points)
+    elif not lazy:
+        points = [dict(p) for p in points]
+    items = _Items(points, defaults)
     C = compile_automaton(H)
-    for _, params, _ in items:
-        if len(params) != len(names):
-            parameter_vector(C, H, params)  # an unknown name: raises, naming the known
-    for _, params, _ in items[:1] + items[-1:]:
-        parameter_vector(C, H, params)  # values checked before any work
+    names = set(defaults)
+    for k in (range(len(items)) if not lazy else range(min(1, len(items)))):
+        if not set(items.point(k)) <= names:  # an unknown name: raises, naming the known
+            parameter_vector(C, H, items[k][1])
+    for k in {0, len(items) - 1} if len(items) else ():
+        parameter_vector(C, H, items[k][1])  # values checked before any work
     return items
 
 
-def _batches(todo: Sequence[tuple], size: int) -> Iterator[Sequence[tuple]]:
-    for start in range(0, len(todo), size):
-        yield todo[start:start + size]
+class _GridPoints(Sequence):
+    """A grid's points by index (:meth:`hybrid.grid.Grid.point`)."""
+
+    def __init__(self, grid: Grid):
+        self.grid = grid
+
+    def __len__(self) -> int:
+        return len(self.grid)
+
+    def __getitem__(self, i):
+        return self.grid.point(i)
+
+    def __iter__(self):
+        return iter(self.grid)
+
+
+def _batches(todo: Iterable[int], items: _Items, size: int) -> Iterator[list[tuple]]:
+    it = iter(todo)
+    while batch := [items[i] for i in itertools.islice(it, size)]:
+        yield batch
 
 
 def sweep(model: HybridAutomaton | str, points: Grid | Iterable[Mapping[str, Any]], *,
@@ -222,7 +300,8 @@ def sweep(model: HybridAutomaton | str, points: Grid | Iterable[Mapping[str, Any
           resume: bool = False, executor: Executor | None = None, workers: int | None = None,
           engine: str = "exact", t_end: float = 100.0, max_events: int = 10_000,
           tolerances: Tolerances | None = None, progress: bool | None = None,
-          batch_size: int | None = None, force: bool = False) -> SweepResult:
+          batch_size: int | None = None, force: bool = False, keep: bool = True,
+          fields: str = "all") -> SweepResult:
     """Simulate ``model`` at every point; stream one JSON line per run to ``out``.
 
     Parameters
@@ -254,6 +333,12 @@ def sweep(model: HybridAutomaton | str, points: Grid | Iterable[Mapping[str, Any
         Show a tqdm bar; by default only when stderr is a terminal.
     batch_size : int, optional
         Runs per task (default: about four tasks per worker, at most 100 runs each).
+    keep : bool
+        Keep every run's parsed line in the result (default). ``False`` keeps only counts
+        and statuses, so that memory stays constant however many runs there are (the
+        lines are in ``out``); resuming then reads the file line by line.
+    fields : {"all", "metrics"}
+        What each line holds (:data:`FIELDS`).
 
     Returns
     -------
@@ -277,53 +362,63 @@ def sweep(model: HybridAutomaton | str, points: Grid | Iterable[Mapping[str, Any
         raise OptionError(f"workers must be an integer >= 1, got {workers!r}")
     if resume and out is None:
         raise OptionError("resume needs an output file")
+    if fields not in FIELDS:
+        raise OptionError(f"fields must be one of {', '.join(FIELDS)}, got {fields!r}")
+    if not keep and out is None:
+        raise OptionError("keep=False needs an output file (the runs go nowhere else)")
     items = _items(H, points, base)
-    options = _Options(reference, engine, t_end, max_events, tolerances)
+    options = _Options(reference, engine, t_end, max_events, tolerances, fields)
     path = Path(out) if out is not None else None
     journal = None
+    done = _Done(path, items, keep)
     if path is not None:
         base_values = dict(H.parameter_values, **(base or {}))
         journal = Journal.open(path, kind=JOURNAL_KIND, resume=resume, force=force,
                                settings=_settings(H, items, options, base_values),
-                               protect=[H.source] if H.source else [])
+                               protect=[H.source] if H.source else [], on_record=done.add)
     with journal if journal is not None else contextlib.nullcontext():
-        done = _resume(path, journal.records, items) if journal is not None else {}
         if journal is not None:
             journal.start()
         return _run(H, reference, items, done, journal, options, executor, workers,
                     progress, batch_size)
 
 
-def _run(H, reference, items, done, journal, options, executor, workers, progress,
-         batch_size) -> SweepResult:
-    todo = [it for it in items if it[0] not in done]
-    local = executor is None and (workers == 1 or len(todo) <= 1)
+def _run(H, reference, items: _Items, done: _Done, journal, options, executor, workers,
+         progress, batch_size) -> SweepResult:
+    n_todo = len(items) - done.count
+    todo = (i for i in range(len(items)) if not done.seen[i])
+    local = executor is None and (workers == 1 or n_todo <= 1)
     n_workers = workers or os.cpu_count() or 1
-    size = batch_size or max(1, min(100, -(-len(todo) // (4 * n_workers))))
-    rows = dict(done)
-    with progress_bar(len(items), len(done), progress, H.name) as bar:
-        def collect(lines: list[tuple[int, str]]) -> None:
+    size = batch_size or max(1, min(100, -(-n_todo // (4 * n_workers))))
+    rows = done.rows
+    counts: dict[str, int] = {}
+    with progress_bar(len(items), done.count, progress, H.name) as bar:
+        def collect(lines: list[tuple[int, str, str]]) -> None:
             if journal is not None:
-                journal.append(text for _, text in lines)
-            for i, text in lines:
-                rows[i] = json.loads(text)
+                journal.append(text for _, text, _ in lines)
+            for i, text, status in lines:
+                counts[status] = counts.get(status, 0) + 1
+                if done.keep:
+                    rows[i] = json.loads(text)
             if bar is not None:
                 bar.update(len(lines))
 
         if local:
-            for batch in _batches(todo, size):
+            for batch in _batches(todo, items, size):
                 collect(_run_batch(H, batch, options))
         else:
-            _distribute(H, reference, todo, size, options, executor, n_workers, collect)
+            _distribute(H, reference, todo, items, size, options, executor, n_workers,
+                        collect)
     return SweepResult(tuple(rows[i] for i in sorted(rows)),
                        str(journal.path) if journal is not None else None,
-                       len(todo), len(done))
+                       n_todo, done.count, counts)
 
 
-def _distribute(H, reference, todo, size, options, executor, n_workers, collect) -> None:
+def _distribute(H, reference, todo, items, size, options, executor, n_workers,
+                collect) -> None:
     target = _transport(H, reference)  # loaded here and compiled: forked workers inherit
-    calls = ((None, _run_batch, (target, list(batch), options))
-             for batch in _batches(todo, size))
+    calls = ((None, _run_batch, (target, batch, options))
+             for batch in _batches(todo, items, size))
     run_unordered(calls, lambda _, lines: collect(lines), executor=executor,
                   workers=n_workers, window=4 * n_workers)
 

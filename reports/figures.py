@@ -5,7 +5,9 @@
   paper's Fig. 12);
 * :func:`plot_sweep`: a metric against a swept parameter: a line (numbers) or a
   categorical scatter (strings, such as an interaction case), Fig. 14; when other axes
-  were swept too, the maximum, minimum and mean over them at each value, Fig. 15.
+  were swept too, the maximum, minimum and mean over them at each value, Fig. 15;
+* :func:`plot_summary`: the histograms of a Monte-Carlo sweep's metrics and the
+  probability of each case with its 95 % interval (:func:`hybrid.summary.summarize`).
 
 Figures are :class:`matplotlib.figure.Figure` objects built without pyplot, so they never
 open a window; :func:`figure_bytes` renders SVG (reproducible: no date, fixed ids) or PNG.
@@ -32,8 +34,8 @@ from matplotlib.figure import Figure
 
 from hybrid.trace import Trace
 
-__all__ = ["plot_trace", "plot_sweep", "figure_bytes", "save_figure", "format_of",
-           "FORMATS", "mode_intervals", "sweep_series"]
+__all__ = ["plot_trace", "plot_sweep", "plot_summary", "figure_bytes", "save_figure",
+           "format_of", "FORMATS", "mode_intervals", "sweep_series"]
 
 FORMATS = ("svg", "png")
 """Output formats, chosen by file suffix."""
@@ -163,6 +165,46 @@ def plot_sweep(results: Any, *, x: str, metric: str, title: str | None = None) -
     ax.set_xlabel(x)
     ax.set_ylabel(metric)
     ax.grid(True, linewidth=0.3)
+    if title:
+        fig.suptitle(title, fontsize=10)
+    return fig
+
+
+def plot_summary(summary: Any, *, title: str | None = None) -> Figure:
+    """One panel per numeric metric (its histogram, the mean and the 5 and 95 % quantiles
+    marked) and per categorical metric (the probability of each value, with its 95 %
+    Wilson interval) of a :class:`hybrid.summary.Summary`."""
+    panels = [("numeric", m) for m in summary.numeric.values() if m.n] + \
+             [("case", c) for c in summary.cases.values()]
+    if not panels:
+        raise ValueError("the summary has no metric to draw")
+    cols = min(3, len(panels))
+    rows = -(-len(panels) // cols)
+    fig = Figure(figsize=(4.2 * cols, 3.2 * rows), layout="constrained")
+    axes = fig.subplots(rows, cols, squeeze=False).ravel()
+    for ax, (kind, item) in zip(axes, panels):
+        if kind == "numeric":
+            widths = [b - a for a, b in zip(item.edges, item.edges[1:])]
+            ax.bar(item.edges[:-1], item.counts, width=widths, align="edge", color="C0",
+                   linewidth=0)
+            ax.axvline(item.mean, color="C3", linewidth=1, label=f"mean {item.mean:.4g}")
+            for q in ("5%", "95%"):
+                ax.axvline(item.quantiles[q], color="C2", linewidth=0.8, linestyle="--")
+            ax.set_xlabel(item.name)
+            ax.set_ylabel(f"runs (of {item.n:,})")
+            ax.legend(fontsize=7)
+        else:
+            names = list(item.values)
+            p = [item.values[v][1] for v in names]
+            err = [[item.values[v][1] - item.values[v][2] for v in names],
+                   [item.values[v][3] - item.values[v][1] for v in names]]
+            ax.bar(range(len(names)), p, yerr=err, color="C1", capsize=3, linewidth=0)
+            ax.set_xticks(range(len(names)), names)
+            ax.set_xlabel(item.name)
+            ax.set_ylabel(f"probability (of {item.n:,})")
+        ax.grid(True, linewidth=0.3)
+    for ax in axes[len(panels):]:
+        ax.set_visible(False)
     if title:
         fig.suptitle(title, fontsize=10)
     return fig

@@ -28,7 +28,10 @@ COMMANDS: dict[str, str] = {
     "check": "check a model formally (z3): determinism, coverage, resets, flows, graph, Zeno",
     "reach": "enumerate mode sequences and decide them with bounded model checking (z3)",
     "simulate": "simulate a model and print its events, status and metrics",
-    "sweep": "simulate a model over a parameter grid (JSONL output, resumable, parallel)",
+    "sweep": "simulate a model over a parameter grid or Monte-Carlo samples (JSONL output, "
+             "resumable, parallel)",
+    "summary": "the distributions of a sweep file's metrics: histograms, case probabilities "
+               "with confidence intervals",
     "crosscheck": "cross-validate simulation and reachability over a sweep (jumps, sequences, "
                   "engines)",
     "calibrate": "fit parameters to event times and state values of a targets file",

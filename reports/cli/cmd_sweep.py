@@ -21,9 +21,21 @@ from .common import UsageError, add_model_argument, load, write_atomic
 
 def add_arguments(parser) -> None:
     add_model_argument(parser)
-    parser.add_argument("--grid", action="append", required=True, metavar="NAME=START:STOP:COUNT",
+    parser.add_argument("--grid", action="append", default=[], metavar="NAME=START:STOP:COUNT",
                         help="a swept parameter; bounds may be expressions of the parameters "
                              "(repeatable: the grid is the product, first axis slowest)")
+    parser.add_argument("--sample", action="append", default=[],
+                        metavar="NAME=uniform:LO:HI|normal:MU:SIGMA",
+                        help="a Monte-Carlo parameter instead of a grid (repeatable; bounds "
+                             "may be expressions of the parameters); needs --runs")
+    parser.add_argument("--runs", type=int, metavar="N", help="number of --sample runs")
+    parser.add_argument("--seed", type=int, default=0, metavar="S",
+                        help="seed of the --sample draws (run i uses default_rng([S, i]); "
+                             "default 0)")
+    parser.add_argument("--fields", choices=("all", "metrics"), default="all",
+                        help="what each line holds: the whole trace (default) or only the "
+                             "point, status and metrics (a million runs stay a few hundred MB;"
+                             " the run is then not kept in memory)")
     parser.add_argument("--set", action="append", default=[], metavar="NAME=VALUE",
                         help="parameter value common to all runs (repeatable)")
     parser.add_argument("--out", metavar="FILE.jsonl", help="stream one JSON line per run here")
@@ -53,6 +65,21 @@ def add_arguments(parser) -> None:
     progress.add_argument("--no-progress", dest="progress", action="store_false")
 
 
+def _points(args, H, values):
+    if args.grid and args.sample:
+        raise UsageError("give --grid or --sample, not both")
+    if args.sample:
+        if args.runs is None:
+            raise UsageError("--sample needs --runs N")
+        from hybrid.sampling import parse_samples
+        return parse_samples(H, args.sample, runs=args.runs, seed=args.seed, values=values)
+    if args.runs is not None:
+        raise UsageError("--runs counts --sample runs; a --grid has its own count")
+    if not args.grid:
+        raise UsageError("give --grid NAME=START:STOP:COUNT or --sample NAME=...")
+    return parse_grid(H, args.grid, values)
+
+
 def _check(args, H, grid) -> tuple[str | None, str | None, str | None]:
     fmt = plot_format(args.plot)
     if args.resume and not args.out:
@@ -73,14 +100,17 @@ def _check(args, H, grid) -> tuple[str | None, str | None, str | None]:
         raise UsageError(f"unknown metric {metric!r} (known: {', '.join(H.metrics) or 'none'})")
     x = args.x or grid.names[0]
     if x not in grid.names:
-        raise UsageError(f"--x {x!r} is not a grid axis (axes: {', '.join(grid.names)})")
+        raise UsageError(f"--x {x!r} is not a swept parameter (swept: {', '.join(grid.names)})")
+    if fmt is not None and args.fields == "metrics" and args.out:
+        raise UsageError("--plot draws from the runs in memory; with --fields metrics draw "
+                         "from the file: hybrid summary FILE --plot ...")
     return fmt, metric, x
 
 
 def run(args) -> int:
     H = load(args.model)
     values = apply_assignments(H, args.set)
-    grid = parse_grid(H, args.grid, values)
+    grid = _points(args, H, values)
     fmt, metric, x = _check(args, H, grid)
     base = {k: v for k, v in values.items() if k not in grid.names}
     start = time.perf_counter()
@@ -89,14 +119,16 @@ def run(args) -> int:
         result = sweep(args.model, grid, base=base, out=args.out, resume=args.resume,
                        executor=executor, workers=args.workers, engine=args.engine,
                        t_end=args.t_end, max_events=args.max_events, progress=args.progress,
-                       batch_size=args.batch_size, force=args.force)
+                       batch_size=args.batch_size, force=args.force,
+                       fields=args.fields, keep=not (args.fields == "metrics" and args.out))
     elapsed = time.perf_counter() - start
     if fmt is not None:
         from reports.figures import figure_bytes, plot_sweep
         write_atomic(args.plot, figure_bytes(plot_sweep(result, x=x, metric=metric), fmt))
     statuses = ", ".join(f"{n} {s}" for s, n in result.statuses().items())
+    counted = "" if result.runs else " (statuses of the runs computed now)"
     summary = (f"{len(result)} runs ({result.computed} computed, {result.resumed} resumed) "
-               f"in {elapsed:.2f} s: {statuses}")
+               f"in {elapsed:.2f} s: {statuses}{counted}")
     if args.out:
         print(f"{summary}; results in {args.out}")
     else:

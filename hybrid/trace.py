@@ -94,6 +94,30 @@ class Segment(NamedTuple):
     method: str
     evaluate: Callable[[np.ndarray], np.ndarray]
 
+    def extent(self, k: int) -> tuple[float, float]:
+        """The smallest and largest value of variable ``k`` (by index) on the segment:
+        exact for a closed-form piece (its value at the ends and at the real roots of its
+        derivative), from 200 samples otherwise.
+
+        >>> from hybrid import load_model, simulate
+        >>> seg = simulate(load_model("bouncing_ball"), t_end=3.0).segments[0]
+        >>> low, high = seg.extent(0)      # the height falls from h0 to the floor
+        >>> round(low, 12), high
+        (0.0, 10.0)
+        """
+        variable = getattr(self.evaluate, "variable", None)
+        if variable is None:
+            _, states = self.sample(200)
+            return float(states[:, k].min()), float(states[:, k].max())
+        from .roots import derivative, polyval, real_roots
+        c = variable(k)
+        if not c:
+            return 0.0, 0.0
+        span = self.t1 - self.t0
+        taus = [0.0, span, *real_roots(derivative(c), 0.0, span)] if len(c) > 2 else [0.0, span]
+        values = [polyval(c, tau) for tau in taus]
+        return min(values), max(values)
+
     def sample(self, points: int = 50) -> tuple[np.ndarray, np.ndarray]:
         """``points`` equally spaced times (end points included) and the states there."""
         t = np.linspace(self.t0, self.t1, max(2, points))

@@ -6,7 +6,9 @@ checks, the declared analyses, reachability and the cross-check) and writes
 * ``index.html``: one self-contained page (:mod:`reports.html`);
 * ``report.md`` and the figures as SVG files in ``figures/`` (:mod:`reports.report_md`);
 * ``report.json``: every result, byte-identical across runs (:mod:`reports.report_json`);
-* ``sweep.jsonl``: the raw results of the analyses' sweep, one JSON line per run.
+* ``sweep.jsonl``: the raw results of the analyses' sweep, one JSON line per run;
+* ``reach-sequences.jsonl``: every enumerated mode sequence with its verdict, one JSON line
+  each (``report.json`` keeps the feasible ones, the refuted prefixes and the counts).
 
 Everything is written into a temporary directory beside ``out_dir`` that replaces it at
 the end, so a failed or interrupted run leaves no partial report (and an earlier report
@@ -44,7 +46,8 @@ from .report_figures import report_figures
 
 __all__ = ["render_report", "write_files", "FILES", "MARKER"]
 
-FILES = ("index.html", "report.md", "report.json", "sweep.jsonl", "figures")
+FILES = ("index.html", "report.md", "report.json", "sweep.jsonl", "reach-sequences.jsonl",
+         "figures")
 """What a report directory holds."""
 
 
@@ -122,7 +125,11 @@ def write_files(data: ReportData, directory: Path) -> tuple[str, ...]:
     """Write every file of the report of ``data`` into ``directory``; their names."""
     figures = data.figures if data.figures is not None else report_figures(data)
     document = report_json.document(data)
-    (directory / "report.json").write_text(report_json.dumps(document), encoding="utf-8")
+    slim, sequences = report_json.split_sequences(document)
+    (directory / "report.json").write_text(report_json.dumps(slim), encoding="utf-8")
+    if sequences:
+        with open(directory / report_json.SEQUENCES_FILE, "w", encoding="utf-8") as fh:
+            fh.writelines(report_json.line(report_json.canonical(q)) for q in sequences)
     with open(directory / "sweep.jsonl", "w", encoding="utf-8") as fh:
         fh.writelines(report_json.line(row) for row in data.runs)
     report_md.write(data, document, figures, directory)

@@ -30,7 +30,7 @@ if TYPE_CHECKING:  # pragma: no cover
     from .data import ReportData
 
 __all__ = ["canonical", "dumps", "line", "document", "summary", "sequence_counts",
-           "run_path", "FORMAT", "VERSION", "DIGITS"]
+           "run_path", "split_sequences", "FORMAT", "VERSION", "DIGITS", "SEQUENCES_FILE"]
 
 FORMAT = "hybrid-report"
 VERSION = 1
@@ -182,6 +182,34 @@ def _analysis(data: "ReportData", item) -> dict[str, Any]:
             "grid": dict(a.grid), "metrics": list(a.metrics), "x": a.x, "group": a.group,
             "case": item.case, "runs": list(item.indices),
             "statuses": _statuses(data.analysis_rows(item))}
+
+
+SEQUENCES_FILE = "reach-sequences.jsonl"
+"""Every enumerated sequence of the reachability part, one JSON line each, beside
+``report.json`` (which keeps the decided ones only)."""
+
+
+def split_sequences(doc: Mapping[str, Any]) -> tuple[dict[str, Any], list[Any]]:
+    """``report.json``'s document and the lines of :data:`SEQUENCES_FILE`: the document
+    keeps the feasible sequences under ``reach.sequences`` (the infeasible ones are
+    summarised by ``reach.refuted_prefixes``, all of them by ``reach.counts``), says how
+    many there are in all (``sequences_total``) and where they are (``sequences_file``);
+    the file holds every sequence, in the order of the reachability part.
+
+    >>> doc = {"reach": {"sequences": [{"status": "feasible"}, {"status": "unknown"},
+    ...                                {"status": "infeasible"}]}}
+    >>> slim, rest = split_sequences(doc)
+    >>> slim["reach"]["sequences"], slim["reach"]["sequences_total"], len(rest)
+    ([{'status': 'feasible'}], 3, 3)
+    """
+    out = dict(doc)
+    reach = doc.get("reach")
+    if not reach or "sequences" not in reach:
+        return out, []
+    every = list(reach["sequences"] or [])
+    out["reach"] = {**reach, "sequences": [q for q in every if q.get("status") == "feasible"],
+                    "sequences_total": len(every), "sequences_file": SEQUENCES_FILE}
+    return out, every
 
 
 def document(data: "ReportData") -> dict[str, Any]:

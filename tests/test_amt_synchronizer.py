@@ -168,7 +168,9 @@ def test_retreat_behind_the_ring_is_found_without_the_release_edges_and_ended_wi
     k = printed.variables.index("x_slv")
     lowest = min(seg.sample(200)[1][:, k].min() for seg in printed.segments
                  if seg.mode in ("S3", "S5", "S7"))
-    assert printed.parameters["x1"] - lowest == pytest.approx(behind)
+    # (the metric takes the exact minimum of each closed-form segment: 200 samples come
+    # within a micrometre of it from above)
+    assert 0 <= behind - (printed.parameters["x1"] - lowest) < 1e-6
     fixed = simulate(load_model("amt_synchronizer"), parameters={"Fs": 200.0}, t_end=1.0)
     assert fixed.status == "terminal" and fixed.metrics["retreat_behind_x1"] == 0.0
     assert "back_S7" in [e.edge for e in fixed.events]

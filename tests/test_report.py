@@ -406,7 +406,12 @@ def test_synchronizer_sweep_and_crosscheck_agree_on_the_simulated_sequences(sync
     # that retreat behind the ring once (D19) take 13 and more
     assert {q for q in ours if len(q.split()) <= 12} <= feasible
     assert all("back_S7" in q for q in ours if len(q.split()) > 12)
-    assert result.summary["reach"]["graph_paths"] == len(doc["reach"]["sequences"])
+    every = [json.loads(x) for x in (out / "reach-sequences.jsonl").read_text().splitlines()]
+    assert result.summary["reach"]["graph_paths"] == len(every) == \
+        doc["reach"]["sequences_total"]
+    # report.json keeps the feasible sequences, the file has them all, in the same order
+    assert doc["reach"]["sequences"] == [q for q in every if q["status"] == "feasible"]
+    assert doc["reach"]["sequences_file"] == "reach-sequences.jsonl"
 
 
 @pytest.mark.slow

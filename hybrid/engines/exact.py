@@ -44,6 +44,12 @@ class PolynomialPiece:
         self.layout = layout
         self.t0 = t0
 
+    def variable(self, k: int) -> list[float]:
+        """The coefficients of variable ``k`` in powers of ``t - t0``, lowest order first
+        (empty: the variable is zero)."""
+        offset, count = self.layout[k]
+        return list(self.coeffs[offset:offset + count])
+
     def __call__(self, t: np.ndarray) -> np.ndarray:
         tau = np.asarray(t, dtype=float) - self.t0
         cols = [np.polyval(self.coeffs[o:o + n][::-1], tau) if n else np.zeros_like(tau)

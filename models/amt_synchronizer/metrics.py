@@ -104,8 +104,7 @@ def retreat_behind_x1(trace):
     deepest = 0.0
     for seg in trace.segments:
         if seg.mode in CONE_TORQUE_MODES:
-            _, states = seg.sample(200)
-            deepest = max(deepest, x1 - float(states[:, k].min()))
+            deepest = max(deepest, x1 - seg.extent(k)[0])
     return deepest
 
 

@@ -2,7 +2,7 @@
 
 Each figure is the CPU time of a ``hybrid`` command's whole process tree (the command and
 the worker processes it waits for: ``resource.getrusage(RUSAGE_CHILDREN)`` around the
-run), measured three ways side by side in one run:
+run; the least of three runs), measured three ways side by side in one run:
 
 * ``no cache``: ``--no-cache``, every process compiles the model (the path before the
   compiled-code cache);
@@ -11,18 +11,20 @@ run), measured three ways side by side in one run:
 
 Rows: ``hybrid simulate amt_synchronizer --json``; ``hybrid list``; ``hybrid show
 bouncing_ball``; the fixed cost of ``hybrid sweep amt_synchronizer`` (a 1-point sweep);
-the marginal CPU per engagement of the exact and numeric engines (a 101-point sweep minus
-the 1-point one, over 100); the paper's 21 x 100 study with ``--workers 2`` (wall time
+the marginal CPU per engagement of the exact and numeric engines (a 1,001-point sweep,
+301 for the numeric engine, minus a 101-point one, over the difference; warm only: without
+the cache each sweep compiles the modes it visits, which are not quite the same); the paper's 21 x 100 study with ``--workers 2`` (wall time
 too). ``--report`` adds ``hybrid report amt_synchronizer`` (about a minute per column).
 
 Run from the repository root::
 
-    python benchmarks/bench_startup.py            # about 3 minutes on 2 cores
-    python benchmarks/bench_startup.py --report   # + the report, about 4 minutes more
+    python benchmarks/bench_startup.py            # about 6 minutes on 2 cores
+    python benchmarks/bench_startup.py --report   # + the report, about 10 minutes more
 """
 from __future__ import annotations
 
 import argparse
+import math
 import os
 import resource
 import shutil
@@ -33,6 +35,9 @@ import time
 from pathlib import Path
 
 HYBRID = [sys.executable, "-m", "reports.cli"]
+REPEAT = 3
+"""Each figure is the least of this many runs (this machine's CPU time varies by tens of
+per cent from one process to the next)."""
 GRID = "dtheta0=-pi/N:pi/N:{n}"
 
 
@@ -52,7 +57,7 @@ def timed(args: list[str], env: dict[str, str]) -> tuple[float, float]:
 
 def sweep(n: int, out: Path, engine: str = "exact", workers: int = 1) -> list[str]:
     return ["sweep", "amt_synchronizer", "--grid", GRID.format(n=n), "--engine", engine,
-            "--workers", str(workers), "--out", str(out), "--no-progress"]
+            "--workers", str(workers), "--out", str(out), "--force", "--no-progress"]
 
 
 def measure(column: str, work: Path, report: bool) -> dict[str, float]:
@@ -61,10 +66,17 @@ def measure(column: str, work: Path, report: bool) -> dict[str, float]:
     extra = ["--no-cache"] if column == "no cache" else []
     rows: dict[str, float] = {}
 
+    def best(args: list[str], fresh: bool = False) -> tuple[float, float]:
+        """The least CPU and wall time of REPEAT runs (a cold run empties the cache first)."""
+        times = []
+        for _ in range(REPEAT):
+            if fresh and column == "cold":
+                shutil.rmtree(cache, ignore_errors=True)
+            times.append(timed(args + extra, env))
+        return min(t[0] for t in times), min(t[1] for t in times)
+
     def run(name: str, args: list[str], fresh: bool = False) -> tuple[float, float]:
-        if fresh and column == "cold":
-            shutil.rmtree(cache, ignore_errors=True)
-        cpu, wall = timed(args + extra, env)
+        cpu, wall = best(args, fresh)
         rows[name] = cpu
         return cpu, wall
 
@@ -73,18 +85,21 @@ def measure(column: str, work: Path, report: bool) -> dict[str, float]:
     run("list", ["list"])
     run("show bouncing_ball", ["show", "bouncing_ball"])
     one, _ = run("sweep fixed cost (1 run)", sweep(1, work / "s1.jsonl"), fresh=True)
-    for engine in ("exact", "numeric"):
-        cpu, _ = timed(sweep(101, work / f"s101-{engine}.jsonl", engine) + extra, env)
-        base, _ = timed(sweep(1, work / f"s1-{engine}.jsonl", engine) + extra, env)
-        rows[f"ms per engagement, {engine}"] = 1000 * (cpu - base) / 100
+    for engine, more in (("exact", 1001), ("numeric", 301)):
+        if column != "warm":  # without the cache either sweep compiles what it visits
+            rows[f"ms per engagement, {engine}"] = math.nan
+            continue
+        cpu, _ = best(sweep(more, work / f"s{more}-{engine}.jsonl", engine))
+        base, _ = best(sweep(101, work / f"s101-{engine}.jsonl", engine))
+        rows[f"ms per engagement, {engine}"] = 1000 * (cpu - base) / (more - 101)
     rows["ratio numeric / exact"] = (rows["ms per engagement, numeric"]
                                      / rows["ms per engagement, exact"])
     if column == "cold":
         shutil.rmtree(cache, ignore_errors=True)
     study = ["sweep", "amt_synchronizer", "--grid", "Fs=100:300:21", "--grid",
              GRID.format(n=100), "--workers", "2", "--out", str(work / "study.jsonl"),
-             "--no-progress"]
-    cpu, wall = timed(study + extra, env)
+             "--force", "--no-progress"]
+    cpu, wall = best(study, fresh=True)
     rows["21 x 100 study --workers 2, CPU"] = cpu
     rows["21 x 100 study --workers 2, wall"] = wall
     if report:
@@ -114,7 +129,7 @@ def main() -> None:
           + "  ".join(f"{c:>9}" for c in columns) + "  no cache / warm")
     for name in names:
         values = [results[c][name] for c in columns]
-        ratio = values[0] / values[2] if values[2] else float("nan")
+        ratio = values[0] / values[2] if values[2] else math.nan
         print(f"{name:{width}}  " + "  ".join(f"{v:9.3f}" for v in values)
               + f"  {ratio:8.1f}x")
     print(f"(python {sys.version.split()[0]}, {os.cpu_count()} cores, load average "

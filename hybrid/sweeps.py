@@ -55,6 +55,7 @@ from .grid import Grid
 from .jobs import model_reference, progress_bar, run_unordered, worker_model
 from .journal import Journal, read_journal
 from .simulation import check_run_options, parameter_vector, simulate
+from .trace import json_value
 
 __all__ = ["sweep", "SweepResult", "dask_executor", "read_results"]
 
@@ -123,7 +124,7 @@ def _line(H: HybridAutomaton, index: int, parameters: dict, point: dict,
                          max_events=options.max_events, tolerances=options.tolerances)
         if options.fields == "metrics":
             data = {"status": trace.status, "message": trace.message,
-                    "metrics": trace.to_json()["metrics"]}
+                    "metrics": json_value(trace.metrics)}
         else:
             data = trace.to_json()
     except HybridError as exc:

@@ -133,3 +133,30 @@ def test_the_command_line_samples_and_summarises(tmp_path):
                           "--sample", "e=uniform:0.5:0.9"], capture_output=True, text=True,
                          check=False)
     assert bad.returncode == 2 and bad.stderr.count("\n") == 1 and "--runs" in bad.stderr
+
+
+def test_a_grid_sweep_without_keeping_results_resumes_line_by_line(tmp_path):
+    from hybrid.grid import parse_grid
+    H = load_model("bouncing_ball")
+    grid = parse_grid(H, ["h0=1:10:80"])
+    whole, cut = tmp_path / "whole.jsonl", tmp_path / "cut.jsonl"
+    kept = sweep(H, grid, out=whole, workers=1, t_end=5.0)
+    data = whole.read_bytes()
+    cut.write_bytes(data[:2 * len(data) // 3 + 5])
+    result = sweep(H, grid, out=cut, resume=True, workers=1, keep=False, t_end=5.0)
+    assert result.runs == () and result.resumed + result.computed == 80 == len(result)
+    assert sorted(cut.read_text().splitlines()) == sorted(whole.read_text().splitlines())
+    assert len(kept) == 80 and kept.runs[0]["index"] == 0
+
+
+def test_samples_on_a_dask_cluster_give_the_same_lines(tmp_path):
+    pytest.importorskip("distributed")
+    from hybrid.sweeps import dask_executor
+    H = load_model("bouncing_ball")
+    samples = parse_samples(H, BALL, runs=60, seed=9)
+    one, dask = tmp_path / "one.jsonl", tmp_path / "dask.jsonl"
+    sweep(H, samples, out=one, workers=1, fields="metrics", keep=False, t_end=5.0)
+    with dask_executor("local", workers=2) as executor:
+        sweep("bouncing_ball", samples, out=dask, executor=executor, batch_size=8,
+              fields="metrics", keep=False, t_end=5.0)
+    assert sorted(one.read_text().splitlines()) == sorted(dask.read_text().splitlines())

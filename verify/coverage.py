@@ -29,7 +29,7 @@ ConditionCoverage(edge='bounce', atom='h <= 0', true=1, false=0)
 from __future__ import annotations
 
 import math
-from collections.abc import Iterable, Mapping
+from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 from types import MappingProxyType
 from typing import Any
@@ -82,19 +82,20 @@ class FloatConditions:
         table, _, fn = self.compiled(condition, mode_id)
         x = [float(state[v.name]) for v in self.H.variables]
         p = [float(parameters[q.name]) for q in self.H.parameters]
-        values = fn(x, p)
-        n = len(table.functions)
-        out = []
-        for a in table.atoms:
-            f, band = values[a.function], values[n + a.function]
-            out.append(_truth(a.op, f, band))
-        return out
+        return _atom_truths(table, fn(x, p))
 
     def holds(self, condition: sp.Basic, mode_id: str, state: Mapping[str, float],
               parameters: Mapping[str, float]) -> bool:
         """The truth of the condition at ``state``."""
         _, tree, _ = self.compiled(condition, mode_id)
         return evaluate(tree, self.atoms(condition, mode_id, state, parameters))
+
+
+def _atom_truths(table: AtomTable, values: Sequence[float]) -> list[bool]:
+    """The truth of each atom of ``table`` from the values of its functions followed by
+    their bands (what :meth:`FloatConditions.compiled`'s function returns)."""
+    n = len(table.functions)
+    return [_truth(a.op, values[a.function], values[n + a.function]) for a in table.atoms]
 
 
 def _truth(op: str, f: float, band: float) -> bool:
@@ -195,12 +196,20 @@ def coverage(H: HybridAutomaton, runs: Iterable[Mapping[str, Any]], *,
             if m in modes:
                 modes[m] += 1
         params = run["parameters"]
+        p = [float(params[q.name]) for q in H.parameters]
         for ev in run.get("events", ()):
             if ev["edge"] in edges:
                 edges[ev["edge"]] += 1
+            pre = ev["pre"]
+            if any(v is None for v in pre.values()):
+                continue
+            x = [float(pre[v.name]) for v in H.variables]
             for e in by_source.get(ev["source"], ()):
-                _count(conditions, e, ev["pre"], params, tables[e.id], atom_counts[e.id],
-                       decisions[e.id])
+                table, tree, fn = tables[e.id]
+                truth = _atom_truths(table, fn(x, p))
+                for k, value in enumerate(truth):
+                    atom_counts[e.id][k][0 if value else 1] += 1
+                decisions[e.id][0 if evaluate(tree, truth) else 1] += 1
     out = []
     for e in H.edges:
         table = tables[e.id][0]
@@ -211,11 +220,4 @@ def coverage(H: HybridAutomaton, runs: Iterable[Mapping[str, Any]], *,
                     MappingProxyType({k: (v[0], v[1]) for k, v in decisions.items()}))
 
 
-def _count(conditions: FloatConditions, edge, state, params, compiled, atoms, decision) -> None:
-    if any(v is None for v in state.values()):
-        return
-    truth = conditions.atoms(edge.guard, edge.source, state, params)
-    for k, value in enumerate(truth):
-        atoms[k][0 if value else 1] += 1
-    decision[0 if evaluate(compiled[1], truth) else 1] += 1
 

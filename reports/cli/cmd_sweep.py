@@ -3,10 +3,11 @@
 ``--sample NAME=uniform:LO:HI|normal:MU:SIGMA ... --runs N [--seed S]`` draws the points
 instead (a Monte-Carlo study, :mod:`hybrid.sampling`); ``--fields metrics`` writes only the
 point, status and metrics of each run and keeps nothing in memory (``hybrid summary FILE``
-gives the distributions). With ``--out FILE`` each run is appended to FILE as it completes
-and a summary is printed; without it the JSON lines are printed in run order. ``--resume``
-skips the runs already in FILE. Work runs on a local process pool (``--workers N``) or a Dask cluster
-(``--dask ADDRESS``, or ``--dask local`` for a LocalCluster on this machine).
+gives the distributions). With ``--out FILE`` each run is appended to FILE as it
+completes and a summary is printed; without it the JSON lines are printed in run order.
+``--resume`` skips the runs already in FILE. Work runs on a local process pool
+(``--workers N``) or a Dask cluster (``--dask ADDRESS``, or ``--dask local`` for a
+LocalCluster on this machine).
 """
 from __future__ import annotations
 

@@ -13,8 +13,8 @@ Rows: ``hybrid simulate amt_synchronizer --json``; ``hybrid list``; ``hybrid sho
 bouncing_ball``; the fixed cost of ``hybrid sweep amt_synchronizer`` (a 1-point sweep);
 the marginal CPU per engagement of the exact and numeric engines (a 1,001-point sweep,
 301 for the numeric engine, minus a 101-point one, over the difference; warm only: without
-the cache each sweep compiles the modes it visits, which are not quite the same); the paper's 21 x 100 study with ``--workers 2`` (wall time
-too). ``--report`` adds ``hybrid report amt_synchronizer`` (about a minute per column).
+the cache each sweep compiles the modes it visits, which are not quite the same); the
+paper's 21 x 100 study with ``--workers 2`` (wall time too). ``--report`` adds ``hybrid report amt_synchronizer`` (about a minute per column).
 
 Run from the repository root::
 

@@ -56,7 +56,8 @@ from pathlib import Path
 from typing import Any
 
 __all__ = ["cache_dir", "enabled", "CodeCache", "check_generated", "function_from_source",
-           "function_source", "fingerprint", "payload_digest", "CACHE_ENV", "NO_CACHE_ENV", "FORMAT"]
+           "function_source", "fingerprint", "payload_digest", "CACHE_ENV", "NO_CACHE_ENV",
+           "FORMAT"]
 
 log = logging.getLogger(__name__)
 

@@ -94,7 +94,8 @@ def test_the_summary_matches_numbers_computed_from_the_lines(tmp_path):
     rows = read_results(out)
     t = np.array([r["metrics"]["t_sum"] for r in rows])
     m = s.numeric["t_sum"]
-    assert m.n == 200 and m.mean == pytest.approx(t.mean()) and m.std == pytest.approx(t.std(ddof=1))
+    assert m.n == 200 and m.mean == pytest.approx(t.mean())
+    assert m.std == pytest.approx(t.std(ddof=1))
     assert m.low < t.mean() < m.high and sum(m.counts) == 200
     assert m.quantiles["50%"] == pytest.approx(np.median(t))
     cases = s.cases["clutch_case"].values

@@ -161,3 +161,25 @@ def test_samples_on_a_dask_cluster_give_the_same_lines(tmp_path):
         sweep("bouncing_ball", samples, out=dask, executor=executor, batch_size=8,
               fields="metrics", keep=False, t_end=5.0)
     assert sorted(one.read_text().splitlines()) == sorted(dask.read_text().splitlines())
+
+
+@pytest.mark.parametrize("args, says", [
+    (["sweep", "bouncing_ball", "--sample", "e=uniform:0.9:0.5", "--runs", "5"], "LO must"),
+    (["sweep", "bouncing_ball", "--sample", "e=uniform:0.5:0.9", "--runs", "0"], "--runs"),
+    (["sweep", "bouncing_ball", "--sample", "e=uniform:0.5:0.9", "--runs", "5", "--seed",
+      "-1"], "--seed"),
+    (["sweep", "bouncing_ball", "--sample", "e=uniform:0.5:0.9", "--grid", "e=1:2:3",
+      "--runs", "3"], "not both"),
+    (["sweep", "bouncing_ball", "--sample", "zz=uniform:0:1", "--runs", "3"], "'zz'"),
+    (["sweep", "bouncing_ball", "--grid", "e=0.5:0.7:3", "--runs", "3"], "--runs"),
+    (["summary", "garbage.jsonl"], "not JSON"),
+    (["summary", "NOFILE.jsonl"], "NOFILE.jsonl"),
+    (["summary", "."], "directory"),
+])
+def test_bad_monte_carlo_input_is_one_line_and_exit_2(args, says, tmp_path):
+    (tmp_path / "garbage.jsonl").write_text("hello\n")
+    run = subprocess.run([sys.executable, "-m", "reports.cli", *args], capture_output=True,
+                         text=True, check=False, cwd=tmp_path)
+    assert run.returncode == 2 and run.stderr.count("\n") == 1, run.stderr
+    assert says in run.stderr and "Traceback" not in run.stderr
+    assert [p.name for p in tmp_path.iterdir()] == ["garbage.jsonl"]  # nothing written

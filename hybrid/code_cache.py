@@ -162,11 +162,17 @@ def function_from_source(source: str) -> Callable:
     namespace: dict[str, Any] = {"__builtins__": dict(_BUILTINS), "math": math}
     namespace.update((n, getattr(math, n)) for n in _MATH_NAMES)
     exec(compile(tree, f"<hybrid generated {name}>", "exec"), namespace)  # noqa: S102
-    return namespace[name]
+    fn = namespace[name]
+    fn.generated_source = source
+    return fn
 
 
 def function_source(fn: Callable) -> str | None:
-    """The source of a function ``lambdify`` generated (``None`` if it has none)."""
+    """The source of a function ``lambdify`` generated, or read back by
+    :func:`function_from_source` (``None`` if it has none)."""
+    source = getattr(fn, "generated_source", None)
+    if isinstance(source, str):
+        return source
     import inspect
     try:
         return inspect.getsource(fn)

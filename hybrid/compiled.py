@@ -351,6 +351,13 @@ class _Deferred:
             self._make = None
         return fn(*args)
 
+    def function(self) -> Callable:
+        """The generated function itself (compiled now if not yet)."""
+        if self._fn is None:
+            self._fn = self._make()
+            self._make = None
+        return self._fn
+
 
 class _LazyModes(Sequence):
     """The compiled modes, each compiled on first use: a run compiles only the modes it

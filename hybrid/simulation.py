@@ -168,18 +168,28 @@ class _Run:
     def stop(self, status: str, message: str) -> None:
         self.status, self.message = status, message
 
-    def loop(self, m: int, x: tuple) -> None:
-        C = self.C
+    def begin(self, m: int, x: tuple) -> None:
+        """Start in mode ``m`` at state ``x``, time 0."""
         self.t, self.x, self.mode = 0.0, x, m
-        self.modes.append(C.mode_ids[m])
+        self.modes.append(self.C.mode_ids[m])
+
+    def loop(self, m: int, x: tuple) -> None:
+        self.begin(m, x)
         while not self.status:
-            mode = C.modes[self.mode]
-            if mode.terminal:
-                self.stop("terminal", f"entered terminal mode '{mode.id}'")
-            elif len(self.events) >= self.max_events:
-                self.stop("max_events", f"stopped after {self.max_events} events")
-            else:
+            mode = self.next_mode()
+            if mode is not None:
                 self.step(mode)
+
+    def next_mode(self):
+        """The compiled mode to advance in, or ``None`` when the run stops here."""
+        mode = self.C.modes[self.mode]
+        if mode.terminal:
+            self.stop("terminal", f"entered terminal mode '{mode.id}'")
+        elif len(self.events) >= self.max_events:
+            self.stop("max_events", f"stopped after {self.max_events} events")
+        else:
+            return mode
+        return None
 
     def step(self, mode) -> None:
         try:
@@ -195,6 +205,12 @@ class _Run:
             self.stop("error", f"mode '{mode.id}' at t={self.t:.12g}: the model's functions "
                                f"give {domain_reason(exc)} at {_state_text(self.C, self.x)}")
             return
+        self.apply(mode, out)
+
+    def apply(self, mode, out, fired: tuple | None = None) -> None:
+        """Take the engine's outcome of a segment in ``mode``: record it and fire, stop
+        or go on. ``fired`` is ``(post, impulse)`` of the one enabled edge when the
+        caller has computed them already (the batch driver)."""
         self.segments.extend(out.segments)
         if out.method == "numeric":
             self.numeric[mode.id] = None
@@ -207,9 +223,9 @@ class _Run:
         elif out.kind == "error":
             self.stop("error", out.message)
         else:
-            self.fire(mode, out)
+            self.fire(mode, out, fired)
 
-    def fire(self, mode, out) -> None:
+    def fire(self, mode, out, fired: tuple | None = None) -> None:
         C = self.C
         best = (C.edges[out.enabled[0]],) if len(out.enabled) == 1 else \
             resolve_priority([C.edges[i] for i in out.enabled])
@@ -222,13 +238,17 @@ class _Run:
             return
         edge = best[0]
         pre = out.x
-        try:
-            post = tuple(map(float, edge.reset(pre, self.p))) if edge.reset else pre
-            impulse = float(edge.impulse(pre, self.p)[0]) if edge.impulse else None
-        except _NUMERICAL_FAILURES as exc:
-            self.stop("error", f"edge '{edge.id}' at t={out.t:.12g}: the reset or impulse "
-                               f"gives {domain_reason(exc)} at {_state_text(C, pre)}")
-            return
+        if fired is not None and len(out.enabled) == 1:
+            post, impulse = fired
+        else:
+            try:
+                post = tuple(map(float, edge.reset(pre, self.p))) if edge.reset else pre
+                impulse = float(edge.impulse(pre, self.p)[0]) if edge.impulse else None
+            except _NUMERICAL_FAILURES as exc:
+                self.stop("error", f"edge '{edge.id}' at t={out.t:.12g}: the reset or "
+                                   f"impulse gives {domain_reason(exc)} at "
+                                   f"{_state_text(C, pre)}")
+                return
         if not all(map(math.isfinite, post)):
             self.stop("error", f"edge '{edge.id}' at t={out.t:.12g}: the reset gives a "
                                f"non-finite state ({_state_text(C, post)})")

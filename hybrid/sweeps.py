@@ -48,6 +48,7 @@ from pathlib import Path
 from typing import Any
 
 from .automaton import HybridAutomaton
+from .batch import simulate_batch
 from .compiled import compile_automaton, compile_key
 from .engines import Tolerances
 from .errors import HybridError, OptionError
@@ -57,13 +58,22 @@ from .journal import Journal, read_journal
 from .simulation import check_run_options, parameter_vector, simulate
 from .trace import json_value
 
-__all__ = ["sweep", "SweepResult", "dask_executor", "read_results"]
+__all__ = ["sweep", "SweepResult", "dask_executor", "read_results", "ENGINES", "BATCH_CAP"]
 
 log = logging.getLogger(__name__)
+
+BATCH_CAP = 1000
+"""Largest default number of runs per task with the batch exact engine (larger batches
+share numpy's call overhead among more runs; the progress bar moves per batch)."""
 
 JOURNAL_KIND = "sweep"
 """The journal kind of a sweep's output file (:mod:`hybrid.journal`)."""
 
+
+ENGINES = ("exact", "exact-scalar", "numeric")
+"""The engines of a sweep: ``exact`` advances each batch of runs together as arrays
+(:func:`hybrid.batch.simulate_batch`), ``exact-scalar`` one run after the other with the
+same engine (the lines are the same), ``numeric`` with ``solve_ivp``."""
 
 FIELDS = ("all", "metrics")
 """What a sweep line holds: ``all`` the trace JSON; ``metrics`` only ``index``, ``point``,
@@ -119,30 +129,56 @@ class _Options:
 # -- workers ----------------------------------------------------------------------------
 def _line(H: HybridAutomaton, index: int, parameters: dict, point: dict,
           options: _Options) -> tuple[str, str]:
+    engine = "exact" if options.engine == "exact-scalar" else options.engine
     try:
-        trace = simulate(H, parameters=parameters, t_end=options.t_end, engine=options.engine,
+        trace = simulate(H, parameters=parameters, t_end=options.t_end, engine=engine,
                          max_events=options.max_events, tolerances=options.tolerances)
-        if options.fields == "metrics":
-            data = {"status": trace.status, "message": trace.message,
-                    "metrics": json_value(trace.metrics)}
-        else:
-            data = trace.to_json()
     except HybridError as exc:
-        data = {"model": H.name, "engine": options.engine, "parameters": parameters,
-                "status": "error", "message": str(exc), "t_end": None, "modes": [],
-                "events": [], "metrics": {}}
-        if options.fields == "metrics":
-            data = {k: data[k] for k in ("status", "message", "metrics")}
-    text = json.dumps({"index": index, "point": point, **data}, ensure_ascii=False,
+        return _error_line(H, index, parameters, point, options, exc)
+    return _encode(index, point, trace, options)
+
+
+def _encode(index: int, point: dict, trace, options: _Options) -> tuple[str, str]:
+    if options.fields == "metrics":
+        data = {"status": trace.status, "message": trace.message,
+                "metrics": json_value(trace.metrics)}
+    else:
+        data = trace.to_json()
+    return _dump(index, point, data), data["status"]
+
+
+def _error_line(H, index, parameters, point, options, exc) -> tuple[str, str]:
+    engine = "exact" if options.engine == "exact-scalar" else options.engine
+    data = {"model": H.name, "engine": engine, "parameters": parameters,
+            "status": "error", "message": str(exc), "t_end": None, "modes": [],
+            "events": [], "metrics": {}}
+    if options.fields == "metrics":
+        data = {k: data[k] for k in ("status", "message", "metrics")}
+    return _dump(index, point, data), "error"
+
+
+def _dump(index: int, point: dict, data: dict) -> str:
+    return json.dumps({"index": index, "point": point, **data}, ensure_ascii=False,
                       allow_nan=False, separators=(",", ":"))
-    return text, data["status"]
 
 
 def _run_batch(model: str | HybridAutomaton, items: Sequence[tuple], options: _Options
                ) -> list[tuple[int, str, str]]:
     """Worker task: simulate a batch of ``(index, parameters, point)``; returns
-    ``(index, line, status)``."""
+    ``(index, line, status)``. With the ``exact`` engine the batch runs together
+    (:func:`hybrid.batch.simulate_batch`); a batch with a bad run falls back to one run at
+    a time, so that only that run's line is an error."""
     H = worker_model(model) if isinstance(model, str) else model
+    if options.engine == "exact" and len(items) > 1:
+        try:
+            traces = simulate_batch(H, [params for _, params, _ in items],
+                                    t_end=options.t_end, max_events=options.max_events,
+                                    tolerances=options.tolerances)
+        except HybridError:
+            traces = None
+        if traces is not None:
+            return [(i, *_encode(i, point, trace, options))
+                    for (i, _, point), trace in zip(items, traces)]
     return [(i, *_line(H, i, params, point, options)) for i, params, point in items]
 
 
@@ -328,12 +364,15 @@ def sweep(model: HybridAutomaton | str, points: Grid | Iterable[Mapping[str, Any
     workers : int, optional
         Size of the default process pool (default: the CPU count); ``1`` runs in the
         calling process. Ignored when ``executor`` is given.
-    engine, t_end, max_events, tolerances :
+    engine : {"exact", "exact-scalar", "numeric"}
+        :data:`ENGINES`; the lines of ``exact`` and ``exact-scalar`` are the same.
+    t_end, max_events, tolerances :
         As for :func:`hybrid.simulation.simulate`.
     progress : bool, optional
         Show a tqdm bar; by default only when stderr is a terminal.
     batch_size : int, optional
-        Runs per task (default: about four tasks per worker, at most 100 runs each).
+        Runs per task (default: about four tasks per worker, at most
+        :data:`BATCH_CAP` runs each with the ``exact`` engine, 100 with the others).
     keep : bool
         Keep every run's parsed line in the result (default). ``False`` keeps only counts
         and statuses, so that memory stays constant however many runs there are (the
@@ -358,7 +397,9 @@ def sweep(model: HybridAutomaton | str, points: Grid | Iterable[Mapping[str, Any
     if not isinstance(H, HybridAutomaton):
         raise OptionError(f"sweep: expected a HybridAutomaton or a model reference, got "
                           f"{type(model).__name__}")
-    check_run_options(t_end=t_end, max_events=max_events, engine=engine)
+    if engine not in ENGINES:
+        raise OptionError(f"unknown engine {engine!r} (known: {', '.join(ENGINES)})")
+    check_run_options(t_end=t_end, max_events=max_events, engine="exact")
     if workers is not None and (not isinstance(workers, int) or workers < 1):
         raise OptionError(f"workers must be an integer >= 1, got {workers!r}")
     if resume and out is None:
@@ -390,7 +431,8 @@ def _run(H, reference, items: _Items, done: _Done, journal, options, executor, w
     todo = (i for i in range(len(items)) if not done.seen[i])
     local = executor is None and (workers == 1 or n_todo <= 1)
     n_workers = workers or os.cpu_count() or 1
-    size = batch_size or max(1, min(100, -(-n_todo // (4 * n_workers))))
+    cap = BATCH_CAP if options.engine == "exact" else 100
+    size = batch_size or max(1, min(cap, -(-n_todo // (4 * n_workers))))
     rows = done.rows
     counts: dict[str, int] = {}
     with progress_bar(len(items), done.count, progress, H.name) as bar:

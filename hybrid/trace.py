@@ -18,7 +18,7 @@ from __future__ import annotations
 
 import json
 import math
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from functools import cached_property
 from typing import Any, NamedTuple
@@ -118,10 +118,31 @@ class Segment(NamedTuple):
         values = [polyval(c, tau) for tau in taus]
         return min(values), max(values)
 
-    def sample(self, points: int = 50) -> tuple[np.ndarray, np.ndarray]:
-        """``points`` equally spaced times (end points included) and the states there."""
+    def sample(self, points: int = 50, variables: Sequence[int] | None = None
+               ) -> tuple[np.ndarray, np.ndarray]:
+        """``points`` equally spaced times (end points included) and the states there;
+        with ``variables`` (indices) only those columns, in that order (a closed-form
+        piece then evaluates only those).
+
+        >>> from hybrid import load_model, simulate
+        >>> seg = simulate(load_model("bouncing_ball"), t_end=3.0).segments[0]
+        >>> t, v = seg.sample(3, variables=[1])
+        >>> v.shape, float(v[0, 0])
+        ((3, 1), 0.0)
+        """
         t = np.linspace(self.t0, self.t1, max(2, points))
-        return t, np.asarray(self.evaluate(t), dtype=float).reshape(len(t), -1)
+        variable = getattr(self.evaluate, "variable", None)
+        if variables is not None and variable is not None:
+            tau = t - self.evaluate.t0
+            out = np.empty((len(t), len(variables)))
+            for col, k in enumerate(variables):
+                acc = np.zeros_like(tau)
+                for c in reversed(variable(k)):  # Horner, as numpy.polyval
+                    acc = acc * tau + c
+                out[:, col] = acc
+            return t, out
+        states = np.asarray(self.evaluate(t), dtype=float).reshape(len(t), -1)
+        return t, states if variables is None else states[:, list(variables)]
 
 
 @dataclass(frozen=True)

@@ -43,8 +43,8 @@ def accumulation_time(times: Sequence[float], edges: Sequence[str], *, cycles: i
         Largest difference between the ratios of consecutive cycle durations.
     """
     n = len(times)
-    if n < cycles + 1:
-        return None
+    if n < cycles + 1 or edges[-1] not in edges[max(0, n - 1 - max_period):n - 1]:
+        return None  # a cycle of period k needs edges[-1] == edges[-1 - k]
     for period in range(1, max_period + 1):
         if n < cycles * period + 1:
             break

@@ -142,9 +142,9 @@ def reverse_miss(trace):
     for seg in trace.segments:
         if seg.mode not in CLUTCH_PHASE_MODES or seg.t1 < start or seg.t0 > end:
             continue
-        _, states = seg.sample(200)
-        depth = states[:, ix] - p["x6"]
-        psi = states[:, its] - states[:, itg]
+        _, states = seg.sample(200, variables=(ix, its, itg))
+        depth = states[:, 0] - p["x6"]
+        psi = states[:, 1] - states[:, 2]
         inside = depth >= 0
         if not inside.any():
             continue

@@ -15,9 +15,8 @@ import contextlib
 import sys
 import time
 
-from hybrid.engines import ENGINES
 from hybrid.grid import apply_assignments, parse_grid
-from hybrid.sweeps import dask_executor, sweep
+from hybrid.sweeps import ENGINES, dask_executor, sweep
 
 from .cmd_simulate import plot_format
 from .common import UsageError, add_model_argument, load, write_atomic
@@ -53,7 +52,9 @@ def add_arguments(parser) -> None:
                         help="worker processes (default: CPU count; 1 = in this process)")
     parser.add_argument("--dask", metavar="ADDRESS|local",
                         help="run on a Dask cluster (scheduler address, or 'local')")
-    parser.add_argument("--engine", choices=sorted(ENGINES), default="exact")
+    parser.add_argument("--engine", choices=ENGINES, default="exact",
+                        help="exact: batches of runs as arrays (default); exact-scalar: the "
+                             "same engine one run at a time (same lines); numeric: solve_ivp")
     parser.add_argument("--t-end", type=float, default=100.0, metavar="T")
     parser.add_argument("--max-events", type=int, default=10_000, metavar="N")
     parser.add_argument("--plot", metavar="FILE", help="draw --metric against the first "

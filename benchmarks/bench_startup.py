@@ -11,10 +11,12 @@ run; the least of three runs), measured three ways side by side in one run:
 
 Rows: ``hybrid simulate amt_synchronizer --json``; ``hybrid list``; ``hybrid show
 bouncing_ball``; the fixed cost of ``hybrid sweep amt_synchronizer`` (a 1-point sweep);
-the marginal CPU per engagement of the exact and numeric engines (a 1,001-point sweep,
-301 for the numeric engine, minus a 101-point one, over the difference; warm only: without
-the cache each sweep compiles the modes it visits, which are not quite the same); the
-paper's 21 x 100 study with ``--workers 2`` (wall time too). ``--report`` adds ``hybrid report amt_synchronizer`` (about a minute per column).
+the marginal CPU per engagement of the exact engine (batches of runs as arrays, the
+sweep's default), of the same engine one run at a time (``--engine exact-scalar``, the
+path before the batch engine) and of the numeric engine (a 1,001-point sweep, 301 for the
+numeric engine, minus a 101-point one, over the difference; warm only: without the cache
+each sweep compiles the modes it visits, which are not quite the same); the paper's
+21 x 100 study with ``--workers 2`` (wall time too), batch and scalar. ``--report`` adds ``hybrid report amt_synchronizer`` (about a minute per column).
 
 Run from the repository root::
 
@@ -85,7 +87,7 @@ def measure(column: str, work: Path, report: bool) -> dict[str, float]:
     run("list", ["list"])
     run("show bouncing_ball", ["show", "bouncing_ball"])
     one, _ = run("sweep fixed cost (1 run)", sweep(1, work / "s1.jsonl"), fresh=True)
-    for engine, more in (("exact", 1001), ("numeric", 301)):
+    for engine, more in (("exact", 1001), ("exact-scalar", 1001), ("numeric", 301)):
         if column != "warm":  # without the cache either sweep compiles what it visits
             rows[f"ms per engagement, {engine}"] = math.nan
             continue
@@ -102,6 +104,9 @@ def measure(column: str, work: Path, report: bool) -> dict[str, float]:
     cpu, wall = best(study, fresh=True)
     rows["21 x 100 study --workers 2, CPU"] = cpu
     rows["21 x 100 study --workers 2, wall"] = wall
+    cpu, wall = best(study + ["--engine", "exact-scalar"], fresh=True)
+    rows["the same, exact-scalar, CPU"] = cpu
+    rows["the same, exact-scalar, wall"] = wall
     if report:
         if column == "cold":
             shutil.rmtree(cache, ignore_errors=True)

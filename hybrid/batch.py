@@ -24,6 +24,7 @@ True
 """
 from __future__ import annotations
 
+import gc
 from collections.abc import Mapping, Sequence
 from typing import Any
 
@@ -70,6 +71,17 @@ def simulate_batch(H: HybridAutomaton, parameters: Sequence[Mapping[str, Any] | 
         As :func:`hybrid.simulation.simulate` does, for the first run that has them.
     """
     check_run_options(t_end=t_end, max_events=max_events, engine="exact")
+    paused = gc.isenabled()
+    gc.disable()  # many small objects, no cycles: collecting while they are made costs 1/3
+    try:
+        return _simulate_batch(H, parameters, t_end=t_end, max_events=max_events,
+                               initial=initial, tolerances=tolerances, min_group=min_group)
+    finally:
+        if paused:
+            gc.enable()
+
+
+def _simulate_batch(H, parameters, *, t_end, max_events, initial, tolerances, min_group):
     tol = tolerances if tolerances is not None else _DEFAULT_TOLERANCES
     C = compile_automaton(H, jet_order=tol.jet_order)
     scalar = ExactEngine(C, tol)

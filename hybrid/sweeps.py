@@ -55,6 +55,7 @@ from .errors import HybridError, OptionError
 from .grid import Grid
 from .jobs import model_reference, progress_bar, run_unordered, worker_model
 from .journal import Journal, read_journal
+from .sampling import Samples
 from .simulation import check_run_options, parameter_vector, simulate
 from .trace import json_value
 
@@ -169,6 +170,7 @@ def _run_batch(model: str | HybridAutomaton, items: Sequence[tuple], options: _O
     (:func:`hybrid.batch.simulate_batch`); a batch with a bad run falls back to one run at
     a time, so that only that run's line is an error."""
     H = worker_model(model) if isinstance(model, str) else model
+    items = list(items)  # a _Batch computes its points here, in the worker
     if options.engine == "exact" and len(items) > 1:
         try:
             traces = simulate_batch(H, [params for _, params, _ in items],
@@ -326,10 +328,28 @@ class _GridPoints(Sequence):
         return iter(self.grid)
 
 
-def _batches(todo: Iterable[int], items: _Items, size: int) -> Iterator[list[tuple]]:
+class _Batch(Sequence):
+    """The items ``indices`` of a sweep whose points are computed, not stored (samples, a
+    grid): made when the worker asks for them, so that the calling process sends a few
+    numbers per run instead of drawing and pickling every point."""
+
+    def __init__(self, items: _Items, indices: list[int]):
+        self.items, self.indices = items, indices
+
+    def __len__(self) -> int:
+        return len(self.indices)
+
+    def __getitem__(self, k):
+        if isinstance(k, slice):
+            return [self.items[i] for i in self.indices[k]]
+        return self.items[self.indices[k]]
+
+
+def _batches(todo: Iterable[int], items: _Items, size: int) -> Iterator[Sequence[tuple]]:
     it = iter(todo)
-    while batch := [items[i] for i in itertools.islice(it, size)]:
-        yield batch
+    computed = isinstance(items.points, (_GridPoints, Samples))
+    while indices := list(itertools.islice(it, size)):
+        yield _Batch(items, indices) if computed else [items[i] for i in indices]
 
 
 def sweep(model: HybridAutomaton | str, points: Grid | Iterable[Mapping[str, Any]], *,

@@ -114,7 +114,14 @@ class Segment(NamedTuple):
         if not c:
             return 0.0, 0.0
         span = self.t1 - self.t0
-        taus = [0.0, span, *real_roots(derivative(c), 0.0, span)] if len(c) > 2 else [0.0, span]
+        if len(c) == 3:  # a quadratic: its derivative's root as real_roots finds it
+            slope = 2 * c[2]
+            r = -c[1] / slope if slope != 0.0 else math.nan
+            taus = [0.0, span, r] if 0.0 < r <= span else [0.0, span]
+        elif len(c) > 3:
+            taus = [0.0, span, *real_roots(derivative(c), 0.0, span)]
+        else:
+            taus = [0.0, span]
         values = [polyval(c, tau) for tau in taus]
         return min(values), max(values)
 

@@ -89,3 +89,26 @@ def third_party(tmp_path, monkeypatch):
     yield site
     for name in [m for m in sys.modules if m.startswith("gearpkg")]:
         del sys.modules[name]
+
+
+@pytest.fixture(scope="session")
+def synchronizer_report(tmp_path_factory):
+    """``hybrid report amt_synchronizer`` rendered once for the whole session (the main
+    job takes a minute): ``(folder, result)``. Tests read it and must not change it."""
+    from reports.report import render_report
+    out = tmp_path_factory.mktemp("sync") / "report"
+    return out, render_report("amt_synchronizer", out, progress=False)
+
+
+@pytest.fixture(scope="session")
+def check_of():
+    """``check(load_model(ref))`` computed once per model reference for the session."""
+    from hybrid.registry import load_model
+    from verify.check import check
+    done: dict[str, object] = {}
+
+    def of(ref: str):
+        if ref not in done:
+            done[ref] = check(load_model(ref))
+        return done[ref]
+    return of

@@ -8,19 +8,18 @@ import sympy as sp
 
 from hybrid.registry import load_model
 from models.amt_synchronizer.deviations import DEVIATIONS, explaining
-from verify.check import check
 
 ROOT = Path(__file__).resolve().parents[1]
 
 
-@pytest.fixture(scope="module")
-def corrected_report():
-    return check(load_model("amt_synchronizer"))
+@pytest.fixture
+def corrected_report(check_of):
+    return check_of("amt_synchronizer")
 
 
-@pytest.fixture(scope="module")
-def published_report():
-    return check(load_model("amt_synchronizer:as_published"))
+@pytest.fixture
+def published_report(check_of):
+    return check_of("amt_synchronizer:as_published")
 
 
 @pytest.mark.slow

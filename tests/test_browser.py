@@ -160,9 +160,10 @@ def test_bouncing_ball_report_loads_cleanly_with_every_figure_drawn(browser, tmp
 
 
 @pytest.mark.slow
-def test_synchronizer_report_loads_cleanly_and_gives_the_screenshot(browser, tmp_path):
-    render_report("amt_synchronizer", tmp_path / "sync", progress=False)
-    _check_page(browser, tmp_path / "sync" / "index.html",
+def test_synchronizer_report_loads_cleanly_and_gives_the_screenshot(browser, tmp_path,
+                                                                    synchronizer_report):
+    out, _ = synchronizer_report
+    _check_page(browser, out / "index.html",
                 {"mode_graph", "trajectory", "analysis-dtheta_sweep",
                  "analysis-force_sweep", "coverage"})
     png = base64.b64decode(browser.session_call("GET", "/screenshot"))

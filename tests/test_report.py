@@ -349,11 +349,9 @@ def test_cli_bad_input_is_one_line_and_exit_2(tmp_path, capsys, monkeypatch, arg
 
 
 # -- the synchronizer: the main job ---------------------------------------------------------
-@pytest.fixture(scope="module")
-def sync_report(tmp_path_factory):
-    out = tmp_path_factory.mktemp("sync") / "report"
-    result = render_report("amt_synchronizer", out, progress=False)
-    return out, result
+@pytest.fixture
+def sync_report(synchronizer_report):
+    return synchronizer_report
 
 
 @pytest.mark.slow

@@ -411,11 +411,10 @@ def test_round_trip_gives_the_same_simulation_trace(ref):
 
 
 @pytest.mark.parametrize("ref", [_slow_if_large(r) for r in _references()])
-def test_round_trip_gives_the_same_check_findings(ref):
+def test_round_trip_gives_the_same_check_findings(ref, check_of):
     check = pytest.importorskip("verify.check").check
-    H = load_model(ref)
-    G = _round_trip(H)
-    assert check(G).to_dict() == check(H).to_dict()
+    G = _round_trip(load_model(ref))
+    assert check(G).to_dict() == check_of(ref).to_dict()
 
 
 def test_cli_check_of_an_exported_model_gives_the_findings_of_the_original(tmp_path, capsys):

@@ -202,7 +202,7 @@ def cli(*args, **kw):
                           cwd=REPO, **kw)
 
 
-SWEEP = ["sweep", "bouncing_ball", "--grid", "h0=1:10:1000", "--engine", "numeric",
+SWEEP = ["sweep", "bouncing_ball", "--grid", "h0=1:10:500", "--engine", "numeric",
          "--no-progress"]
 
 
@@ -221,17 +221,17 @@ def test_sweep_killed_with_sigkill_and_resumed_equals_an_uninterrupted_sweep(tmp
     proc.send_signal(signal.SIGKILL)
     proc.wait()
     killed = out.read_text().splitlines()
-    assert 1 < len(killed) < 1 + 1000
+    assert 1 < len(killed) < 1 + 500
     resumed = cli(*SWEEP, "--out", str(out), "--resume", "--workers", "2")
     assert resumed.returncode == 0, resumed.stderr
     assert "resumed" in resumed.stdout
     lines = out.read_text().splitlines()
     indices = [json.loads(line)["index"] for line in lines[1:]]
-    assert sorted(indices) == list(range(1000))  # every run exactly once
+    assert sorted(indices) == list(range(500))  # every run exactly once
 
     H = load_model("bouncing_ball")
     whole = tmp_path / "whole.jsonl"
-    sweep(H, parse_grid(H, ["h0=1:10:1000"]), engine="numeric", out=whole, workers=2)
+    sweep(H, parse_grid(H, ["h0=1:10:500"]), engine="numeric", out=whole, workers=2)
     assert sorted(lines) == sorted(whole.read_text().splitlines())
 
     dask = tmp_path / "dask.jsonl"

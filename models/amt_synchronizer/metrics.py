@@ -69,9 +69,11 @@ def t_sum(trace):
     return None
 
 
+CHAMFER = RING | CLUTCH | CLUTCH_L | CLUTCH_U
+
+
 def _chamfer_impacts(trace):
-    return [ev for ev in trace.events if ev.edge in RING or ev.edge in CLUTCH
-            or ev.edge in CLUTCH_L or ev.edge in CLUTCH_U]
+    return [ev for ev in trace.events if ev.edge in CHAMFER]
 
 
 def _largest(trace):

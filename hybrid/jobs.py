@@ -21,8 +21,10 @@ from __future__ import annotations
 import contextlib
 import functools
 import itertools
+import os
 import sys
 import threading
+import time
 from collections.abc import Callable, Iterable
 from concurrent.futures import FIRST_COMPLETED, Executor, ProcessPoolExecutor, wait
 from typing import Any
@@ -33,7 +35,7 @@ from .errors import HybridError
 from .registry import load_model
 
 __all__ = ["run_unordered", "worker_model", "model_reference", "progress_bar",
-           "MODEL_CACHE_SIZE"]
+           "exit_with_parent", "MODEL_CACHE_SIZE"]
 
 MODEL_CACHE_SIZE = 16
 """Models a process keeps loaded by reference (the least recently used goes first)."""
@@ -80,6 +82,21 @@ def progress_bar(total: int | None, initial: int, progress: bool | None, name: s
     return tqdm(total=total, initial=initial, desc=name, unit=unit, file=sys.stderr)
 
 
+def exit_with_parent(parent: int, interval: float = 0.5) -> None:
+    """Pool initializer: end this worker process when process ``parent`` is gone.
+
+    A pool's workers wait on a pipe that they themselves hold open, so when the calling
+    process is killed (``kill -9``) they would wait for ever, holding their memory; a
+    daemon thread checks every ``interval`` seconds whether the worker has been re-parented
+    and exits it then.
+    """
+    def watch() -> None:
+        while os.getppid() == parent:
+            time.sleep(interval)
+        os._exit(1)
+    threading.Thread(target=watch, name="exit-with-parent", daemon=True).start()
+
+
 def run_unordered(calls: Iterable[tuple[Any, Callable, tuple]],
                   collect: Callable[[Any, Any], None], *, executor: Executor | None = None,
                   workers: int = 1, window: int | None = None) -> None:
@@ -104,7 +121,8 @@ def run_unordered(calls: Iterable[tuple[Any, Callable, tuple]],
         import multiprocessing
         method = "fork" if threading.active_count() == 1 else "spawn"
         executor = ProcessPoolExecutor(max_workers=workers,
-                                       mp_context=multiprocessing.get_context(method))
+                                       mp_context=multiprocessing.get_context(method),
+                                       initializer=exit_with_parent, initargs=(os.getpid(),))
     window = window or 4 * workers
     queue = iter(calls)
     pending: dict = {}

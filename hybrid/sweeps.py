@@ -59,13 +59,19 @@ from .sampling import Samples
 from .simulation import check_run_options, parameter_vector, simulate
 from .trace import json_value
 
-__all__ = ["sweep", "SweepResult", "dask_executor", "read_results", "ENGINES", "BATCH_CAP"]
+__all__ = ["sweep", "SweepResult", "dask_executor", "read_results", "ENGINES", "BATCH_CAP",
+           "SAMPLE_CHECK_STRIDE"]
 
 log = logging.getLogger(__name__)
 
 BATCH_CAP = 1000
 """Largest default number of runs per task with the batch exact engine (larger batches
 share numpy's call overhead among more runs; the progress bar moves per batch)."""
+
+SAMPLE_CHECK_STRIDE = 61
+"""Resuming a Monte-Carlo sweep draws again and compares the point of every run whose index
+is a multiple of this (drawing one costs about 50 µs, all of a million runs 50 s); every
+line's index is checked, and the header pins the seed, the distributions and the count."""
 
 JOURNAL_KIND = "sweep"
 """The journal kind of a sweep's output file (:mod:`hybrid.journal`)."""
@@ -250,6 +256,8 @@ class _Done:
     def __init__(self, path: Path, items: "_Items", keep: bool):
         self.path, self.items, self.keep = path, items, keep
         self.seen = bytearray(len(items))
+        drawn = isinstance(items.points, Samples)
+        self._compare = (lambda i: i % SAMPLE_CHECK_STRIDE == 0) if drawn else (lambda i: True)
         self.rows: dict[int, dict] = {}
         self.count = 0
         self.number = 1
@@ -258,7 +266,8 @@ class _Done:
         self.number += 1
         i = row.get("index")
         if type(i) is not int or not 0 <= i < len(self.items) or \
-                row.get("point") != json.loads(json.dumps(self.items.point(i))):
+                (self._compare(i) and
+                 row.get("point") != json.loads(json.dumps(self.items.point(i)))):
             raise OptionError(f"{self.path}: line {self.number} does not belong to this sweep "
                               "(different grid, samples or model); use another --out file")
         if self.seen[i]:

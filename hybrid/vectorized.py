@@ -9,6 +9,13 @@ computes exactly as Python does is left to numpy: ``+ - * /``, unary minus and `
 are applied element by element with Python's own ``**`` and ``math`` (a vectorised
 ``pow`` or ``sin`` may round differently); of floats they are called as they are.
 
+For example numpy's ``x**2`` is ``x*x``, and Python's is ``pow(x, 2)`` from the C library:
+
+>>> import numpy as np
+>>> x = 0.3624182010806754
+>>> x * x == x ** 2, bool((np.array([x]) ** 2)[0] == x ** 2)
+(False, False)
+
 A function whose code has comparisons, conditional expressions, ``min``/``max`` or other
 calls cannot be evaluated for arrays this way: :func:`array_function` returns ``None``
 and the batch engine runs those modes with the scalar engine.
@@ -21,7 +28,6 @@ scalar functions, which report the failure as a single run does.
 
 Example
 -------
->>> import numpy as np
 >>> src = "def f(x, p):\\n    [a, b] = x\\n    [k] = p\\n    return [a**2 + k*b, sin(k)]\\n"
 >>> from hybrid.code_cache import function_from_source
 >>> g = array_function(function_from_source(src))

@@ -14,7 +14,7 @@ from hybrid.errors import ModelError, OptionError
 from hybrid.registry import load_model
 from hybrid.sampling import parse_samples
 from hybrid.summary import summarize, wilson_interval
-from hybrid.sweeps import read_results, sweep
+from hybrid.sweeps import SAMPLE_CHECK_STRIDE, read_results, sweep
 
 BALL = ["e=uniform:0.5:0.9", "h0=normal:5:0.5"]
 
@@ -82,6 +82,18 @@ def test_a_killed_monte_carlo_sweep_resumes_without_loss_or_double(tmp_path):
         sweep(H, parse_samples(H, BALL, runs=300, seed=6), out=cut, resume=True,
               workers=1, fields="metrics", keep=False, t_end=5.0)
     assert cut.read_bytes() == before
+    # a line whose point is not the one drawn for its index (checked one index in 61)
+    lines = whole.read_text().splitlines(keepends=True)
+    k = next(n for n, line in enumerate(lines[1:], 1)
+             if json.loads(line)["index"] == SAMPLE_CHECK_STRIDE)
+    row = json.loads(lines[k])
+    row["point"]["e"] += 1e-9
+    lines[k] = json.dumps(row, separators=(",", ":")) + "\n"
+    forged = tmp_path / "forged.jsonl"
+    forged.write_text("".join(lines[:k + 1]))
+    with pytest.raises(OptionError, match="does not belong to this sweep"):
+        sweep(H, samples, out=forged, resume=True, workers=1, fields="metrics", keep=False,
+              t_end=5.0)
 
 
 def test_the_summary_matches_numbers_computed_from_the_lines(tmp_path):

@@ -206,6 +206,46 @@ SWEEP = ["sweep", "bouncing_ball", "--grid", "h0=1:10:500", "--engine", "numeric
          "--no-progress"]
 
 
+def _alive(pid: int) -> bool:
+    try:
+        state = Path(f"/proc/{pid}/status").read_text()
+    except OSError:
+        return False
+    return "\nState:\tZ" not in state  # a zombie has exited
+
+
+def _children(pid: int) -> list[int]:
+    found = []
+    for stat in Path("/proc").glob("[0-9]*/stat"):
+        try:
+            fields = stat.read_text().rsplit(")", 1)[1].split()
+        except (OSError, IndexError):
+            continue
+        if int(fields[1]) == pid:
+            found.append(int(stat.parent.name))
+    return found
+
+
+@pytest.mark.skipif(not Path("/proc/self/stat").exists(), reason="needs Linux /proc")
+def test_worker_processes_end_when_the_sweep_is_killed(tmp_path):
+    out = tmp_path / "killed.jsonl"
+    env = dict(os.environ, PYTHONPATH=str(REPO))
+    proc = subprocess.Popen([*HYBRID, *SWEEP, "--out", str(out), "--workers", "2",
+                             "--batch-size", "5"], env=env, cwd=REPO,
+                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+    deadline = time.monotonic() + 60
+    while time.monotonic() < deadline and (not out.exists() or out.stat().st_size == 0):
+        time.sleep(0.05)
+    children = _children(proc.pid)
+    assert len(children) >= 2 and proc.poll() is None  # the two workers (and helpers)
+    proc.send_signal(signal.SIGKILL)
+    proc.wait()
+    deadline = time.monotonic() + 10
+    while time.monotonic() < deadline and any(map(_alive, children)):
+        time.sleep(0.1)
+    assert not any(map(_alive, children)), "worker processes outlived the killed sweep"
+
+
 @pytest.mark.slow
 def test_sweep_killed_with_sigkill_and_resumed_equals_an_uninterrupted_sweep(tmp_path):
     out = tmp_path / "killed.jsonl"

@@ -1,9 +1,10 @@
 """Throughput of the exact engine, the numeric engine and a plain solve_ivp loop.
 
 Runs, side by side in one process, the same parameter sweep of a built-in model through
-``simulate(engine="exact")``, ``simulate(engine="numeric")`` and (for the bouncing ball and
-the water tank) a hand-written ``scipy.integrate.solve_ivp`` event loop that computes the
-same events and nothing else, then prints runs per second and the ratios. Compilation is
+``simulate(engine="exact")``, ``simulate_batch`` (the batch exact engine, all runs in one
+call; its traces are checked equal to the scalar ones), ``simulate(engine="numeric")``
+and (for the bouncing ball and the water tank) a hand-written ``scipy.integrate.solve_ivp``
+event loop that computes the same events and nothing else, then prints runs per second and the ratios. Compilation is
 done once before timing and reported separately. With ``--sweep`` it also times
 ``hybrid.sweep`` (JSON lines, process pool) on the model's grid.
 
@@ -29,6 +30,7 @@ from scipy.integrate import solve_ivp
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
+from hybrid.batch import simulate_batch  # noqa: E402
 from hybrid.compiled import compile_automaton  # noqa: E402
 from hybrid.grid import parse_grid  # noqa: E402
 from hybrid.registry import load_model  # noqa: E402
@@ -123,6 +125,7 @@ def bench_model(name, runs, repeat, numeric_runs):
     baseline = BASELINES.get(name)
     traces = run("exact", params)
     tasks = {"exact": lambda: run("exact", params),
+             "exact batch": lambda: simulate_batch(H, params),
              "numeric": lambda: run("numeric", params[:len(sub)])}
     if baseline is not None:
         tasks["plain solve_ivp"] = lambda: [baseline(p, len(tr.events), 100.0)
@@ -132,6 +135,9 @@ def bench_model(name, runs, repeat, numeric_runs):
         worst = max((abs(x.t - y.t) for x, y in zip(a.events, b.events)), default=0.0)
         if [e.edge for e in a.events] != [e.edge for e in b.events] or worst > 1e-9:
             print(f"  warning: engines disagree at {point}", file=sys.stderr)
+    if [tr.to_json() for tr in outputs["exact batch"]] != [tr.to_json() for tr in traces]:
+        print("  warning: the batch engine's traces differ from the scalar ones",
+              file=sys.stderr)
     for tr, ts in zip(traces, outputs.get("plain solve_ivp", ())):
         if len(ts) != len(tr.events) or any(abs(a - e.t) > 1e-9 for a, e in zip(ts, tr.events)):
             print("  warning: plain loop differs", file=sys.stderr)

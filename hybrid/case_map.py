@@ -26,6 +26,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from .automaton import HybridAutomaton
+from .batch import simulate_batch
 from .errors import ModelError
 from .grid import parse_axis
 from .simulation import simulate
@@ -120,7 +121,12 @@ def case_map(H: HybridAutomaton, axis: str, case: str, *,
         trace = simulate(H, parameters={**base, ax.name: value}, t_end=t_end, engine=engine)
         return trace.metrics.get(case), trace.metrics
 
-    points = [(float(v), *run(float(v))) for v in ax.values]
+    values = [float(v) for v in ax.values]
+    if engine == "exact":  # the grid in one batch: the same traces as one by one
+        traces = simulate_batch(H, [{**base, ax.name: v} for v in values], t_end=t_end)
+        points = [(v, tr.metrics.get(case), tr.metrics) for v, tr in zip(values, traces)]
+    else:
+        points = [(v, *run(v)) for v in values]
     intervals: list[list[Any]] = []
     for k, (value, c, _) in enumerate(points):
         if intervals and intervals[-1][0] == c:

@@ -4,9 +4,9 @@ Runs, side by side in one process, the same parameter sweep of a built-in model 
 ``simulate(engine="exact")``, ``simulate_batch`` (the batch exact engine, all runs in one
 call; its traces are checked equal to the scalar ones), ``simulate(engine="numeric")``
 and (for the bouncing ball and the water tank) a hand-written ``scipy.integrate.solve_ivp``
-event loop that computes the same events and nothing else, then prints runs per second and the ratios. Compilation is
-done once before timing and reported separately. With ``--sweep`` it also times
-``hybrid.sweep`` (JSON lines, process pool) on the model's grid.
+event loop that computes the same events and nothing else, then prints runs per second
+and the ratios. Compilation is done once before timing and reported separately. With
+``--sweep`` it also times ``hybrid.sweep`` (JSON lines, process pool) on the model's grid.
 
 Usage::
 

@@ -16,7 +16,8 @@ sweep's default), of the same engine one run at a time (``--engine exact-scalar`
 path before the batch engine) and of the numeric engine (a 1,001-point sweep, 301 for the
 numeric engine, minus a 101-point one, over the difference; warm only: without the cache
 each sweep compiles the modes it visits, which are not quite the same); the paper's
-21 x 100 study with ``--workers 2`` (wall time too), batch and scalar. ``--report`` adds ``hybrid report amt_synchronizer`` (about a minute per column).
+21 x 100 study with ``--workers 2`` (wall time too), batch and scalar. ``--report`` adds
+``hybrid report amt_synchronizer`` (about a minute per column).
 
 Run from the repository root::
 

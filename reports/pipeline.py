@@ -80,17 +80,30 @@ class _Steps:
 
 
 # -- the second process: checks and the analyses' sweep ------------------------------------
-def _side_work(H: HybridAutomaton, trace: Trace, points: list[dict], analyses: list,
+def _analyses_sweep(H: HybridAutomaton, points: list[dict], options: ReportOptions,
+                    workers: int | None) -> list[dict]:
+    """The analyses' runs, one per point (the cross-check reuses those of its grid)."""
+    if not points:
+        return []
+
+    def run(n: int | None) -> list[dict]:
+        return list(sweep(H, points, workers=n, engine=options.engine, t_end=options.t_end,
+                          max_events=options.max_events, progress=False).runs)
+    try:
+        return run(workers)
+    except OptionError as exc:  # a model worker processes cannot load (a .py file's)
+        if workers == 1:
+            raise
+        log.info("analyses in one process: %s", exc)
+        return run(1)
+
+
+def _side_work(H: HybridAutomaton, trace: Trace, rows: list[dict], analyses: list,
                options: ReportOptions) -> dict[str, Any]:
-    """What does not depend on the cross-check: the checks, the analyses' sweep, the
-    coverage and every figure (in this process). Returns them with their times."""
+    """What does not depend on the cross-check: the checks, the coverage and every figure
+    (in this process). Returns them with their times."""
     start = time.perf_counter()
     checks = check(H, timeout=options.timeout).to_dict()
-    middle = time.perf_counter()
-    rows = []
-    if points:
-        rows = list(sweep(H, points, workers=1, engine=options.engine, t_end=options.t_end,
-                          max_events=options.max_events, progress=False).runs)
     end = time.perf_counter()
     items = tuple(AnalysisRuns(a, idx, case_metric([rows[i] for i in idx], a.metrics))
                   for a, idx in analyses)
@@ -101,7 +114,7 @@ def _side_work(H: HybridAutomaton, trace: Trace, points: list[dict], analyses: l
     figures = report_figures(partial)
     return {"checks": checks, "rows": rows, "cases": [it.case for it in items],
             "coverage": partial.coverage,
-            "figures": figures, "times": {"checks": middle - start, "analyses": end - middle,
+            "figures": figures, "times": {"checks": end - start,
                                           "figures": time.perf_counter() - end}}
 
 
@@ -198,10 +211,10 @@ def collect(model: HybridAutomaton | str, *, options: ReportOptions | None = Non
             workers: int | None = None, progress: bool | None = None) -> ReportData:
     """Run every analysis of the report and return the results (nothing is written).
 
-    The cross-check (its sweep, the reachability analysis seeded with one run of every
-    simulated sequence, the witness replays, the engine comparison) runs in this process
-    with ``workers`` worker processes for its sweep, while a forked process runs the
-    checks and the analyses' sweep.
+    The analyses' sweep runs first (``workers`` worker processes); then the cross-check
+    (on the analyses' runs of its grid: the reachability analysis seeded with one run of
+    every simulated sequence, the witness replays, the engine comparison) runs in this
+    process while a forked process runs the checks and draws the figures.
 
     Parameters
     ----------
@@ -217,22 +230,25 @@ def collect(model: HybridAutomaton | str, *, options: ReportOptions | None = Non
     H = worker_model(model) if isinstance(model, str) else model
     check_options(H, options, workers)
     enabled = sys.stderr.isatty() if progress is None else bool(progress)
-    steps = _Steps(["default run", "cross-check", "checks", "analyses"], enabled)
+    steps = _Steps(["default run", "analyses", "cross-check", "checks"], enabled)
     unavailable: dict[str, str] = {}
     with steps.step("default run"):  # compiles the model before any process forks
         trace = simulate(H, engine=options.engine, t_end=options.t_end,
                          max_events=options.max_events)
     points, analyses, _ = _analysis_points(H)
+    start = time.perf_counter()
+    rows = _analyses_sweep(H, points, options, workers)
+    steps.done("analyses", time.perf_counter() - start, _statuses(rows))
     fork = _can_fork(workers)
-    side = _Side((H, trace, points, analyses, options), fork)
+    side = _Side((H, trace, rows, analyses, options), fork)
     if fork:
-        steps.say("checks", f" ... and the analyses' {len(points)} runs and the figures, in "
-                            "a second process")
-    with steps.step("cross-check", " (its sweep, reachability, witness replays, engines)"):
-        reach, cross, failed = _verify(H, options, workers, unavailable)
+        steps.say("checks", " ... and the figures, in a second process")
+    with steps.step("cross-check", " (reachability, witness replays, engines; the "
+                                   "analyses' runs of its grid)"):
+        reach, cross, failed = _verify(H, options, workers, unavailable,
+                                       _cross_runs(H, rows, analyses))
     got = side.result()
     steps.done("checks", got["times"]["checks"])
-    steps.done("analyses", got["times"]["analyses"], _statuses(got["rows"]))
     steps.timings["figures"] = got["times"]["figures"]
     items = tuple(AnalysisRuns(a, idx, case) for (a, idx), case in zip(analyses, got["cases"]))
     return ReportData(H, options, got["checks"], reach, cross, trace, tuple(got["rows"]),
@@ -265,7 +281,16 @@ def _reach_options(options: ReportOptions) -> dict[str, Any]:
             if v is not None}
 
 
-def _verify(H, options, workers, unavailable) -> tuple[dict | None, dict | None, tuple]:
+def _cross_runs(H: HybridAutomaton, rows: list[dict], analyses: list) -> list[dict] | None:
+    """The analyses' runs of the cross-check's grid (the largest analysis's), in its order."""
+    if not H.analyses:
+        return None
+    sizes = [len(grid_from_mapping(H, a.grid)) for a in H.analyses]
+    return [rows[i] for i in analyses[sizes.index(max(sizes))][1]]
+
+
+def _verify(H, options, workers, unavailable, runs=None
+            ) -> tuple[dict | None, dict | None, tuple]:
     """``(reach, crosscheck, failed)``: the documents (``None`` for a part that failed, or
     that does not apply, with the reason in ``unavailable``) and what failed.
 
@@ -274,7 +299,7 @@ def _verify(H, options, workers, unavailable) -> tuple[dict | None, dict | None,
     the log, the traceback at debug level).
     """
     try:
-        return (*_verify_parts(H, options, workers, unavailable), ())
+        return (*_verify_parts(H, options, workers, unavailable, runs), ())
     except Exception as exc:  # noqa: BLE001 - reported (verdict fail, text, log), not hidden
         text = f"{type(exc).__name__}: {exc}"
         text = text if len(text) <= 400 else text[:399] + "…"
@@ -285,7 +310,8 @@ def _verify(H, options, workers, unavailable) -> tuple[dict | None, dict | None,
         return None, None, ("crosscheck",)
 
 
-def _verify_parts(H, options, workers, unavailable) -> tuple[dict | None, dict | None]:
+def _verify_parts(H, options, workers, unavailable, runs=None
+                  ) -> tuple[dict | None, dict | None]:
     grid = _cross_grid(H)
     if grid is None:
         unavailable["crosscheck"] = (f"model '{H.name}' has no parameter to sweep; the "
@@ -296,7 +322,8 @@ def _verify_parts(H, options, workers, unavailable) -> tuple[dict | None, dict |
     def run(n: int | None):
         return crosscheck(H, grid=grid, engines=(options.engine, other),
                           compare=options.compare, workers=n, progress=False,
-                          t_end=options.t_end, reach_options=_reach_options(options))
+                          t_end=options.t_end, max_events=options.max_events,
+                          reach_options=_reach_options(options), runs=runs)
     try:
         result = run(workers)
     except OptionError as exc:  # a model worker processes cannot load (a .py file's)

@@ -9,6 +9,8 @@ import pytest
 
 from hybrid import load_model
 from hybrid.automaton import HybridAutomaton
+from hybrid.grid import parse_grid
+from hybrid.sweeps import sweep
 from verify.crosscheck import crosscheck
 
 HYBRID = [sys.executable, "-m", "reports.cli"]
@@ -49,6 +51,26 @@ def test_water_tank_crosscheck_is_clean():
                    reach_options=TANK)
     assert r.ok and r.runs == 3 and r.engines_compared == 3
     assert r.coverage.percent()["edges"] == 100.0
+
+
+def test_runs_given_are_used_instead_of_a_sweep_and_give_the_same_result(monkeypatch):
+    H = _broken_tank()
+    grid = ["w=0.6:0.7:3"]
+    want = crosscheck(H, grid=grid, workers=1, reach_options=TANK).to_dict()
+    G = parse_grid(H, grid)
+    runs = [dict(r, point={**r["point"], "v1": H.parameter_values["v1"]})  # more names
+            for r in sweep(H, G, workers=1).runs]
+    import verify.crosscheck as module
+    engines = []  # the engine of every sweep the cross-check runs
+    monkeypatch.setattr(module, "sweep", lambda *a, **k: engines.append(k["engine"])
+                        or sweep(*a, **k))
+    got = crosscheck(H, grid=grid, workers=1, reach_options=TANK, runs=runs)
+    assert got.to_dict() == want and not got.ok
+    assert engines == ["numeric"]  # the comparison's runs only: the exact ones were given
+    monkeypatch.undo()
+    other = [dict(r, point={"w": 0.5}) for r in runs]  # not the grid's points: swept again
+    assert crosscheck(H, grid=grid, workers=1, reach_options=TANK,
+                      runs=other).to_dict() == want
 
 
 def test_broken_reset_is_a_contradiction_of_the_jump_and_of_the_proof():

@@ -396,7 +396,7 @@ def test_synchronizer_sweep_and_crosscheck_agree_on_the_simulated_sequences(sync
     ours = {k: v["force_sweep"] for k, v in doc["simulated_sequences"].items()
             if "force_sweep" in v}
     theirs = {" ".join(q["edges"]): q["runs"] for q in doc["crosscheck"]["simulated_sequences"]}
-    assert ours == theirs and sum(ours.values()) == 2100  # two independent sweeps, one grid
+    assert ours == theirs and sum(ours.values()) == 2100  # the cross-check has the same runs
     assert doc["crosscheck"]["contradictions"] == []
     feasible = {" ".join(q["edges"]) for q in doc["reach"]["sequences"]
                 if q["status"] == "feasible"}

@@ -62,7 +62,7 @@ from hybrid.closed_form import closed_form
 from hybrid.errors import HybridError, ModelError, OptionError
 from hybrid.grid import Grid, parse_grid
 from hybrid.simulation import simulate
-from hybrid.sweeps import sweep
+from hybrid.sweeps import SweepResult, sweep
 
 from .initial_set import FreeParameter
 from .relaxed import RTOL, TIME_TOL
@@ -201,6 +201,24 @@ def _grid(H: HybridAutomaton, grid, base) -> Grid:
     return parse_grid(H, list(grid), values)
 
 
+def _reused(G: Grid, base: Mapping[str, Any], runs: Sequence[Mapping[str, Any]] | None
+            ) -> SweepResult | None:
+    """The sweep result ``runs`` stand for, as :func:`hybrid.sweeps.sweep` over ``G`` would
+    return it (index and point its own), or ``None`` when they are not ``G``'s runs."""
+    if runs is None or len(runs) != len(G):
+        return None
+    names = G.names
+    out, counts = [], {}
+    for i, (row, point) in enumerate(zip(runs, G)):
+        got = row.get("point", {})
+        if any(got.get(n) != point[n] for n in names) or any(
+                n in got and got[n] != v for n, v in base.items()):
+            return None
+        out.append({**row, "index": i, "point": {n: got[n] for n in names}})
+        counts[row["status"]] = counts.get(row["status"], 0) + 1
+    return SweepResult(tuple(out), None, len(out), 0, counts)
+
+
 def _free(grid: Grid) -> tuple[FreeParameter, ...]:
     return tuple(FreeParameter(a.name, sp.Rational(repr(float(min(a.values)))),
                                sp.Rational(repr(float(max(a.values))))) for a in grid.axes)
@@ -214,7 +232,8 @@ def crosscheck(H: HybridAutomaton, *, grid: Grid | Sequence[str],
                rtol: float = RTOL, time_tol: float = TIME_TOL, t_end: float = 100.0,
                reach_options: Mapping[str, Any] | None = None,
                prove: bool | ProofOptions = False, cells: CellOptions | None = None,
-               executor: Executor | None = None) -> CrosscheckResult:
+               executor: Executor | None = None, max_events: int = 10_000,
+               runs: Sequence[Mapping[str, Any]] | None = None) -> CrosscheckResult:
     """Cross-validate simulation and symbolic analysis of ``H`` over a sweep.
 
     Parameters
@@ -249,6 +268,14 @@ def crosscheck(H: HybridAutomaton, *, grid: Grid | Sequence[str],
     cells : CellOptions, optional
         Run the proof cell by cell, journaled (:mod:`verify.validated.cells`);
         ``executor`` is where the cells run.
+    max_events : int
+        Event budget of every run.
+    runs : sequence of mappings, optional
+        The lines of a sweep already run over the same points with the first engine, the
+        same ``t_end`` and ``max_events`` (a report's analyses): used instead of running
+        the sweep again when their points are the grid's, in its order (each line's
+        ``point`` may hold more parameters, at the values the grid has); otherwise the
+        sweep runs.
 
     Returns
     -------
@@ -274,8 +301,10 @@ def crosscheck(H: HybridAutomaton, *, grid: Grid | Sequence[str],
     if proof is not None and cells is not None and cells.journal is not None:
         check_journal(model, _box(G), journal=cells.journal, options=proof,  # refused at once
                       resume=cells.resume, force=cells.force, cells=cells.cells)
-    result = sweep(H, G, base=base, workers=workers, engine=engines[0], t_end=t_end,
-                   progress=progress)
+    result = _reused(G, base, runs)
+    if result is None:
+        result = sweep(H, G, base=base, workers=workers, engine=engines[0], t_end=t_end,
+                       max_events=max_events, progress=progress)
     runs = result.runs
     sequences = _sequences(H, runs)
     if reach is None:

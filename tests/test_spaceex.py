@@ -126,9 +126,8 @@ REFUSALS = [
     ("havoc_assignment.xml", 11, "non-deterministic (havoc) assignment \"y' >= 0\""),
     ("range_assignment.xml", 11, "a variable assigned a range"),
     ("assigned_twice.xml", 11, "'x' is assigned twice"),
-    ("parallel.xml", 20, "parallel composition of 2 components is not supported"),
     ("unknown_element.xml", 8, "unknown element <urgent> in <location>"),
-    ("unknown_attribute.xml", 9, "unknown attribute 'timedriven' of <transition>"),
+    ("unknown_attribute.xml", 9, "time-driven transition (timedriven=\"true\""),
 ]
 
 
@@ -367,8 +366,8 @@ def test_cli_export_json_and_dot_go_to_stdout_or_file(tmp_path, capsys):
 
 
 @pytest.mark.parametrize("argv, message", [
-    (["export", str(REFUSED / "parallel.xml"), "--format", "json", "--init", "x == 0"],
-     "parallel.xml:20: parallel composition"),
+    (["export", str(DATA / "parallel.xml"), "--format", "json", "--init", "x == 0"],
+     "parallel.xml: initial condition: no initial location of 'first'"),
     (["export", "thermostat", "--format", "spaceex"], "needs -o FILE.xml"),
     (["export", "thermostat", "--format", "json", "--cfg", "x.cfg"], "--cfg applies only"),
     (["show", str(REFUSED / "billion_laughs.xml")], "billion_laughs.xml:2: document type"),

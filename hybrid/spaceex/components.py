@@ -5,7 +5,8 @@ and constants, synchronisation labels), ``location``s (``invariant``, ``flow``) 
 ``transition``s (``label``, ``guard``, ``assignment``); a *network* component declares
 ``param``s and ``bind``s that instantiate other components with ``map``s. Every element and
 attribute outside that schema is refused with its line: a construct the toolkit does not
-know is never skipped silently. Layout (positions, sizes) is accepted and ignored.
+know is never skipped silently. Layout (positions, sizes, placement, the editor's bend
+points and links) is accepted and ignored; ``timedriven="false"`` is SpaceEx's default.
 
 Example
 -------
@@ -33,27 +34,32 @@ __all__ = ["NAMESPACE", "Text", "Param", "Location", "Transition", "Bind", "Comp
 NAMESPACE = "http://www-verimag.imag.fr/xml-namespaces/sspaceex"
 """The XML namespace of SpaceEx models."""
 
-_LAYOUT = {"x", "y", "width", "height"}
+_LAYOUT = {"x", "y", "width", "height", "placement"}
 _ATTRIBUTES = {
     "sspaceex": {"version", "math"},
     "component": {"id"},
     "note": set(),
-    "param": {"name", "type", "local", "d1", "d2", "dynamics", "controlled"},
+    "param": {"name", "type", "local", "d1", "d2", "dynamics", "controlled"} | _LAYOUT,
     "location": {"id", "name"} | _LAYOUT,
     "invariant": set(), "flow": set(),
-    "transition": {"source", "target", "asap", "bezier"},
+    "transition": {"source", "target", "asap", "bezier", "timedriven"},
     "label": set(), "guard": set(), "assignment": set(),
     "labelposition": _LAYOUT, "middlepoint": _LAYOUT,
     "bind": {"component", "as"} | _LAYOUT,
-    "map": {"key"},
+    "map": {"key"} | _LAYOUT,
 }
 _CHILDREN = {
     "sspaceex": {"component"},
     "component": {"note", "param", "location", "transition", "bind"},
     "location": {"note", "invariant", "flow"},
-    "transition": {"note", "label", "guard", "assignment", "labelposition", "middlepoint"},
+    "transition": {"note", "label", "guard", "assignment", "labelposition", "middlepoint",
+                   "waypoints"},
     "bind": {"note", "map"},
+    "map": {"link"},
 }
+_DRAWING = {"waypoints", "link"}
+"""Elements of the model editor's drawing (bend points, links): accepted, their content
+ignored."""
 _SINGLE = {"note", "invariant", "flow", "label", "guard", "assignment", "labelposition"}
 _REQUIRED = {"component": ("id",), "param": ("name",), "location": ("id",),
              "transition": ("source", "target"), "bind": ("component",), "map": ("key",)}
@@ -76,6 +82,7 @@ class Param:
     dynamics: str
     local: bool
     line: int
+    controlled: bool = True
 
     @property
     def is_label(self) -> bool:
@@ -148,6 +155,8 @@ def _check(node: Node, source: str) -> None:
     if node.namespace not in ("", NAMESPACE):
         raise SpaceExError(f"element <{node.tag}> of namespace {node.namespace!r} is not "
                            "part of a SpaceEx model", source=source, line=node.line)
+    if node.tag in _DRAWING:
+        return
     known = _ATTRIBUTES[node.tag]
     for name in node.attrib:
         if name not in known:
@@ -170,7 +179,7 @@ def _check(node: Node, source: str) -> None:
                                source=source, line=child.line)
         seen.add(child.tag)
         _check(child, source)
-    if node.tag in _CHILDREN and node.text.strip():
+    if node.tag in _CHILDREN and node.tag != "map" and node.text.strip():
         raise SpaceExError(f"unexpected text {node.text.strip()[:30]!r} in <{node.tag}>",
                            source=source, line=node.line)
 
@@ -217,7 +226,7 @@ def _param(node: Node, source: str) -> Param:
         raise SpaceExError(f"param {a['name']!r} has dynamics {dynamics!r} (expected any "
                            "or const)", source=source, line=node.line)
     return Param(a["name"].strip(), ptype, dynamics, _flag(node, "local", False, source),
-                 node.line)
+                 node.line, _flag(node, "controlled", True, source))
 
 
 def _component(node: Node, source: str) -> Component:
@@ -226,6 +235,11 @@ def _component(node: Node, source: str) -> Component:
         Location(c.attrib["id"].strip(), c.attrib.get("name", "").strip(),
                  _text(c, "invariant"), _text(c, "flow"), _note(c), c.line)
         for c in node.children if c.tag == "location")
+    for c in node.children:
+        if c.tag == "transition" and _flag(c, "timedriven", False, source):
+            raise SpaceExError("a time-driven transition (timedriven=\"true\": taken at a "
+                               "time, not by a guard) is not supported", source=source,
+                               line=c.line)
     transitions = tuple(
         Transition(c.attrib["source"].strip(), c.attrib["target"].strip(), _text(c, "label"),
                    _text(c, "guard"), _text(c, "assignment"),

@@ -3,11 +3,14 @@
 A network component instantiates components with ``bind``s. Each ``map`` of a bind gives
 a parameter of the instantiated component either a *number* (the parameter becomes a
 constant of the toolkit model with that value, under its own name) or the *name* of a
-parameter of the network (a renaming); an unmapped parameter keeps its name. Networks
-may nest. The toolkit represents one automaton, so at most one instance may be a real
-automaton (more than one location, or any transition): several are refused as parallel
-composition. Single-location components without transitions (a clock, a block of
-constants) are composed exactly: their flows and invariants are added to every mode.
+parameter of the network (a renaming); an unmapped parameter keeps its name; labels are
+renamed the same way. Networks may nest. Names are scoped as in SpaceEx: a constant that
+two binds map to different numbers, and a ``local="true"`` parameter or label, belong to
+their instance, and the instance's bind name is put in front of them when the plain name
+is taken (``osc2_c``). Several real automata (more than one location, or any transition)
+are composed in parallel by :mod:`hybrid.spaceex.product`; single-location components
+without transitions (a clock, a block of constants) are composed exactly: their flows and
+invariants are added to every mode.
 
 Example
 -------
@@ -47,15 +50,23 @@ _NAME = re.compile(r"[A-Za-z_][A-Za-z0-9_]*")
 
 @dataclass(frozen=True)
 class Instance:
-    """A base component as instantiated: ``names`` maps its real params to global names."""
+    """A base component as instantiated: ``names`` maps its real params to global names,
+    ``labels`` its labels (declared or used by a transition) to global label names."""
 
     path: str
     component: Component
     names: Mapping[str, str]
     line: int
+    labels: Mapping[str, str] = field(default_factory=dict)
 
     def __post_init__(self):
         object.__setattr__(self, "names", MappingProxyType(dict(self.names)))
+        object.__setattr__(self, "labels", MappingProxyType(dict(self.labels)))
+
+    @property
+    def name(self) -> str:
+        """The instance's bind name (the last part of its path)."""
+        return self.path.rsplit(".", 1)[-1]
 
     @property
     def is_automaton(self) -> bool:
@@ -80,6 +91,16 @@ class Flat:
     main: Instance
     extras: tuple[Instance, ...]
     globals: tuple[Global, ...]
+    automata: tuple[Instance, ...] = ()
+    """Every instance with more than one location or a transition (``main`` first); more
+    than one is a parallel composition."""
+    aliases: Mapping[str, str] = field(default_factory=dict)
+    """SpaceEx names the toolkit writes differently (``_tt`` -> ``u_tt``), and the names
+    ``INSTANCE.NAME`` of the parameters scoped to an instance (``h2.c`` -> ``h2_c``)."""
+
+    @property
+    def is_product(self) -> bool:
+        return len(self.automata) > 1
 
 
 @dataclass
@@ -89,9 +110,37 @@ class _State:
     globals: dict[str, Global] = field(default_factory=dict)
     instances: list[Instance] = field(default_factory=list)
     order: dict[str, None] = field(default_factory=dict)
+    locals: dict[str, str] = field(default_factory=dict)   # global name -> owner's path
+    labels: set[str] = field(default_factory=set)
 
     def fail(self, message: str, line: int | None) -> None:
         raise SpaceExError(message, source=self.source, line=line)
+
+    def scoped(self, path: str, name: str, taken) -> str:
+        """``name`` of the instance at ``path``, prefixed with the bind name (and a number,
+        if need be) so that it is not in ``taken``."""
+        base = f"{re.sub(r'[^A-Za-z0-9_]', '_', path.rsplit('.', 1)[-1])}_{name}"
+        out, k = base, 2
+        while out in taken:
+            out, k = f"{base}{k}", k + 1
+        return out
+
+    aliases: dict[str, str] = field(default_factory=dict)  # SpaceEx name -> toolkit name
+
+    def taken(self) -> set[str]:
+        return set(self.globals) | self.labels | set(self.aliases.values())
+
+    def toolkit_name(self, name: str) -> str:
+        """``name``, or for a name the toolkit's grammar cannot write (``_tt``: names start
+        with a letter) the same name with ``u`` in front, made unique."""
+        if name[0].isalpha():
+            return name
+        if name not in self.aliases:
+            out, k = f"u{name}", 2
+            while out in self.taken() or out in self.order:
+                out, k = f"u{k}{name}", k + 1
+            self.aliases[name] = out
+        return self.aliases[name]
 
     def use(self, name: str, constant: bool, value, line: int, where: str) -> None:
         old = self.globals.get(name)
@@ -118,18 +167,41 @@ def _number(text: Text, key: str, bind: Bind, state: _State) -> int | float:
     return int(value) if isinstance(value, sp.Integer) else float(value)
 
 
-def _visit(comp: Component, env: dict[str, str], path: str, line: int, stack: tuple,
-           state: _State) -> None:
+def _base(comp: Component, env: dict[str, str], labels: dict[str, str], path: str,
+          line: int, state: _State) -> None:
+    names: dict[str, str] = {}
+    for p in comp.params:
+        if p.is_label:
+            continue
+        name = state.toolkit_name(env[p.name])
+        if p.local:
+            if name in state.globals:
+                name = state.scoped(path, p.name, state.taken())
+            state.locals[name] = path
+            state.aliases[f"{path}.{p.name}"] = name
+        elif name in state.locals and state.locals[name] != path:
+            state.fail(f"component {comp.id!r}: {name!r} is shared here and local to "
+                       f"instance {state.locals[name]!r}; rename one of them", p.line)
+        known = state.globals.get(name)
+        if known is None or known.value is None:
+            state.use(name, p.is_constant, None, p.line, f"component {comp.id!r}")
+        state.order[name] = None
+        names[p.name] = name
+    own = dict(labels)
+    for p in comp.params:
+        if p.is_label and p.local:
+            own[p.name] = state.scoped(path, p.name, state.taken())
+    for t in comp.transitions:  # a label a transition uses without declaring it
+        if t.label is not None and t.label.value not in own:
+            own[t.label.value] = labels.get(t.label.value, t.label.value)
+    state.labels.update(own.values())
+    state.instances.append(Instance(path, comp, names, line, own))
+
+
+def _visit(comp: Component, env: dict[str, str], labels: dict[str, str], path: str,
+           line: int, stack: tuple, state: _State) -> None:
     if not comp.is_network:
-        for p in comp.params:
-            if p.is_label:
-                continue
-            known = state.globals.get(env[p.name])
-            if known is None or known.value is None:
-                state.use(env[p.name], p.is_constant, None, p.line, f"component {comp.id!r}")
-            state.order[env[p.name]] = None
-        state.instances.append(Instance(path, comp, {p.name: env[p.name] for p in comp.params
-                                                     if not p.is_label}, line))
+        _base(comp, env, labels, path, line, state)
         return
     if len(stack) >= MAX_BIND_DEPTH:
         state.fail(f"networks nested deeper than {MAX_BIND_DEPTH} levels", comp.line)
@@ -147,11 +219,17 @@ def _visit(comp: Component, env: dict[str, str], path: str, line: int, stack: tu
                 state.fail(f"bind {bind.name!r} maps {key!r}, which component {child.id!r} "
                            "does not declare", text.line)
         child_env: dict[str, str] = {}
+        child_labels: dict[str, str] = {}
+        child_path = f"{path}.{bind.name}" if stack else bind.name
         for p in child.params:
-            if p.is_label:
-                continue
             text = maps.get(p.name)
-            if text is None:
+            if p.is_label:
+                if text is not None and not _NAME.fullmatch(text.value):
+                    state.fail(f"bind {bind.name!r} maps label {p.name!r} to "
+                               f"{text.value!r}, which is not a label name", text.line)
+                key = p.name if text is None else text.value
+                child_labels[p.name] = labels.get(key, key)
+            elif text is None:
                 child_env[p.name] = env.get(p.name, p.name)
             elif _NAME.fullmatch(text.value):
                 if comp.param(text.value) is None:
@@ -159,11 +237,16 @@ def _visit(comp: Component, env: dict[str, str], path: str, line: int, stack: tu
                                f"component {comp.id!r} does not declare", text.line)
                 child_env[p.name] = env.get(text.value, text.value)
             else:
-                state.use(p.name, True, _number(text, p.name, bind, state), text.line,
-                          f"bind {bind.name!r}")
-                child_env[p.name] = p.name
-        _visit(child, child_env, f"{path}.{bind.name}" if stack else bind.name, bind.line,
-               stack + (comp.id,), state)
+                value = _number(text, p.name, bind, state)
+                name = state.toolkit_name(p.name)
+                old = state.globals.get(name)
+                if old is not None and (not old.constant or old.value != value):
+                    name = state.scoped(child_path, p.name, state.taken())  # per component
+                state.aliases[f"{child_path}.{p.name}"] = name
+                state.use(name, True, value, text.line, f"bind {bind.name!r}")
+                child_env[p.name] = name
+        _visit(child, child_env, child_labels, child_path, bind.line, stack + (comp.id,),
+               state)
 
 
 def flatten(components: Mapping[str, Component], root_id: str, *, source: str) -> Flat:
@@ -174,8 +257,7 @@ def flatten(components: Mapping[str, Component], root_id: str, *, source: str) -
     SpaceExError
         For an unknown or self-instantiating component, a map of an undeclared parameter,
         a map that is neither a name nor a number, a name that is a variable in one place
-        and a constant in another, a component without locations, and more than one
-        automaton (parallel composition), naming the line.
+        and a constant in another, a component without locations, naming the line.
     """
     if root_id not in components:
         raise SpaceExError(f"system component {root_id!r} is not in the model (components: "
@@ -183,15 +265,13 @@ def flatten(components: Mapping[str, Component], root_id: str, *, source: str) -
     root = components[root_id]
     state = _State(components, source)
     env = {p.name: p.name for p in root.params if not p.is_label}
-    _visit(root, env, root.id, root.line, (), state)
+    labels = {p.name: p.name for p in root.params if p.is_label}
+    _visit(root, env, labels, root.id, root.line, (), state)
     for inst in state.instances:
         if not inst.component.locations:
             state.fail(f"component {inst.component.id!r} has no location", inst.line)
-    automata = [inst for inst in state.instances if inst.is_automaton]
-    if len(automata) > 1:
-        where = ", ".join(f"{inst.path!r} (line {inst.line})" for inst in automata)
-        state.fail(f"parallel composition of {len(automata)} components is not supported: "
-                   f"{where}; the toolkit represents a single automaton", automata[1].line)
+    automata = tuple(inst for inst in state.instances if inst.is_automaton)
     main = automata[0] if automata else state.instances[0]
-    extras = tuple(inst for inst in state.instances if inst is not main)
-    return Flat(root, main, extras, tuple(state.globals[name] for name in state.order))
+    extras = tuple(inst for inst in state.instances if inst not in automata and inst is not main)
+    return Flat(root, main, extras, tuple(state.globals[name] for name in state.order),
+                automata or (main,), MappingProxyType(state.aliases))

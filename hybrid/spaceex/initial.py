@@ -18,12 +18,14 @@ from __future__ import annotations
 
 import logging
 import math
-from collections.abc import Mapping
+import re
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 
 import sympy as sp
 
 from .context import RANGE_OPS, ModelContext
+from .flatten import Instance
 from .notes import Meta, expand, parse_original
 from .syntax import Token, conjuncts, parse_tokens, tokenize, tokens_text
 
@@ -48,43 +50,88 @@ class Initially:
     from_cfg: bool = False
 
 
-def _loc_term(part: list[Token]) -> str | None:
-    """The location name of a ``loc(NAME) == LOCATION`` term, or None."""
+_DOT = "__dot__"
+_LOC = re.compile(r"loc\s*\(\s*([A-Za-z_][A-Za-z0-9_.]*)\s*\)")
+
+
+def _loc_term(part: list[Token]) -> tuple[str, str] | None:
+    """``(NAME, LOCATION)`` of a ``loc(NAME) == LOCATION`` term, or None."""
     values = [t.value for t in part]
     if len(part) >= 5 and values[0] == "loc" and values[1] == "(":
         close = values.index(")") if ")" in values else -1
         if close > 0 and len(values) == close + 3 and values[close + 1] in ("==", "=") \
                 and part[close + 2].kind == "name":
-            return values[close + 2]
+            return "".join(values[2:close]).replace(_DOT, "."), values[close + 2]
     return None
 
 
-def initial_state(init: Initially, mode_ids: Mapping[str, str],
-             ctx: ModelContext) -> tuple[str, dict[sp.Symbol, sp.Basic]]:
+_DOTTED = re.compile(r"[A-Za-z_][A-Za-z0-9_]*(?:\.[A-Za-z_][A-Za-z0-9_]*)+")
+
+
+def _scoped(name: str, ctx: ModelContext, fail) -> str:
+    """The toolkit name of ``INSTANCE.NAME`` (a parameter scoped to an instance)."""
+    aliases = ctx.flat.aliases
+    root = f"{ctx.flat.root.id}."
+    found = aliases.get(name) or aliases.get(name.removeprefix(root))
+    if found is None:
+        fail(f"{name!r} is not a parameter of an instance of the network")
+    return found
+
+
+def _automaton_of(name: str, automata: Sequence, root: str) -> int | None:
+    """The index of the automaton ``loc(name)`` names (its bind name or its path, with or
+    without the system's id in front); with one automaton, that one."""
+    if len(automata) == 1:
+        return 0
+    for k, (inst, _) in enumerate(automata):
+        if name in (inst.path, inst.name, f"{root}.{inst.path}"):
+            return k
+    return None
+
+
+def initial_state(init: Initially, automata: Sequence[tuple[Instance, Mapping[str, str]]],
+                  ctx: ModelContext) -> tuple[list[str], dict[sp.Symbol, sp.Basic]]:
+    """The initial mode id of each automaton (``(instance, location id -> mode id)``, in
+    order) and the initial value of each variable."""
     text, line, src, what = init.text, init.line, init.source, "initial condition"
 
     def fail(message: str) -> None:
         ctx.fail(f"{what}: {message}", line, src)
 
+    text = _LOC.sub(lambda m: f"loc({m.group(1).replace('.', _DOT)})", text)
+    text = _DOTTED.sub(lambda m: _scoped(m.group(0), ctx, fail), text)
     toks = tokenize(text, what=what, source=src, line=line)
     if any(t.value in ("|", "||") for t in toks):
         fail("a disjunction of initial sets is not supported")
     names = dict(ctx.symbols)
+    names.update({old: ctx.symbols[new] for old, new in ctx.flat.aliases.items()})
     params = {n: s for n, s in names.items() if not ctx.is_variable(s)}
-    by_name = {loc.name: mode_ids[loc.id] for loc in ctx.flat.main.component.locations}
-    extra_locs = {inst.component.locations[0].name for inst in ctx.flat.extras}
-    mode, state = None, {}
+    by_name = [{loc.name: ids[loc.id] for loc in inst.component.locations}
+               for inst, ids in automata]
+    extras = {inst.name: inst for inst in ctx.flat.extras}
+    extras.update({inst.path: inst for inst in ctx.flat.extras})
+    modes: list[str | None] = [None] * len(automata)
+    state = {}
     for part in conjuncts(toks):
         snippet = tokens_text(part, text)
-        loc = _loc_term(part)
-        if loc is not None:
-            if loc in by_name:
-                if mode is not None and mode != by_name[loc]:
-                    fail(f"two initial locations ({mode}, {loc})")
-                mode = by_name[loc]
-            elif loc not in extra_locs:
-                fail(f"{loc!r} is not a location of the automaton (locations: "
-                     f"{', '.join(by_name)})")
+        term = _loc_term(part)
+        if term is not None:
+            aut, loc = term
+            k = _automaton_of(aut, automata, ctx.flat.root.id)
+            if k is None:
+                if aut in extras or aut.rsplit(".", 1)[-1] in extras:
+                    continue  # a one-location component: nothing to choose
+                fail(f"loc({aut}): {aut!r} is not an automaton of the network (automata: "
+                     f"{', '.join(inst.name for inst, _ in automata)})")
+            if loc in by_name[k]:
+                if modes[k] is not None and modes[k] != by_name[k][loc]:
+                    fail(f"two initial locations ({modes[k]}, {loc})")
+                modes[k] = by_name[k][loc]
+            elif len(automata) > 1 or not any(loc == inst.component.locations[0].name
+                                              for inst in ctx.flat.extras):
+                fail(f"{loc!r} is not a location of the automaton"
+                     f"{' ' + repr(automata[k][0].name) if len(automata) > 1 else ''} "
+                     f"(locations: {', '.join(by_name[k])})")
             continue
         if len(part) >= 3 and part[0].kind == "name" and part[1].value in ("==", "=") \
                 and part[0].value in names:
@@ -99,12 +146,18 @@ def initial_state(init: Initially, mode_ids: Mapping[str, str],
         if ranged is not None and any(t.value in RANGE_OPS for t in part):
             fail(f"\"{snippet}\" gives a range for {ranged!r}; the toolkit starts a run from "
                  f"one state: give {ranged} == VALUE")
+        if len(part) >= 3 and part[0].kind == "name" and part[1].value in ("==", "="):
+            fail(f"\"{snippet}\": {part[0].value!r} is not a variable or constant of the "
+                 f"model (known: {', '.join(sorted(ctx.symbols)) or 'none'})")
         fail(f"expected loc(...) == LOCATION or NAME == VALUE, got \"{snippet}\"")
-    if mode is None:
-        if len(by_name) != 1:
-            fail("no initial location; add loc(NAME) == LOCATION")
-        mode = next(iter(by_name.values()))
-    return mode, _split_initial(state, ctx, init)
+    for k, mode in enumerate(modes):
+        if mode is None:
+            if len(by_name[k]) != 1:
+                which = f" of {automata[k][0].name!r}" if len(automata) > 1 else ""
+                fail(f"no initial location{which}; add loc("
+                     f"{automata[k][0].name if len(automata) > 1 else 'NAME'}) == LOCATION")
+            modes[k] = next(iter(by_name[k].values()))
+    return modes, _split_initial(state, ctx, init)
 
 
 def _split_initial(state: dict, ctx: ModelContext, init: Initially) -> dict:

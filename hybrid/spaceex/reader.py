@@ -39,6 +39,7 @@ from .flatten import Flat, Instance
 from .initial import Initially, initial_originals, initial_state
 from .notes import (Meta, expansion, parse_original, read_analyses, read_auxiliaries,
                     read_bounds, read_note, restore)
+from .product import Move, Part, compose
 from .syntax import conjuncts, parse_tokens, tokenize, tokens_text
 
 __all__ = ["build_automaton", "MAY_POLICIES"]
@@ -105,12 +106,11 @@ def _flow(text: Text, inst: Instance, where: str, ctx: ModelContext) -> dict[sp.
     return out
 
 
-def _mode_dynamics(loc: Location, ctx: ModelContext) -> tuple[dict, sp.Basic]:
-    """The flow and invariant of a mode: the location's and the composed components'."""
+def _dynamics(parts, ctx: ModelContext) -> tuple[dict, list]:
+    """The flows (one component per variable) and the invariants of ``(instance,
+    location)`` pairs that run together."""
     flow: dict[sp.Symbol, sp.Basic] = {}
     invariants = []
-    parts = [(ctx.flat.main, loc)] + [(inst, inst.component.locations[0])
-                                      for inst in ctx.flat.extras]
     for inst, location in parts:
         where = f"location {location.name or location.id!r}"
         if location.flow is not None:
@@ -121,6 +121,13 @@ def _mode_dynamics(loc: Location, ctx: ModelContext) -> tuple[dict, sp.Basic]:
                 flow[sym] = rhs
         if location.invariant is not None:
             invariants.append(_condition(location.invariant, inst, f"{where} invariant", ctx))
+    return flow, invariants
+
+
+def _mode_dynamics(loc: Location, ctx: ModelContext) -> tuple[dict, sp.Basic]:
+    """The flow and invariant of a mode: the location's and the composed components'."""
+    flow, invariants = _dynamics([(ctx.flat.main, loc)] + [
+        (inst, inst.component.locations[0]) for inst in ctx.flat.extras], ctx)
     for sym in ctx.symbols.values():
         if ctx.is_variable(sym) and sym not in flow:
             ctx.fail(f"location {loc.name or loc.id!r}: no flow equation for {sym.name!r} "
@@ -138,8 +145,9 @@ def _condition(text: Text, inst: Instance, what: str, ctx: ModelContext) -> sp.B
 
 
 # -- transitions ---------------------------------------------------------------------------
-def _assignment(text: Text, where: str, ctx: ModelContext) -> dict[sp.Symbol, sp.Basic]:
-    names = ctx.names(ctx.flat.main)
+def _assignment(text: Text, where: str, ctx: ModelContext, inst: Instance | None = None
+                ) -> dict[sp.Symbol, sp.Basic]:
+    names = ctx.names(inst or ctx.flat.main)
     if "[" in text.value:
         ctx.fail(f"{where}: non-deterministic assignment \"{text.value}\" (a variable "
                  "assigned a range) is not supported", text.line)
@@ -268,6 +276,63 @@ def _declarations(flat: Flat, meta: Meta, ctx: ModelContext) -> tuple[list, list
     return variables, parameters
 
 
+# -- parallel composition ------------------------------------------------------------------
+def _part(inst: Instance, ctx: ModelContext) -> tuple[Part, dict[str, str]]:
+    """One automaton of a network, parsed (its texts in its own names), and its location
+    id -> mode id map."""
+    comp = inst.component
+    ids = _mode_ids(comp.locations, ctx.source)
+    modes = {}
+    for loc in comp.locations:
+        where = f"automaton {inst.name!r} location {loc.name or loc.id!r}"
+        flow = _flow(loc.flow, inst, where, ctx) if loc.flow is not None else {}
+        inv = sp.true if loc.invariant is None else \
+            _condition(loc.invariant, inst, f"{where} invariant", ctx)
+        modes[ids[loc.id]] = (flow, inv)
+    metas = [Meta({}, source=ctx.source, line=t.line, where="") for t in comp.transitions]
+    moves = []
+    for t, eid in zip(comp.transitions, _edge_ids(comp.transitions, metas)):
+        where = f"automaton {inst.name!r} transition {eid!r}"
+        for end in (t.source, t.target):
+            if end not in ids:
+                ctx.fail(f"{where}: no location with id {end!r}", t.line)
+        guard = sp.true if t.guard is None else _condition(t.guard, inst, f"{where} guard",
+                                                           ctx)
+        reset = {} if t.assignment is None else _assignment(t.assignment, where, ctx, inst)
+        label = inst.labels.get(t.label.value) if t.label is not None else None
+        moves.append(Move(eid, ids[t.source], ids[t.target], label, guard, reset, t.asap,
+                          t.line))
+    return Part(inst.name, modes, tuple(moves), frozenset(inst.labels.values())), ids
+
+
+def _common(ctx: ModelContext) -> tuple[dict, sp.Basic]:
+    """The flow and invariant of the one-location components without transitions."""
+    flow, invariants = _dynamics([(inst, inst.component.locations[0])
+                                  for inst in ctx.flat.extras], ctx)
+    return flow, sp.And(*invariants) if invariants else sp.true
+
+
+def _product(flat: Flat, ctx: ModelContext, initially: Initially, may: str):
+    """The composed modes and edges, the initial mode and state, and the size report."""
+    parsed = [_part(inst, ctx) for inst in flat.automata]
+    for inst in flat.automata:
+        _check_urgency(inst.component.transitions, may, ctx)
+    modes, state = initial_state(initially, [(inst, ids) for inst, (_, ids)
+                                             in zip(flat.automata, parsed)], ctx)
+    P = compose([part for part, _ in parsed], modes, source=ctx.source, common=_common(ctx))
+    for mode in P.modes:
+        for sym in ctx.symbols.values():
+            if ctx.is_variable(sym) and sym not in mode.flow:
+                ctx.fail(f"location {mode.id!r}: no automaton gives a flow equation for "
+                         f"{sym.name!r} (SpaceEx leaves it unconstrained; write "
+                         f"{sym.name}' == 0 to keep it constant)", None)
+    order = {s: i for i, s in enumerate(ctx.symbols.values())}
+    modes = [Mode(m.id, dict(sorted(m.flow.items(), key=lambda kv: order[kv[0]])),
+                  m.invariant, m.label) for m in P.modes]
+    logger.info("%s: %s", ctx.source, P.size_text())
+    return modes, list(P.edges), P.initial, state, P.size_text()
+
+
 # -- the whole model -----------------------------------------------------------------------
 def build_automaton(flat: Flat, *, source: str, name: str, initially: Initially | None,
                     may: str = "urgent") -> HybridAutomaton:
@@ -298,17 +363,24 @@ def build_automaton(flat: Flat, *, source: str, name: str, initially: Initially 
     symbols = {g.name: sp.Symbol(g.name, real=True) for g in flat.globals}
     ctx = ModelContext(source, flat, symbols,
                        {g.name: g.value for g in flat.globals if g.constant})
-    free, meta = _note(comp.note, comp.line, f"component {comp.id!r}", ctx)
-    names = dict(symbols)
-    aux = read_auxiliaries(meta, names)
-    expanded = expansion(aux)
-    mode_ids = _mode_ids(comp.locations, source)
-    modes = [_mode(loc, mode_ids[loc.id], names, expanded, ctx) for loc in comp.locations]
-    edges = _edges(comp, mode_ids, may, names, expanded, ctx)
     if initially is None:
         ctx.fail("no initial condition: give a .cfg file with initially = \"...\" beside the "
                  "model, or an initial condition (--init \"loc(sys)==MODE & x == 0\")", None)
-    mode, state = initial_state(initially, mode_ids, ctx)
+    if flat.is_product:
+        free, meta = _note(flat.root.note, flat.root.line, f"component {flat.root.id!r}", ctx)
+        names = dict(symbols)
+        aux, expanded = read_auxiliaries(meta, names), {}
+        modes, edges, mode, state, size = _product(flat, ctx, initially, may)
+        free = f"{free.strip()}\n\n{size[0].upper()}{size[1:]}.".strip()
+    else:
+        free, meta = _note(comp.note, comp.line, f"component {comp.id!r}", ctx)
+        names = dict(symbols)
+        aux = read_auxiliaries(meta, names)
+        expanded = expansion(aux)
+        mode_ids = _mode_ids(comp.locations, source)
+        modes = [_mode(loc, mode_ids[loc.id], names, expanded, ctx) for loc in comp.locations]
+        edges = _edges(comp, mode_ids, may, names, expanded, ctx)
+        (mode,), state = initial_state(initially, [(flat.main, mode_ids)], ctx)
     for g in flat.globals:
         if g.constant and ctx.constants[g.name] is None:
             ctx.fail(f"constant {g.name!r} has no value: map it to a number in a bind or give "

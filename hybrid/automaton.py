@@ -35,6 +35,7 @@ import networkx as nx
 import sympy as sp
 
 from .errors import ModelError, StructureError
+from .sets import Region, Specification
 from .validation import is_finite_number, validate
 
 __all__ = [
@@ -206,6 +207,11 @@ class HybridAutomaton:
         Functions of a simulation trace that the model reports (``t_sum``, ``I_max``).
     analyses : iterable of Analysis, optional
         Named parameter studies the model declares.
+    initial_set : iterable of Region, optional
+        The set runs may start from (a union of regions, :mod:`hybrid.sets`); ``initial``
+        is then one state of it, the one runs start from by default.
+    specification : Specification, optional
+        The forbidden set (:class:`hybrid.sets.Specification`).
     description, variant, source : str, optional
         Free text, the variant name, and where the model came from (a file path).
 
@@ -222,7 +228,9 @@ class HybridAutomaton:
                  initial: Mapping[sp.Symbol, sp.Expr] | None = None,
                  metrics: Mapping[str, Callable[[Any], Any]] | None = None,
                  analyses: Iterable[Analysis] = (), description: str = "",
-                 variant: str | None = None, source: str | None = None):
+                 variant: str | None = None, source: str | None = None,
+                 initial_set: Iterable[Region] = (),
+                 specification: Specification | None = None):
         self.name = name
         self.description = description
         self.variant = variant
@@ -236,6 +244,8 @@ class HybridAutomaton:
         self.initial: Mapping[sp.Symbol, sp.Expr] = _frozen_map(initial)
         self.metrics: Mapping[str, Callable[[Any], Any]] = _frozen_map(metrics)
         self.analyses: tuple[Analysis, ...] = tuple(analyses)
+        self.initial_set: tuple[Region, ...] = tuple(initial_set)
+        self.specification: Specification = specification or Specification()
         problems = validate(self)
         if problems:
             raise StructureError(name, problems)
@@ -417,14 +427,20 @@ class HybridAutomaton:
                               reset={x: sub(r) for x, r in e.reset.items()},
                               impulse=sub(e.impulse)) for e in self.edges)
         return self._copy(parameters=(), auxiliaries=(), modes=modes, edges=edges,
-                          initial={x: sub(v) for x, v in self.initial.items()}, analyses=())
+                          initial={x: sub(v) for x, v in self.initial.items()}, analyses=(),
+                          initial_set=tuple(Region(r.mode, sub(r.condition))
+                                            for r in self.initial_set),
+                          specification=Specification(tuple(
+                              Region(r.mode, sub(r.condition))
+                              for r in self.specification.forbidden)))
 
     def _copy(self, **changes) -> "HybridAutomaton":
         fields = dict(name=self.name, variables=self.variables, parameters=self.parameters,
                       auxiliaries=self.auxiliaries, modes=self.modes, edges=self.edges,
                       initial_mode=self.initial_mode, initial=self.initial,
                       metrics=self.metrics, analyses=self.analyses,
-                      description=self.description, variant=self.variant, source=self.source)
+                      description=self.description, variant=self.variant, source=self.source,
+                      initial_set=self.initial_set, specification=self.specification)
         fields.update(changes)
         return HybridAutomaton(**fields)
 
@@ -433,7 +449,8 @@ class HybridAutomaton:
         """Everything that defines the automaton mathematically, for equality tests.
 
         Two automata with equal keys have the same variables (name, unit, bounds),
-        parameters (name, value, unit), auxiliaries, modes, edges and initial condition.
+        parameters (name, value, unit), auxiliaries, modes, edges, initial condition,
+        initial set and forbidden set.
         Metrics (Python callables) are not part of it.
         """
         def emap(m):
@@ -451,7 +468,11 @@ class HybridAutomaton:
             self.initial_mode, emap(self.initial),
             tuple((a.name, a.title, tuple(sorted(a.grid.items())), a.metrics, a.x, a.group,
                    a.description) for a in self.analyses),
-        )
+        ) + ((("initial_set", tuple((r.mode, r.condition) for r in self.initial_set)),)
+             if self.initial_set else ()) + (
+            (("forbidden", tuple((r.mode, r.condition)
+                                 for r in self.specification.forbidden)),)
+            if self.specification else ())
 
     def __eq__(self, other: object) -> bool:
         if not isinstance(other, HybridAutomaton):

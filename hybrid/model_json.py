@@ -28,6 +28,7 @@ from .automaton import Analysis, Auxiliary, Edge, HybridAutomaton, Mode, Paramet
 from .errors import ModelError, ParseError, StructureError
 from .expressions import parse_expr, to_text
 from .io import read_text, write_atomic
+from .sets import Region, Specification
 
 __all__ = ["load", "loads", "dump", "dumps", "to_dict", "from_dict", "FORMAT", "VERSION",
            "MAX_BYTES", "MAX_NESTING"]
@@ -40,14 +41,17 @@ MAX_NESTING = 12
 """Deepest nesting of JSON objects and arrays accepted."""
 
 _TOP_KEYS = {"format", "version", "name", "description", "variant", "variables",
-             "parameters", "auxiliaries", "modes", "edges", "initial", "analyses"}
+             "parameters", "auxiliaries", "modes", "edges", "initial", "analyses",
+             "specification"}
 _VARIABLE_KEYS = {"name", "unit", "bounds", "description"}
 _PARAMETER_KEYS = {"name", "value", "unit", "description", "source"}
 _AUX_KEYS = {"name", "expr", "unit", "description"}
 _MODE_KEYS = {"id", "label", "flow", "invariant", "terminal", "description"}
 _EDGE_KEYS = {"id", "source", "target", "guard", "reset", "priority", "impulse",
               "description"}
-_INITIAL_KEYS = {"mode", "state"}
+_INITIAL_KEYS = {"mode", "state", "set"}
+_REGION_KEYS = {"mode", "condition"}
+_SPECIFICATION_KEYS = {"forbidden"}
 _ANALYSIS_KEYS = {"name", "title", "grid", "metrics", "x", "group", "description"}
 
 
@@ -79,11 +83,19 @@ def to_dict(H: HybridAutomaton) -> dict[str, Any]:
                      "impulse": None if e.impulse is None else to_text(e.impulse),
                      "description": e.description} for e in H.edges]
     out["initial"] = {"mode": H.initial_mode, "state": emap(H.initial)}
+    if H.initial_set:
+        out["initial"]["set"] = _regions(H.initial_set)
+    if H.specification:
+        out["specification"] = {"forbidden": _regions(H.specification.forbidden)}
     if H.analyses:
         out["analyses"] = [{"name": a.name, "title": a.title, "grid": dict(a.grid),
                             "metrics": list(a.metrics), "x": a.x, "group": a.group,
                             "description": a.description} for a in H.analyses]
     return out
+
+
+def _regions(regions) -> list[dict[str, Any]]:
+    return [{"mode": r.mode, "condition": to_text(r.condition)} for r in regions]
 
 
 def dumps(H: HybridAutomaton) -> str:
@@ -244,6 +256,9 @@ def from_dict(data: Any, *, source: str = "<dict>") -> HybridAutomaton:
     init = r.obj(top["initial"], "initial", _INITIAL_KEYS, {"mode", "state"})
     analyses = [r.analysis(a, i) for i, a in enumerate(r.array(top.get("analyses", []),
                                                                 "analyses"))]
+    initial_set = r.regions(init.get("set", []), "initial.set")
+    spec = r.obj(top.get("specification", {}), "specification", _SPECIFICATION_KEYS, set())
+    forbidden = r.regions(spec.get("forbidden", []), "specification.forbidden")
     try:
         return HybridAutomaton(
             name=name, description=r.string(top.get("description"), "description",
@@ -252,7 +267,8 @@ def from_dict(data: Any, *, source: str = "<dict>") -> HybridAutomaton:
             source=source, variables=variables, parameters=parameters,
             auxiliaries=auxiliaries, modes=modes, edges=edges,
             initial_mode=r.string(init["mode"], "initial.mode"),
-            initial=r.emap(init["state"], "initial.state"), analyses=analyses)
+            initial=r.emap(init["state"], "initial.state"), analyses=analyses,
+            initial_set=initial_set, specification=Specification(tuple(forbidden)))
     except StructureError as exc:
         # still a StructureError (``hybrid check`` reports each problem), naming the file
         exc.args = (f"{source}: {exc}",)
@@ -310,6 +326,18 @@ class _ModelReader(_Reader):
                                            boolean=False),
                                  self.optional(a.get("unit"), f"{where}.unit"),
                                  self.optional(a.get("description"), f"{where}.description")))
+        return out
+
+    def regions(self, value: Any, where: str) -> list[Region]:
+        """A list of ``{"mode": ..., "condition": ...}`` (a union of regions)."""
+        out = []
+        for i, item in enumerate(self.array(value, where)):
+            at = f"{where}[{i}]"
+            item = self.obj(item, at, _REGION_KEYS, {"condition"})
+            mode = item.get("mode")
+            out.append(Region(None if mode is None else self.string(mode, f"{at}.mode"),
+                              self.expr(item["condition"], f"{at}.condition", self.names,
+                                        boolean=True)))
         return out
 
     def emap(self, value: Any, where: str) -> dict:

@@ -103,6 +103,15 @@ def format_automaton(H: HybridAutomaton) -> str:
         out += [f"  {a.name} = {pretty(a.expr)}" for a in H.auxiliaries]
     out.append(f"initial: {H.initial_mode}, " + ", ".join(
         f"{_sym(x)} = {pretty(v)}" for x, v in H.initial.items()))
+    if H.initial_set:
+        out.append(f"initial set ({len(H.initial_set)} region"
+                   f"{'s' if len(H.initial_set) > 1 else ''}; runs start from the state "
+                   "above):")
+        out += [f"  {r.mode}: {pretty(r.condition)}" for r in H.initial_set]
+    if H.specification:
+        out.append("forbidden:")
+        out += [f"  {r.mode or 'any mode'}: {pretty(r.condition)}"
+                for r in H.specification.forbidden]
     out.append("modes:")
     out += ["  " + line for m in H.modes for line in format_mode(m).splitlines()]
     out.append("edges:")

@@ -27,6 +27,7 @@ import importlib
 import importlib.util
 import inspect
 import logging
+import os
 import stat
 import sys
 from collections.abc import Callable
@@ -190,7 +191,8 @@ def _build(module: ModuleType, variant: str | None, where: str) -> "HybridAutoma
     return H
 
 
-def _load_file(path: Path, variant: str | None, init: str | None = None) -> "HybridAutomaton":
+def _load_file(path: Path, variant: str | None, init: str | None = None,
+               cfg: str | os.PathLike | None = None) -> "HybridAutomaton":
     suffix = path.suffix.lower()
     if not path.exists():
         raise ModelNotFound(f"{path}: no such file")
@@ -216,14 +218,17 @@ def _load_file(path: Path, variant: str | None, init: str | None = None) -> "Hyb
         raise ModelNotFound(f"{path}: model files have no variants")
     module_name, func = FILE_LOADERS[suffix].split(":")
     loader = getattr(importlib.import_module(module_name), func)
-    if init is None:
-        return loader(path)
-    if "init" not in inspect.signature(loader).parameters:
-        raise ModelError(f"{path}: {suffix} model files take no initial-condition option")
-    return loader(path, init=init)
+    options = {k: v for k, v in (("init", init), ("cfg", cfg)) if v is not None}
+    taken = inspect.signature(loader).parameters
+    for key in options:
+        if key not in taken:
+            what = "initial-condition" if key == "init" else "configuration-file"
+            raise ModelError(f"{path}: {suffix} model files take no {what} option")
+    return loader(path, **options)
 
 
-def load_model(reference: str, *, init: str | None = None) -> "HybridAutomaton":
+def load_model(reference: str, *, init: str | None = None,
+               cfg: str | os.PathLike | None = None) -> "HybridAutomaton":
     """Resolve a model reference into an automaton.
 
     Parameters
@@ -238,6 +243,8 @@ def load_model(reference: str, *, init: str | None = None) -> "HybridAutomaton":
     init : str, optional
         An initial condition for model files whose loader takes one (SpaceEx ``.xml``:
         the syntax of the ``.cfg``'s ``initially``); it replaces the file's own.
+    cfg : path, optional
+        The configuration file of a SpaceEx model (default: the ``.cfg`` beside it).
 
     Raises
     ------
@@ -256,12 +263,14 @@ def load_model(reference: str, *, init: str | None = None) -> "HybridAutomaton":
         variant = variant or None
     path = Path(base)
     if path.suffix.lower() in {".py", *FILE_LOADERS} or "/" in base or path.is_file():
-        if init is not None and path.suffix.lower() == ".py":
-            raise ModelError(f"{path}: .py models take no initial-condition option")
-        return _load_file(path, variant, init)
-    if init is not None:
-        raise ModelError(f"model {base!r}: an initial-condition option applies only to model "
-                         "files that take one (SpaceEx .xml)")
+        if (init is not None or cfg is not None) and path.suffix.lower() == ".py":
+            raise ModelError(f"{path}: .py models take no initial-condition or configuration "
+                             "option")
+        return _load_file(path, variant, init, cfg)
+    if init is not None or cfg is not None:
+        what = "an initial-condition" if init is not None else "a configuration-file"
+        raise ModelError(f"model {base!r}: {what} option applies only to model files that "
+                         "take one (SpaceEx .xml)")
     registered = _registered()
     if base not in registered:
         raise ModelNotFound(f"unknown model {base!r} (registered: "

@@ -220,6 +220,23 @@ class _Validation:
         for v in H.variables:
             if v.symbol not in H.initial:
                 self.add(where, f"no initial value for variable '{v.name}'", v.name)
+        self.regions("initial set", getattr(H, "initial_set", ()), mode_ids, need_mode=True)
+        spec = getattr(H, "specification", None)
+        self.regions("forbidden set", spec.forbidden if spec else (), mode_ids,
+                     need_mode=False)
+
+    def regions(self, what: str, regions, mode_ids: set[str], *, need_mode: bool) -> None:
+        """Regions of a state set: a declared mode (or none, where allowed) and a
+        condition on the state and the parameters."""
+        allowed = self.known
+        for k, r in enumerate(regions, start=1):
+            where = f"{what} region {k}"
+            if r.mode is None:
+                if need_mode:
+                    self.add(where, "no mode")
+            elif r.mode not in mode_ids:
+                self.add(where, f"mode '{r.mode}' is not declared", str(r.mode))
+            self.expression(where, "condition", r.condition, boolean=True, allowed=allowed)
 
     def analyses(self) -> None:
         """Analyses: names that can name files, grids over known parameters."""

@@ -103,11 +103,16 @@ def test_json_has_the_contract_keys_and_is_deterministic():
 
 
 def test_cli_reach_prints_json_and_refuses_bad_input_with_exit_2():
-    out = subprocess.run(HYBRID + ["reach", "water_tank", "--json", "--depth", "2"],
-                         capture_output=True, text=True, cwd=REPO)
+    out = subprocess.run(HYBRID + ["reach", "water_tank", "--json", "--depth", "3",
+                                   "--target", "fill1"], capture_output=True, text=True,
+                         cwd=REPO)
     assert out.returncode == 0
     data = json.loads(out.stdout)
-    assert data["counts"]["graph"] == 0   # water_tank has no terminal mode
+    assert data["counts"]["graph"] >= 1 and data["settings"]["targets"] == ["fill1"]
+    none = subprocess.run(HYBRID + ["reach", "water_tank", "--json", "--depth", "2"],
+                          capture_output=True, text=True, cwd=REPO)
+    assert none.returncode == 2 and none.stdout == ""  # no terminal mode: said, not 0 paths
+    assert "has no terminal mode" in none.stderr and "--target MODE" in none.stderr
     bad = subprocess.run(HYBRID + ["reach", "amt_synchronizer", "--free", "Fs=1"],
                          capture_output=True, text=True, cwd=REPO)
     assert bad.returncode == 2 and "expected NAME=LO:HI" in bad.stderr

@@ -141,11 +141,13 @@ def test_refused_construct_is_named_with_file_and_line(name, line, message):
     assert "\n" not in str(err.value)
 
 
-def test_initial_range_in_the_cfg_is_refused_naming_the_cfg_line():
+def test_a_mistake_in_the_cfg_is_refused_naming_the_cfg_line(tmp_path):
+    (tmp_path / "m.xml").write_bytes((DATA / "initial_box.xml").read_bytes())
+    (tmp_path / "m.cfg").write_text('system = "m"\n\ninitially = "loc(m)==zz & x == 0"\n')
     with pytest.raises(SpaceExError) as err:
-        load(REFUSED / "range_initial.xml")
-    assert err.value.source == str(REFUSED / "range_initial.cfg") and err.value.line == 2
-    assert "gives a range for 'x'" in err.value.reason
+        load(tmp_path / "m.xml")
+    assert err.value.source == str(tmp_path / "m.cfg") and err.value.line == 3
+    assert "'zz' is not a location of the automaton" in err.value.reason
 
 
 def test_billion_laughs_is_refused_at_the_doctype_without_expanding_anything():
@@ -250,6 +252,15 @@ def test_cfg_reads_quoted_multiline_values_and_refuses_a_repeated_key():
     with pytest.raises(SpaceExError) as err:
         parse_cfg("system = a\nsystem = b\n", source="b.cfg")
     assert err.value.line == 2 and "given twice" in err.value.reason
+    # an analysis option SpaceEx takes several times is kept, in order
+    many = parse_cfg('directions = box\ndirections = "uni32"\n', source="c.cfg")
+    assert many.get("directions") == "box\nuni32"
+
+
+def test_an_empty_forbidden_setting_and_a_lowercase_math_attribute_are_accepted():
+    xml = (DATA / "initial_box.xml").read_text().replace('math="SpaceEx"', 'math="spaceex"')
+    H = loads(xml, cfg='system = "m"\ninitially = "x == 0 & y == 0"\nforbidden = ""\n')
+    assert not H.specification and dict(H.initial) == dict.fromkeys(H.state_symbols, 0)
 
 
 # -- export and round trips ------------------------------------------------------------------
@@ -369,7 +380,9 @@ def test_cli_export_json_and_dot_go_to_stdout_or_file(tmp_path, capsys):
     (["export", str(DATA / "parallel.xml"), "--format", "json", "--init", "x == 0"],
      "parallel.xml: initial condition: no initial location of 'first'"),
     (["export", "thermostat", "--format", "spaceex"], "needs -o FILE.xml"),
-    (["export", "thermostat", "--format", "json", "--cfg", "x.cfg"], "--cfg applies only"),
+    (["export", "thermostat", "--format", "json", "--out-cfg", "x.cfg"],
+     "--out-cfg applies only"),
+    (["show", "thermostat", "--cfg", "x.cfg"], "a configuration-file option applies only"),
     (["show", str(REFUSED / "billion_laughs.xml")], "billion_laughs.xml:2: document type"),
 ])
 def test_cli_refusals_print_one_line_and_exit_2(argv, message, tmp_path, capsys):
@@ -382,7 +395,7 @@ def test_cli_export_to_a_missing_directory_writes_nothing(tmp_path, capsys):
     out = tmp_path / "nowhere" / "m.xml"
     cfg = tmp_path / "m.cfg"
     assert main(["export", "thermostat", "--format", "spaceex", "-o", str(out),
-                 "--cfg", str(cfg)]) == 2
+                 "--out-cfg", str(cfg)]) == 2
     assert "does not exist" in capsys.readouterr().err
     assert not cfg.exists() and not list(tmp_path.iterdir())
 

@@ -96,10 +96,16 @@ def loads(xml: str | bytes, *, cfg: str | None = None, init: str | None = None,
                               from_cfg=True)
     else:
         initially = None
+    forbidden = None
+    if config is not None and config.forbidden is not None \
+            and config.forbidden.value.strip():  # forbidden = "": no forbidden state
+        forbidden = Initially(config.forbidden.value, cfg_source, config.forbidden.line,
+                              from_cfg=True)
     if name is None:
         name = re.sub(r"\W", "_", Path(source).stem) or "spaceex_model"
         name = name if name[0].isalpha() else f"m_{name}"
-    return build_automaton(flat, source=source, name=name, initially=initially, may=may)
+    return build_automaton(flat, source=source, name=name, initially=initially, may=may,
+                           forbidden=forbidden)
 
 
 def _read(reader, path: Path, limit: int, what: str):

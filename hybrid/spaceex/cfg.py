@@ -73,14 +73,20 @@ class SpaceExConfig:
         return self.settings.get("forbidden")
 
 
+_READ = {"system", "initially", "forbidden"}
+"""The settings the toolkit reads: each may be given once. The others (analysis options)
+may repeat; their values are kept joined by newlines."""
+
+
 def parse_cfg(text: str, *, source: str) -> SpaceExConfig:
-    """Read configuration text; refuses malformed lines and repeated keys, naming the line.
+    """Read configuration text; refuses malformed lines and a repeated ``system``,
+    ``initially`` or ``forbidden``, naming the line.
 
     Raises
     ------
     SpaceExError
         For text larger than :data:`MAX_CFG_BYTES`, a line that is not ``key = value``,
-        an unterminated quote or a key given twice.
+        an unterminated quote or a setting the toolkit reads given twice.
     """
     if len(text.encode("utf-8", errors="replace")) > MAX_CFG_BYTES:
         raise SpaceExError(f"configuration larger than {MAX_CFG_BYTES // 1024} KiB",
@@ -99,9 +105,12 @@ def parse_cfg(text: str, *, source: str) -> SpaceExConfig:
                                line=line)
         key, start_line = m.group(), line
         value, pos, line = _value(text, eq.end(), line, source)
-        if key in settings:
+        if key in settings and key in _READ:
             raise SpaceExError(f"setting {key!r} given twice (first at line "
                                f"{settings[key].line})", source=source, line=start_line)
+        if key in settings:  # an analysis option SpaceEx takes several times (directions)
+            value = f"{settings[key].value}\n{value}"
+            start_line = settings[key].line
         settings[key] = Setting(value, start_line)
     return SpaceExConfig(source, settings)
 

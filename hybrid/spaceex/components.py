@@ -293,7 +293,7 @@ def read_components(root: Node, *, source: str) -> dict[str, Component]:
         raise SpaceExError(f"root element is <{root.tag}>, not <sspaceex>: not a SpaceEx "
                            "model", source=source, line=root.line)
     math = root.attrib.get("math", "SpaceEx")
-    if math != "SpaceEx":
+    if math.strip().lower() != "spaceex":
         raise SpaceExError(f"math={math!r} is not supported (expected 'SpaceEx')",
                            source=source, line=root.line)
     _check(root, source)

@@ -1,8 +1,11 @@
-"""The initial condition of a SpaceEx model: ``loc(NAME) == LOCATION & x == VALUE & ...``.
+"""SpaceEx state sets: the initial condition and the forbidden states of a configuration.
 
-The toolkit starts a run from one state, so the condition must give the initial location
-(unless there is only one) and one value per variable; it may also give the values of
-constants. Ranges and disjunctions are refused, naming the file and the line.
+A state set is a disjunction (``|``) of conjunctions of ``loc(NAME) == LOCATION``,
+``NAME == VALUE`` and conditions on the variables (``x >= 0 & x <= 1``). An initial
+condition that is one state (a location per automaton, one value per variable) is the
+model's initial point; anything else is its initial *set* (:mod:`hybrid.sets`), one region
+per disjunct, and the initial point is a state of its first region (the centre of its
+box). ``NAME == VALUE`` for a constant gives the constant its value.
 
 Example
 -------
@@ -13,6 +16,9 @@ Example
 >>> H = loads(xml, init="loc(c) == b & x == 3")
 >>> H.initial_mode, dict(H.initial)
 ('b', {x: 3})
+>>> H = loads(xml, init="loc(c) == a & x >= 1 & x <= 2 | loc(c) == b & x == 0")
+>>> [(r.mode, r.condition) for r in H.initial_set], dict(H.initial)
+([('a', (x >= 1) & (x <= 2)), ('b', Eq(x, 0))], {x: 3/2})
 """
 from __future__ import annotations
 
@@ -27,9 +33,12 @@ import sympy as sp
 from .context import RANGE_OPS, ModelContext
 from .flatten import Instance
 from .notes import Meta, expand, parse_original
-from .syntax import Token, conjuncts, parse_tokens, tokenize, tokens_text
+from ..errors import ModelError
+from ..sets import Region, region_point
+from .syntax import Token, conjuncts, disjuncts, parse_tokens, tokenize, tokens_text
 
-__all__ = ["Initially", "initial_state", "initial_originals"]
+__all__ = ["Initially", "initial_state", "initial_originals", "read_state_set", "StateTerm",
+           "set_point"]
 
 logger = logging.getLogger(__name__)
 
@@ -89,20 +98,34 @@ def _automaton_of(name: str, automata: Sequence, root: str) -> int | None:
     return None
 
 
-def initial_state(init: Initially, automata: Sequence[tuple[Instance, Mapping[str, str]]],
-                  ctx: ModelContext) -> tuple[list[str], dict[sp.Symbol, sp.Basic]]:
-    """The initial mode id of each automaton (``(instance, location id -> mode id)``, in
-    order) and the initial value of each variable."""
-    text, line, src, what = init.text, init.line, init.source, "initial condition"
+@dataclass
+class StateTerm:
+    """One disjunct of a SpaceEx state set: the location of each automaton (``None``
+    where it is not given), ``NAME == VALUE`` terms and the other conditions."""
 
+    modes: list[str | None]
+    values: dict[sp.Symbol, sp.Basic]
+    conditions: list[sp.Basic]
+
+    def condition(self, ctx: ModelContext) -> sp.Basic:
+        """The conjunction of the terms on variables (constants' values excluded)."""
+        parts = [sp.Eq(x, v) for x, v in self.values.items() if ctx.is_variable(x)]
+        parts += self.conditions
+        return sp.And(*parts) if parts else sp.true
+
+
+def read_state_set(text: str, automata: Sequence[tuple[Instance, Mapping[str, str]]],
+                   ctx: ModelContext, *, what: str, line: int | None, src: str
+                   ) -> list[StateTerm]:
+    """The disjuncts of a SpaceEx state set (``initially``, ``forbidden``): top-level
+    ``|`` of conjunctions of ``loc(NAME) == LOCATION``, ``NAME == VALUE`` and conditions
+    on the variables and constants."""
     def fail(message: str) -> None:
         ctx.fail(f"{what}: {message}", line, src)
 
     text = _LOC.sub(lambda m: f"loc({m.group(1).replace('.', _DOT)})", text)
     text = _DOTTED.sub(lambda m: _scoped(m.group(0), ctx, fail), text)
     toks = tokenize(text, what=what, source=src, line=line)
-    if any(t.value in ("|", "||") for t in toks):
-        fail("a disjunction of initial sets is not supported")
     names = dict(ctx.symbols)
     names.update({old: ctx.symbols[new] for old, new in ctx.flat.aliases.items()})
     params = {n: s for n, s in names.items() if not ctx.is_variable(s)}
@@ -110,62 +133,91 @@ def initial_state(init: Initially, automata: Sequence[tuple[Instance, Mapping[st
                for inst, ids in automata]
     extras = {inst.name: inst for inst in ctx.flat.extras}
     extras.update({inst.path: inst for inst in ctx.flat.extras})
-    modes: list[str | None] = [None] * len(automata)
-    state = {}
-    for part in conjuncts(toks):
-        snippet = tokens_text(part, text)
-        term = _loc_term(part)
-        if term is not None:
-            aut, loc = term
-            k = _automaton_of(aut, automata, ctx.flat.root.id)
-            if k is None:
-                if aut in extras or aut.rsplit(".", 1)[-1] in extras:
-                    continue  # a one-location component: nothing to choose
-                fail(f"loc({aut}): {aut!r} is not an automaton of the network (automata: "
-                     f"{', '.join(inst.name for inst, _ in automata)})")
-            if loc in by_name[k]:
-                if modes[k] is not None and modes[k] != by_name[k][loc]:
-                    fail(f"two initial locations ({modes[k]}, {loc})")
-                modes[k] = by_name[k][loc]
-            elif len(automata) > 1 or not any(loc == inst.component.locations[0].name
-                                              for inst in ctx.flat.extras):
-                fail(f"{loc!r} is not a location of the automaton"
-                     f"{' ' + repr(automata[k][0].name) if len(automata) > 1 else ''} "
-                     f"(locations: {', '.join(by_name[k])})")
-            continue
-        if len(part) >= 3 and part[0].kind == "name" and part[1].value in ("==", "=") \
-                and part[0].value in names:
-            sym = names[part[0].value]
-            if sym in state:
-                fail(f"{sym.name!r} is given two initial values")
-            state[sym] = parse_tokens(part[2:], text, params, boolean=False,
-                                      what=f"{what}: value of {sym.name!r}", source=src,
-                                      line=line)
-            continue
-        ranged = next((t.value for t in part if t.kind == "name" and t.value in names), None)
-        if ranged is not None and any(t.value in RANGE_OPS for t in part):
-            fail(f"\"{snippet}\" gives a range for {ranged!r}; the toolkit starts a run from "
-                 f"one state: give {ranged} == VALUE")
-        if len(part) >= 3 and part[0].kind == "name" and part[1].value in ("==", "="):
-            fail(f"\"{snippet}\": {part[0].value!r} is not a variable or constant of the "
-                 f"model (known: {', '.join(sorted(ctx.symbols)) or 'none'})")
-        fail(f"expected loc(...) == LOCATION or NAME == VALUE, got \"{snippet}\"")
-    for k, mode in enumerate(modes):
-        if mode is None:
-            if len(by_name[k]) != 1:
-                which = f" of {automata[k][0].name!r}" if len(automata) > 1 else ""
-                fail(f"no initial location{which}; add loc("
-                     f"{automata[k][0].name if len(automata) > 1 else 'NAME'}) == LOCATION")
-            modes[k] = next(iter(by_name[k].values()))
-    return modes, _split_initial(state, ctx, init)
+    terms = []
+    for disjunct in disjuncts(toks):
+        modes: list[str | None] = [None] * len(automata)
+        state: dict[sp.Symbol, sp.Basic] = {}
+        conditions: list[sp.Basic] = []
+        for part in conjuncts(disjunct):
+            snippet = tokens_text(part, text)
+            if not part:
+                fail("an empty term (two operators in a row?)")
+            term = _loc_term(part)
+            if term is not None:
+                aut, loc = term
+                k = _automaton_of(aut, automata, ctx.flat.root.id)
+                if k is None:
+                    if aut in extras or aut.rsplit(".", 1)[-1] in extras:
+                        continue  # a one-location component: nothing to choose
+                    fail(f"loc({aut}): {aut!r} is not an automaton of the network (automata: "
+                         f"{', '.join(inst.name for inst, _ in automata)})")
+                if loc in by_name[k]:
+                    if modes[k] is not None and modes[k] != by_name[k][loc]:
+                        fail(f"two locations ({modes[k]}, {loc}) in one term")
+                    modes[k] = by_name[k][loc]
+                elif len(automata) > 1 or not any(loc == inst.component.locations[0].name
+                                                  for inst in ctx.flat.extras):
+                    fail(f"{loc!r} is not a location of the automaton"
+                         f"{' ' + repr(automata[k][0].name) if len(automata) > 1 else ''} "
+                         f"(locations: {', '.join(by_name[k])})")
+                continue
+            if len(part) >= 3 and part[0].kind == "name" and part[1].value in ("==", "=") \
+                    and part[0].value in names and not any(t.value in RANGE_OPS
+                                                           for t in part[2:]):
+                sym = names[part[0].value]
+                value = parse_tokens(part[2:], text, params, boolean=False,
+                                     what=f"{what}: value of {sym.name!r}", source=src,
+                                     line=line)
+                if sym in state and state[sym] != value:
+                    fail(f"{sym.name!r} is given two values in one term")
+                state[sym] = value
+                continue
+            if len(part) >= 3 and part[0].kind == "name" and part[1].value in ("==", "=") \
+                    and part[0].value not in names:
+                fail(f"\"{snippet}\": {part[0].value!r} is not a variable or constant of the "
+                     f"model (known: {', '.join(sorted(ctx.symbols)) or 'none'})")
+            conditions.append(parse_tokens(part, text, names, boolean=True,
+                                           what=f"{what}: \"{snippet}\"", source=src,
+                                           line=line))
+        terms.append(StateTerm(modes, state, conditions))
+    return terms
 
 
-def _split_initial(state: dict, ctx: ModelContext, init: Initially) -> dict:
-    """Move values of constants from the initial state into ``ctx.constants``."""
-    out = {}
-    for sym, value in state.items():
+def initial_state(init: Initially, automata: Sequence[tuple[Instance, Mapping[str, str]]],
+                  ctx: ModelContext) -> tuple[list[str], dict, list[tuple[list[str], sp.Basic]]]:
+    """The initial mode id of each automaton (``(instance, location id -> mode id)``, in
+    order), the initial value of each variable, and the initial set: ``[]`` when the
+    condition is one state, else its regions as ``(mode ids, condition)`` (the state is
+    then ``None``: a point of the set, found once the constants are known)."""
+    what = "initial condition"
+
+    def fail(message: str) -> None:
+        ctx.fail(f"{what}: {message}", init.line, init.source)
+
+    terms = read_state_set(init.text, automata, ctx, what=what, line=init.line,
+                           src=init.source)
+    by_name = [{loc.name: ids[loc.id] for loc in inst.component.locations}
+               for inst, ids in automata]
+    for term in terms:
+        for k, mode in enumerate(term.modes):
+            if mode is None:
+                if len(by_name[k]) != 1:
+                    which = f" of {automata[k][0].name!r}" if len(automata) > 1 else ""
+                    fail(f"no initial location{which}; add loc("
+                         f"{automata[k][0].name if len(automata) > 1 else 'NAME'}) == "
+                         "LOCATION")
+                term.modes[k] = next(iter(by_name[k].values()))
+        _constants(term.values, ctx, init)
+    first = terms[0]
+    if len(terms) == 1 and not first.conditions:
+        return first.modes, _split_initial(first.values, ctx, init), []
+    return first.modes, None, [(t.modes, t.condition(ctx)) for t in terms]
+
+
+def _constants(values: dict, ctx: ModelContext, init: Initially) -> None:
+    """Move the values of constants in ``values`` into ``ctx.constants``."""
+    for sym, value in values.items():
         if ctx.is_variable(sym):
-            out[sym] = value
             continue
         if not value.is_number:
             ctx.fail(f"initial condition: the value of constant {sym.name!r} must be a "
@@ -176,11 +228,29 @@ def _split_initial(state: dict, ctx: ModelContext, init: Initially) -> dict:
             ctx.fail(f"initial condition: constant {sym.name!r} is {old} in the model and "
                      f"{number} here", init.line, init.source)
         ctx.constants[sym.name] = number
+
+
+def _split_initial(state: dict, ctx: ModelContext, init: Initially) -> dict:
+    """The values of the variables in ``state`` (every variable must have one)."""
+    out = {sym: value for sym, value in state.items() if ctx.is_variable(sym)}
     for sym in ctx.symbols.values():
         if ctx.is_variable(sym) and sym not in out:
             ctx.fail(f"initial condition: no initial value for {sym.name!r}", init.line,
                      init.source)
     return out
+
+
+def set_point(region: Region, ctx: ModelContext, init: Initially) -> dict:
+    """A state of the initial region (:func:`hybrid.sets.region_point`), as exact numbers
+    where the decimal text is short (the centre of ``[0, 1]`` is ``1/2``)."""
+    variables = [s for s in ctx.symbols.values() if ctx.is_variable(s)]
+    values = {ctx.symbols[n]: v for n, v in ctx.constants.items() if v is not None}
+    try:
+        point = region_point(region, variables, values)
+    except ModelError as exc:
+        ctx.fail(f"initial condition: {exc}", init.line, init.source)
+    return {x: sp.Rational(repr(v)) if len(repr(v)) <= 12 else sp.Float(v)
+            for x, v in point.items()}
 
 
 def initial_originals(meta: Meta, state: dict, names, expanded, ctx: ModelContext) -> dict:

@@ -162,10 +162,11 @@ def _moves(parts: Sequence[Part], combo: tuple[str, ...]) -> list[list[tuple[int
 
 def compose(parts: Sequence[Part], initial: Sequence[str], *, source: str,
             common: tuple[Mapping, sp.Basic] = ({}, sp.true),
-            limit: int = MAX_PRODUCT_MODES) -> Product:
-    """The product of ``parts`` reachable from the location combination ``initial``;
-    ``common`` is a flow and an invariant added to every mode (the components with one
-    location and no transition).
+            limit: int = MAX_PRODUCT_MODES, more: Sequence[Sequence[str]] = ()) -> Product:
+    """The product of ``parts`` reachable from the location combination ``initial`` (and
+    from those of ``more``: the other regions of an initial set); ``common`` is a flow
+    and an invariant added to every mode (the components with one location and no
+    transition).
 
     Raises
     ------
@@ -176,8 +177,8 @@ def compose(parts: Sequence[Part], initial: Sequence[str], *, source: str,
     """
     parts = tuple(parts)
     start = tuple(initial)
-    seen = {start: None}
-    queue = deque([start])
+    seen = dict.fromkeys([start, *(tuple(c) for c in more)])
+    queue = deque(seen)
     modes, pending = [], []
     while queue:
         combo = queue.popleft()

@@ -31,15 +31,16 @@ import sympy as sp
 
 from ..automaton import Edge, HybridAutomaton, Mode, Parameter, Variable
 from ..errors import StructureError
+from ..sets import Region, Specification
 from ..expressions import CONSTANTS, FUNCTIONS, KEYWORDS
 from .components import Component, Location, Text, Transition
 from .context import RANGE_OPS, ModelContext
 from .errors import SpaceExError
 from .flatten import Flat, Instance
-from .initial import Initially, initial_originals, initial_state
+from .initial import Initially, initial_originals, initial_state, read_state_set, set_point
 from .notes import (Meta, expansion, parse_original, read_analyses, read_auxiliaries,
                     read_bounds, read_note, restore)
-from .product import Move, Part, compose
+from .product import Move, Part, compose, mode_id
 from .syntax import conjuncts, parse_tokens, tokenize, tokens_text
 
 __all__ = ["build_automaton", "MAY_POLICIES"]
@@ -317,9 +318,10 @@ def _product(flat: Flat, ctx: ModelContext, initially: Initially, may: str):
     parsed = [_part(inst, ctx) for inst in flat.automata]
     for inst in flat.automata:
         _check_urgency(inst.component.transitions, may, ctx)
-    modes, state = initial_state(initially, [(inst, ids) for inst, (_, ids)
-                                             in zip(flat.automata, parsed)], ctx)
-    P = compose([part for part, _ in parsed], modes, source=ctx.source, common=_common(ctx))
+    modes, state, regions = initial_state(initially, [(inst, ids) for inst, (_, ids)
+                                                      in zip(flat.automata, parsed)], ctx)
+    P = compose([part for part, _ in parsed], modes, source=ctx.source, common=_common(ctx),
+                more=[combo for combo, _ in regions])
     for mode in P.modes:
         for sym in ctx.symbols.values():
             if ctx.is_variable(sym) and sym not in mode.flow:
@@ -330,12 +332,36 @@ def _product(flat: Flat, ctx: ModelContext, initially: Initially, may: str):
     modes = [Mode(m.id, dict(sorted(m.flow.items(), key=lambda kv: order[kv[0]])),
                   m.invariant, m.label) for m in P.modes]
     logger.info("%s: %s", ctx.source, P.size_text())
-    return modes, list(P.edges), P.initial, state, P.size_text()
+    regions = [(mode_id(combo), condition) for combo, condition in regions]
+    return modes, list(P.edges), P.initial, state, regions, P.size_text()
 
 
 # -- the whole model -----------------------------------------------------------------------
+def _forbidden(forbidden: Initially | None, automata, modes: list[Mode],
+               ctx: ModelContext) -> Specification:
+    """The forbidden set: a region per disjunct and per mode its locations match (no
+    ``loc()`` term: any mode)."""
+    if forbidden is None:
+        return Specification()
+    terms = read_state_set(forbidden.text, automata, ctx, what="forbidden states",
+                           line=forbidden.line, src=forbidden.source)
+    out = []
+    for term in terms:
+        parts = [sp.Eq(x, v) for x, v in term.values.items()] + term.conditions
+        condition = sp.And(*parts) if parts else sp.true
+        if all(m is None for m in term.modes):
+            out.append(Region(None, condition))
+            continue
+        for mode in modes:
+            ids = mode.id.split("__") if len(automata) > 1 else [mode.id]
+            if all(want is None or want == got for want, got in zip(term.modes, ids)):
+                out.append(Region(mode.id, condition))
+    return Specification(tuple(out))
+
+
 def build_automaton(flat: Flat, *, source: str, name: str, initially: Initially | None,
-                    may: str = "urgent") -> HybridAutomaton:
+                    may: str = "urgent", forbidden: Initially | None = None
+                    ) -> HybridAutomaton:
     """The automaton of a flattened SpaceEx model.
 
     Parameters
@@ -348,6 +374,8 @@ def build_automaton(flat: Flat, *, source: str, name: str, initially: Initially 
         The model name when the file's toolkit note gives none.
     initially : Initially or None
         The SpaceEx initial condition and where it comes from.
+    forbidden : Initially or None
+        The configuration's forbidden states (the model's specification).
     may : {"urgent", "refuse"}
         What to do with transitions not marked ``asap="true"``.
 
@@ -370,7 +398,7 @@ def build_automaton(flat: Flat, *, source: str, name: str, initially: Initially 
         free, meta = _note(flat.root.note, flat.root.line, f"component {flat.root.id!r}", ctx)
         names = dict(symbols)
         aux, expanded = read_auxiliaries(meta, names), {}
-        modes, edges, mode, state, size = _product(flat, ctx, initially, may)
+        modes, edges, mode, state, regions, size = _product(flat, ctx, initially, may)
         free = f"{free.strip()}\n\n{size[0].upper()}{size[1:]}.".strip()
     else:
         free, meta = _note(comp.note, comp.line, f"component {comp.id!r}", ctx)
@@ -380,12 +408,19 @@ def build_automaton(flat: Flat, *, source: str, name: str, initially: Initially 
         mode_ids = _mode_ids(comp.locations, source)
         modes = [_mode(loc, mode_ids[loc.id], names, expanded, ctx) for loc in comp.locations]
         edges = _edges(comp, mode_ids, may, names, expanded, ctx)
-        (mode,), state = initial_state(initially, [(flat.main, mode_ids)], ctx)
+        (mode,), state, regions = initial_state(initially, [(flat.main, mode_ids)], ctx)
+        regions = [(combo[0], condition) for combo, condition in regions]
     for g in flat.globals:
         if g.constant and ctx.constants[g.name] is None:
             ctx.fail(f"constant {g.name!r} has no value: map it to a number in a bind or give "
                      f"{g.name} == VALUE in the initial condition", g.line)
-    if initially.from_cfg:
+    automata = [(inst, _mode_ids(inst.component.locations, source))
+                for inst in flat.automata]
+    specification = _forbidden(forbidden, automata, modes, ctx)
+    initial_set = [Region(m, condition) for m, condition in regions]
+    if initial_set:
+        state = set_point(initial_set[0], ctx, initially)
+    elif initially.from_cfg:
         state = initial_originals(meta, state, names, expanded, ctx)
     variables, parameters = _declarations(flat, meta, ctx)
     try:
@@ -393,7 +428,8 @@ def build_automaton(flat: Flat, *, source: str, name: str, initially: Initially 
             name=meta.text("name") or name, description=meta.text("description", free),
             variant=meta.get("variant", str), source=source, variables=variables,
             parameters=parameters, auxiliaries=aux, modes=modes, edges=edges,
-            initial_mode=mode, initial=state, analyses=read_analyses(meta))
+            initial_mode=mode, initial=state, analyses=read_analyses(meta),
+            initial_set=initial_set, specification=specification)
     except StructureError as exc:
         more = f" (and {len(exc.problems) - 1} more)" if len(exc.problems) > 1 else ""
         raise SpaceExError(f"{exc.problems[0]}{more}", source=source) from None

@@ -29,7 +29,7 @@ from ..errors import ParseError
 from ..expressions import parse_expr, to_text
 from .errors import SpaceExError
 
-__all__ = ["Token", "tokenize", "conjuncts", "parse_spaceex", "parse_tokens", "to_spaceex",
+__all__ = ["Token", "tokenize", "conjuncts", "disjuncts", "parse_spaceex", "parse_tokens", "to_spaceex",
            "tokens_text"]
 
 _TOKEN = re.compile(r"""
@@ -70,20 +70,42 @@ def tokenize(text: str, *, what: str, source: str, line: int | None) -> list[Tok
     return out
 
 
-def conjuncts(tokens: Sequence[Token]) -> list[list[Token]]:
-    """Cut a token list at its top-level ``&`` / ``&&`` (outside parentheses)."""
-    parts: list[list[Token]] = [[]]
+def _depths(tokens: Sequence[Token]):
+    """Each token with the parenthesis depth after it."""
     depth = 0
     for tok in tokens:
         if tok.kind == "op" and tok.value == "(":
             depth += 1
         elif tok.kind == "op" and tok.value == ")":
             depth -= 1
-        if depth == 0 and tok.kind == "op" and tok.value in ("&", "&&"):
+        yield tok, depth
+
+
+def _split(tokens: Sequence[Token], ops: tuple[str, ...]) -> list[list[Token]]:
+    parts: list[list[Token]] = [[]]
+    for tok, depth in _depths(tokens):
+        if depth == 0 and tok.kind == "op" and tok.value in ops:
             parts.append([])
         else:
             parts[-1].append(tok)
     return parts
+
+
+def conjuncts(tokens: Sequence[Token]) -> list[list[Token]]:
+    """Cut a token list at its top-level ``&`` / ``&&`` (outside parentheses)."""
+    return _split(tokens, ("&", "&&"))
+
+
+def disjuncts(tokens: Sequence[Token]) -> list[list[Token]]:
+    """Cut a token list at its top-level ``|`` / ``||``; a part wrapped in one pair of
+    parentheses loses them (``(a & b) | c`` gives ``a & b`` and ``c``)."""
+    out = []
+    for part in _split(tokens, ("|", "||")):
+        while len(part) >= 2 and part[0].value == "(" and part[-1].value == ")" and all(
+                depth > 0 for _, depth in list(_depths(part))[:-1]):
+            part = part[1:-1]
+        out.append(part)
+    return out
 
 
 def tokens_text(tokens: Sequence[Token], original: str) -> str:

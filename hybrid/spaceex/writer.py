@@ -169,6 +169,17 @@ def _value_text(value: sp.Basic, where: str) -> str:
     return to_spaceex(value)
 
 
+def _state_set(H: HybridAutomaton, regions, base_id: str, values) -> str:
+    """A union of regions in the syntax of ``initially`` (parameters by their values)."""
+    terms = []
+    for r in regions:
+        parts = [f"loc({base_id})=={r.mode}"] if r.mode is not None else []
+        if r.condition is not sp.true:
+            parts.append(to_spaceex(H.expand(r.condition).xreplace(values)))
+        terms.append(" & ".join(parts) or "true")
+    return " | ".join(terms)
+
+
 def to_spaceex_files(H: HybridAutomaton) -> SpaceExFiles:
     """The SpaceEx model and configuration of an automaton.
 
@@ -176,7 +187,8 @@ def to_spaceex_files(H: HybridAutomaton) -> SpaceExFiles:
     -------
     SpaceExFiles
         ``xml``: the model; ``cfg``: ``system``, ``initially`` (the initial mode and the
-        initial values with the parameters' values substituted) and ``output-variables``.
+        initial values, or the initial set, with the parameters' values substituted), the
+        ``forbidden`` set when the model has one, and ``output-variables``.
 
     Raises
     ------
@@ -209,8 +221,13 @@ def to_spaceex_files(H: HybridAutomaton) -> SpaceExFiles:
         [f"loc({base_id})=={H.initial_mode}"]
         + [f"{x.name} == {_value_text(H.expand(H.initial[x.symbol]).xreplace(values), x.name)}"
            for x in H.variables])
-    cfg = format_cfg([("system", SYSTEM), ("initially", initially),
-                      ("output-variables", ",".join(v.name for v in H.variables))],
+    if H.initial_set:
+        initially = _state_set(H, H.initial_set, base_id, values)
+    settings = [("system", SYSTEM), ("initially", initially)]
+    if H.specification:
+        settings.append(("forbidden", _state_set(H, H.specification.forbidden, base_id,
+                                                 values)))
+    cfg = format_cfg(settings + [("output-variables", ",".join(v.name for v in H.variables))],
                      comment=f"SpaceEx configuration of model '{H.name}', written by the "
                              "hybrid toolkit.\nAdd the analysis options (scenario, "
                              "time-horizon, sampling-time, ...) your tool needs.")

@@ -123,7 +123,7 @@ def run(args) -> int:
         if name not in CHECKS:
             raise UsageError(f"unknown check {name!r} (checks: {', '.join(CHECKS)})")
     try:
-        H = load(args.model, init=args.init)
+        H = load(args.model, init=args.init, cfg=args.cfg)
     except StructureError as exc:
         report = report_structure_error(exc)
     else:

@@ -2,7 +2,7 @@
 
 ``json`` is the toolkit's model file (docs/model-format.md), ``dot`` the mode graph for
 Graphviz, ``spaceex`` a SpaceEx model (``FILE.xml``) and its configuration (``FILE.cfg``
-beside it, or ``--cfg``), which import back into an equal automaton. Files are written
+beside it, or ``--out-cfg``), which import back into an equal automaton. Files are written
 atomically: a failed export leaves no partial file. Without ``-o``, JSON and DOT go to
 standard output.
 """
@@ -25,7 +25,7 @@ def add_arguments(parser) -> None:
                         help="output format")
     parser.add_argument("-o", "--output", metavar="FILE", default=None,
                         help="file to write (spaceex: the .xml; needed for spaceex)")
-    parser.add_argument("--cfg", metavar="FILE", default=None,
+    parser.add_argument("--out-cfg", metavar="FILE", default=None,
                         help="spaceex: where to write the configuration (default: FILE with "
                              "the suffix .cfg)")
     add_init_argument(parser)
@@ -34,20 +34,20 @@ def add_arguments(parser) -> None:
 def _outputs(args) -> list[tuple[Path, str]]:
     """(path, text) of every file to write, all computed before anything is written."""
     if args.format != "spaceex":
-        if args.cfg is not None:
-            raise UsageError("--cfg applies only to --format spaceex")
-        H = load(args.model, init=args.init)
+        if args.out_cfg is not None:
+            raise UsageError("--out-cfg applies only to --format spaceex")
+        H = load(args.model, init=args.init, cfg=args.cfg)
         text = dumps(H) if args.format == "json" else to_dot(H)
         return [(Path(args.output), text)] if args.output else [(None, text)]
     if args.output is None:
         raise UsageError("--format spaceex needs -o FILE.xml (it writes the model and its "
                          ".cfg)")
     xml_path = Path(args.output)
-    cfg_path = Path(args.cfg) if args.cfg else xml_path.with_suffix(".cfg")
+    cfg_path = Path(args.out_cfg) if args.out_cfg else xml_path.with_suffix(".cfg")
     if cfg_path.resolve() == xml_path.resolve():
         raise UsageError(f"{cfg_path}: the configuration would overwrite the model; give "
-                         "--cfg")
-    files = to_spaceex_files(load(args.model, init=args.init))
+                         "--out-cfg")
+    files = to_spaceex_files(load(args.model, init=args.init, cfg=args.cfg))
     return [(xml_path, files.xml), (cfg_path, files.cfg)]
 
 

@@ -12,11 +12,12 @@ import time
 from collections import Counter
 
 from hybrid.grid import apply_assignments
+from hybrid.printing import pretty
 from verify.bmc import DEFAULT_PROOF_DEPTH, DEFAULT_SAMPLES, DEFAULT_SELF_LOOPS, DEFAULT_TIMEOUT
 from verify.reach import (DEFAULT_DEPTH, DEFAULT_LOOPS, DEFAULT_WITNESS_GRID, ReachResult,
                           parse_free, reach)
 
-from .common import UsageError, add_model_argument, load, print_json
+from .common import UsageError, add_init_argument, add_model_argument, load, print_json
 
 __all__ = ["add_arguments", "run", "format_result", "add_reach_arguments",
            "reach_options"]
@@ -58,12 +59,16 @@ def reach_options(args) -> dict:
 
 def add_arguments(parser) -> None:
     add_model_argument(parser)
+    add_init_argument(parser)
     parser.add_argument("--free", action="append", default=[], metavar="NAME=LO:HI",
                         help="widen a parameter to an interval; bounds may be expressions "
                              "of the parameters, e.g. dtheta0=-pi/N:pi/N (repeatable)")
     parser.add_argument("--set", action="append", default=[], metavar="NAME=VALUE",
                         help="parameter value (repeatable)")
     add_reach_arguments(parser)
+    parser.add_argument("--target", action="append", default=[], metavar="MODE",
+                        help="a mode where paths end (repeatable; default: the terminal "
+                             "modes)")
     parser.add_argument("--json", action="store_true", help="print JSON (key sequences)")
 
 
@@ -80,6 +85,10 @@ def format_result(result: ReachResult, *, seconds: float | None = None) -> str:
     lines = [f"hybrid reach {name}: {c['graph']} graph paths (depth {s['depth']}, loops "
              f"{s['loops']}): {c['feasible']} feasible, {c['infeasible']} infeasible, "
              f"{c['unknown']} unknown{took} ({result.queries} solver queries)"]
+    if not c["graph"]:
+        lines.append(f"no path of at most {s['depth']} transitions leads from the initial mode "
+                     f"to {', '.join(s.get('targets', [])) or 'a terminal mode'} (self-loops "
+                     "do not make a path)")
     if s["free"]:
         lines.append("free: " + ", ".join(f"{k} in [{lo:.6g}, {hi:.6g}]"
                                            for k, (lo, hi) in s["free"].items()))
@@ -106,16 +115,37 @@ def format_result(result: ReachResult, *, seconds: float | None = None) -> str:
     return "\n".join(lines)
 
 
+def _targets(H, names: list[str]) -> tuple[str, ...] | None:
+    """The modes paths end in: ``--target`` (known modes), else the terminal modes; a
+    model without either is refused, saying so (never zero paths and exit 0)."""
+    for name in names:
+        H.mode(name)  # raises naming the known modes
+    if names:
+        return tuple(dict.fromkeys(names))
+    if any(m.terminal for m in H.modes):
+        return None
+    spec = ""
+    if H.specification:
+        regions = "; ".join(f"{pretty(r.condition)} in {r.mode or 'any mode'}"
+                            for r in H.specification.forbidden[:3])
+        more = len(H.specification.forbidden) - 3
+        spec = (f"; its forbidden set ({regions}{f'; {more} more' if more > 0 else ''}) "
+                "is a set of states, not a target of reach")
+    raise UsageError(f"model '{H.name}' has no terminal mode, so no mode sequence ends: name "
+                     f"the modes to reach with --target MODE{spec}")
+
+
 def run(args) -> int:
-    H = load(args.model)
+    H = load(args.model, init=args.init, cfg=args.cfg)
     options = reach_options(args)
     values = apply_assignments(H, args.set)
     if args.set:
         H = H.with_parameters({k: v for k, v in values.items()
                                if v != H.parameter_values[k]})
     free = parse_free(H, args.free, values)
+    targets = _targets(H, args.target)
     start = time.perf_counter()
-    result = reach(H, free=free, **options)
+    result = reach(H, free=free, targets=targets, **options)
     seconds = time.perf_counter() - start
     if args.json:
         print_json(result.to_dict())

@@ -29,7 +29,7 @@ def describe(H: HybridAutomaton) -> dict:
 
 
 def run(args) -> int:
-    H = load(args.model, init=args.init)
+    H = load(args.model, init=args.init, cfg=args.cfg)
     if args.format == "json":
         print_json(describe(H))
     elif args.format == "dot":

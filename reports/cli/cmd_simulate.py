@@ -88,7 +88,7 @@ def format_trace(trace: Trace) -> str:
 
 def run(args) -> int:
     fmt = plot_format(args.plot)
-    H = load(args.model, init=args.init)
+    H = load(args.model, init=args.init, cfg=args.cfg)
     variables = None
     if args.vars:
         variables = [v.strip() for v in args.vars.split(",") if v.strip()]

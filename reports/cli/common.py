@@ -18,13 +18,16 @@ class UsageError(Exception):
     """Bad command-line input that argparse cannot see (exit status 2)."""
 
 
-def load(reference: str, *, init: str | None = None) -> "HybridAutomaton":
+def load(reference: str, *, init: str | None = None, cfg: str | None = None
+         ) -> "HybridAutomaton":
     """Load a model reference; errors propagate as one-line ``HybridError``.
 
-    ``init`` is the ``--init`` option: an initial condition for SpaceEx model files.
+    ``init`` and ``cfg`` are the ``--init`` and ``--cfg`` options: an initial condition
+    and a configuration file for SpaceEx model files.
     """
     from hybrid.registry import load_model
-    return load_model(reference) if init is None else load_model(reference, init=init)
+    options = {k: v for k, v in (("init", init), ("cfg", cfg)) if v is not None}
+    return load_model(reference, **options)
 
 
 def add_model_argument(parser) -> None:
@@ -35,11 +38,15 @@ def add_model_argument(parser) -> None:
 
 
 def add_init_argument(parser) -> None:
-    """The ``--init`` option of the subcommands that load a model."""
+    """The ``--init`` and ``--cfg`` options of the subcommands that load a SpaceEx model
+    in their own process."""
     parser.add_argument("--init", metavar="CONDITION", default=None,
                         help="initial condition of a SpaceEx .xml model, in the syntax of "
                              "the .cfg's initially (e.g. \"loc(sys)==fall & h == 10 & "
-                             "v == 0\"); replaces the .cfg beside it")
+                             "v == 0\"); replaces the .cfg's")
+    parser.add_argument("--cfg", metavar="FILE", default=None,
+                        help="configuration of a SpaceEx .xml model (default: the .cfg "
+                             "with the model's name beside it)")
 
 
 def print_json(data: Any) -> None:

@@ -81,6 +81,13 @@ class Parameter:
     description: str = ""
     source: str = ""
     """Where the value comes from (a paper, a measurement, a calibration)."""
+    input_range: tuple[Number, Number] | None = None
+    """For an input (an uncontrolled variable of a SpaceEx model): the range it may take.
+    A run holds it constant at ``value``, one choice among the signals in the range."""
+
+    @property
+    def is_input(self) -> bool:
+        return self.input_range is not None
 
 
 @dataclass(frozen=True)
@@ -459,6 +466,7 @@ class HybridAutomaton:
             self.name,
             tuple((v.name, v.unit, tuple(v.bounds), v.description) for v in self.variables),
             tuple((p.name, float(p.value), p.unit, p.description, p.source)
+                  + ((tuple(p.input_range),) if p.input_range is not None else ())
                   for p in self.parameters),
             tuple((a.name, a.expr, a.unit, a.description) for a in self.auxiliaries),
             tuple((m.id, emap(m.flow), m.invariant, m.label, m.terminal, m.description)

@@ -44,7 +44,7 @@ _TOP_KEYS = {"format", "version", "name", "description", "variant", "variables",
              "parameters", "auxiliaries", "modes", "edges", "initial", "analyses",
              "specification"}
 _VARIABLE_KEYS = {"name", "unit", "bounds", "description"}
-_PARAMETER_KEYS = {"name", "value", "unit", "description", "source"}
+_PARAMETER_KEYS = {"name", "value", "unit", "description", "source", "input_range"}
 _AUX_KEYS = {"name", "expr", "unit", "description"}
 _MODE_KEYS = {"id", "label", "flow", "invariant", "terminal", "description"}
 _EDGE_KEYS = {"id", "source", "target", "guard", "reset", "priority", "impulse",
@@ -70,7 +70,11 @@ def to_dict(H: HybridAutomaton) -> dict[str, Any]:
                          "description": v.description} for v in H.variables]
     out["parameters"] = [{"name": p.name, "value": p.value, "unit": p.unit,
                           "description": p.description,
-                          **({"source": p.source} if p.source else {})} for p in H.parameters]
+                          **({"source": p.source} if p.source else {}),
+                          **({"input_range": [b if math.isfinite(b) else None
+                                              for b in p.input_range]}
+                             if p.is_input else {})}
+                         for p in H.parameters]
     if H.auxiliaries:
         out["auxiliaries"] = [{"name": a.name, "expr": to_text(a.expr), "unit": a.unit,
                                "description": a.description} for a in H.auxiliaries]
@@ -305,10 +309,17 @@ class _ModelReader(_Reader):
         pname = self.string(p["name"], f"{where}.name")
         sym = sp.Symbol(pname, real=True)
         self.names.setdefault(pname, sym)
+        span = None
+        if p.get("input_range") is not None:
+            raw = self.array(p["input_range"], f"{where}.input_range")
+            if len(raw) != 2:
+                self.fail(f"{where}.input_range", "expected [low, high]")
+            span = tuple(self.number(b, f"{where}.input_range") if b is not None
+                         else (-math.inf, math.inf)[k] for k, b in enumerate(raw))
         return Parameter(pname, sym, self.number(p["value"], f"{where}.value"),
                          self.optional(p.get("unit"), f"{where}.unit"),
                          self.optional(p.get("description"), f"{where}.description"),
-                         self.optional(p.get("source"), f"{where}.source"))
+                         self.optional(p.get("source"), f"{where}.source"), span)
 
     def auxiliaries(self, raw: list) -> list[Auxiliary]:
         """Every auxiliary's name first (they may use each other), then the expressions."""

@@ -97,6 +97,8 @@ def format_automaton(H: HybridAutomaton) -> str:
     if H.parameters:
         out.append("parameters:")
         out += [f"  {p.name} = {p.value:g} {p.unit}".rstrip()
+                + (f"  (input in [{p.input_range[0]:g}, {p.input_range[1]:g}], held "
+                   "constant in a run)" if p.is_input else "")
                 + (f"  ({p.description})" if p.description else "") for p in H.parameters]
     if H.auxiliaries:
         out.append("auxiliaries:")

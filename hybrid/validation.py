@@ -143,6 +143,17 @@ class _Validation:
             if not is_finite_number(p.value):
                 self.add(f"parameter '{p.name}'",
                          f"value must be a finite number, got {p.value!r}", p.name)
+            span = getattr(p, "input_range", None)
+            if span is None:
+                continue
+            if len(span) != 2 or not all(isinstance(b, Real) and not isinstance(b, bool)
+                                         and not math.isnan(b) for b in span) \
+                    or span[0] > span[1]:
+                self.add(f"parameter '{p.name}'", f"input range must be [low, high] with "
+                         f"low <= high, got {list(span)!r}", p.name)
+            elif is_finite_number(p.value) and not span[0] <= p.value <= span[1]:
+                self.add(f"parameter '{p.name}'", f"value {p.value!r} of the input is outside "
+                         f"its range [{span[0]}, {span[1]}]", p.name)
 
     def auxiliaries(self) -> None:
         """Auxiliaries: defined symbols, no cycles."""

@@ -9,7 +9,7 @@ True
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import sympy as sp
 
@@ -34,6 +34,9 @@ class ModelContext:
     flat: Flat
     symbols: dict[str, sp.Symbol]
     constants: dict[str, int | float | None]
+    inputs: dict[str, tuple[float, float]] = field(default_factory=dict)
+    """The inputs (variables without a flow equation anywhere) and their ranges; their
+    values are in ``constants``: a run holds them constant."""
 
     def fail(self, message: str, line: int | None, source: str | None = None) -> None:
         raise SpaceExError(message, source=source or self.source, line=line)

@@ -34,7 +34,7 @@ from .context import RANGE_OPS, ModelContext
 from .flatten import Instance
 from .notes import Meta, expand, parse_original
 from ..errors import ModelError
-from ..sets import Region, region_point
+from ..sets import Region, region_box, region_point
 from .syntax import Token, conjuncts, disjuncts, parse_tokens, tokenize, tokens_text
 
 __all__ = ["Initially", "initial_state", "initial_originals", "read_state_set", "StateTerm",
@@ -249,8 +249,15 @@ def set_point(region: Region, ctx: ModelContext, init: Initially) -> dict:
         point = region_point(region, variables, values)
     except ModelError as exc:
         ctx.fail(f"initial condition: {exc}", init.line, init.source)
-    return {x: sp.Rational(repr(v)) if len(repr(v)) <= 12 else sp.Float(v)
-            for x, v in point.items()}
+    box = region_box(region, variables, values)
+    out = {}
+    for x, v in point.items():
+        lo, hi = box[x]
+        if math.isfinite(lo) and math.isfinite(hi) and v == (lo + hi) / 2:
+            out[x] = (sp.Rational(repr(lo)) + sp.Rational(repr(hi))) / 2  # the exact centre
+        else:
+            out[x] = sp.Rational(repr(v)) if len(repr(v)) <= 12 else sp.Float(v)
+    return out
 
 
 def initial_originals(meta: Meta, state: dict, names, expanded, ctx: ModelContext) -> dict:

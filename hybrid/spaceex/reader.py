@@ -24,6 +24,7 @@ Example
 from __future__ import annotations
 
 import logging
+import math
 import re
 from collections.abc import Mapping
 
@@ -31,8 +32,8 @@ import sympy as sp
 
 from ..automaton import Edge, HybridAutomaton, Mode, Parameter, Variable
 from ..errors import StructureError
-from ..sets import Region, Specification
 from ..expressions import CONSTANTS, FUNCTIONS, KEYWORDS
+from ..sets import Region, Specification, region_box
 from .components import Component, Location, Text, Transition
 from .context import RANGE_OPS, ModelContext
 from .errors import SpaceExError
@@ -131,9 +132,9 @@ def _mode_dynamics(loc: Location, ctx: ModelContext) -> tuple[dict, sp.Basic]:
         (inst, inst.component.locations[0]) for inst in ctx.flat.extras], ctx)
     for sym in ctx.symbols.values():
         if ctx.is_variable(sym) and sym not in flow:
-            ctx.fail(f"location {loc.name or loc.id!r}: no flow equation for {sym.name!r} "
-                     f"(SpaceEx leaves it unconstrained; write {sym.name}' == 0 to keep it "
-                     "constant)", loc.line)
+            ctx.fail(f"location {loc.name or loc.id!r}: no flow equation for {sym.name!r}, "
+                     "which other locations give one (SpaceEx leaves it free here; the "
+                     f"toolkit needs a flow: {sym.name}' == 0 keeps it constant)", loc.line)
     invariant = sp.true if not invariants else invariants[0] if len(invariants) == 1 \
         else sp.And(*invariants)
     return flow, invariant
@@ -262,12 +263,64 @@ def _mode(loc: Location, mode_id: str, names, expanded, ctx: ModelContext) -> Mo
                 meta.get("terminal", bool, False), meta.text("description", "" if meta else free))
 
 
+def _inputs(flat: Flat, ctx: ModelContext) -> dict[str, tuple[float, float]]:
+    """The variables no location of any component gives a flow equation (SpaceEx's
+    inputs: uncontrolled, free within the invariants), with the range the one-variable
+    bounds of the invariants give them (intersected over the locations that bound them)."""
+    flowing: set[str] = set()
+    for inst in (*flat.automata, *flat.extras):
+        for loc in inst.component.locations:
+            if loc.flow is None:
+                continue
+            toks = tokenize(loc.flow.value, what=f"location {loc.name or loc.id!r} flow",
+                            source=ctx.source, line=loc.flow.line)
+            flowing.update(inst.names.get(a.value, a.value) for a, b in zip(toks, toks[1:])
+                           if a.kind == "name" and b.kind == "prime")
+    free = [g.name for g in flat.globals if not g.constant and g.name not in flowing]
+    out: dict[str, tuple[float, float]] = {}
+    for name in free:
+        x = ctx.symbols[name]
+        lo, hi = -math.inf, math.inf
+        for inst in (*flat.automata, *flat.extras):
+            if name not in inst.names.values():
+                continue
+            for loc in inst.component.locations:
+                if loc.invariant is None:
+                    continue
+                inv = _condition(loc.invariant, inst, f"location {loc.name!r} invariant", ctx)
+                a, b = region_box(Region(None, inv), (x,), {})[x]
+                lo, hi = max(lo, a), min(hi, b)
+        out[name] = (lo, hi)
+    return out
+
+
+def _input_value(span: tuple[float, float]) -> int | float:
+    lo, hi = span
+    if math.isfinite(lo) and math.isfinite(hi):
+        mid = (lo + hi) / 2
+        return int(mid) if mid == int(mid) else mid
+    return lo if math.isfinite(lo) else hi if math.isfinite(hi) else 0
+
+
 def _declarations(flat: Flat, meta: Meta, ctx: ModelContext) -> tuple[list, list]:
     """The model's variables and parameters, with the units and descriptions of the note."""
     variables, parameters = [], []
     for g in flat.globals:
-        entry = meta.sub("parameters" if g.constant else "variables", g.name)
-        if g.constant:
+        kind = "parameters" if g.constant or g.name in ctx.inputs else "variables"
+        entry = meta.sub(kind, g.name)
+        if g.name in ctx.inputs:
+            span, value = ctx.inputs[g.name], ctx.constants[g.name]
+            noted = entry.get("input_range", list)
+            if noted is not None and len(noted) == 2:  # the toolkit's own export
+                span = (-math.inf if noted[0] is None else noted[0],
+                        math.inf if noted[1] is None else noted[1])
+                value = entry.get("value", (int, float), value)
+            parameters.append(Parameter(g.name, ctx.symbols[g.name], value,
+                                        entry.text("unit"), entry.text("description"),
+                                        entry.text("source") if meta else
+                                        "an uncontrolled variable of the SpaceEx model",
+                                        span))
+        elif g.constant:
             parameters.append(Parameter(g.name, ctx.symbols[g.name], ctx.constants[g.name],
                                         entry.text("unit"), entry.text("description"),
                                         entry.text("source")))
@@ -326,8 +379,9 @@ def _product(flat: Flat, ctx: ModelContext, initially: Initially, may: str):
         for sym in ctx.symbols.values():
             if ctx.is_variable(sym) and sym not in mode.flow:
                 ctx.fail(f"location {mode.id!r}: no automaton gives a flow equation for "
-                         f"{sym.name!r} (SpaceEx leaves it unconstrained; write "
-                         f"{sym.name}' == 0 to keep it constant)", None)
+                         f"{sym.name!r}, which other locations give one (SpaceEx leaves it "
+                         f"free here; the toolkit needs a flow: {sym.name}' == 0 keeps it "
+                         "constant)", None)
     order = {s: i for i, s in enumerate(ctx.symbols.values())}
     modes = [Mode(m.id, dict(sorted(m.flow.items(), key=lambda kv: order[kv[0]])),
                   m.invariant, m.label) for m in P.modes]
@@ -391,6 +445,8 @@ def build_automaton(flat: Flat, *, source: str, name: str, initially: Initially 
     symbols = {g.name: sp.Symbol(g.name, real=True) for g in flat.globals}
     ctx = ModelContext(source, flat, symbols,
                        {g.name: g.value for g in flat.globals if g.constant})
+    ctx.inputs = _inputs(flat, ctx)
+    ctx.constants.update(dict.fromkeys(ctx.inputs))  # a value comes from initially or the range
     if initially is None:
         ctx.fail("no initial condition: give a .cfg file with initially = \"...\" beside the "
                  "model, or an initial condition (--init \"loc(sys)==MODE & x == 0\")", None)
@@ -410,6 +466,14 @@ def build_automaton(flat: Flat, *, source: str, name: str, initially: Initially 
         edges = _edges(comp, mode_ids, may, names, expanded, ctx)
         (mode,), state, regions = initial_state(initially, [(flat.main, mode_ids)], ctx)
         regions = [(combo[0], condition) for combo, condition in regions]
+    for input_name, span in ctx.inputs.items():
+        value = ctx.constants[input_name]
+        if value is None:
+            ctx.constants[input_name] = _input_value(span)
+        elif not span[0] <= value <= span[1]:
+            ctx.fail(f"initial condition: input {input_name!r} is given {value}, outside its "
+                     f"range [{span[0]:g}, {span[1]:g}] (the invariants' bounds)",
+                     initially.line, initially.source)
     for g in flat.globals:
         if g.constant and ctx.constants[g.name] is None:
             ctx.fail(f"constant {g.name!r} has no value: map it to a number in a bind or give "

@@ -67,9 +67,13 @@ def _params(comp: ET.Element, H: HybridAutomaton, *, labels: bool, constants: bo
     real = {"type": "real", "local": "false", "d1": "1", "d2": "1"}
     for v in H.variables:
         _sub(comp, "param", name=v.name, **real, dynamics="any", controlled="true")
+    for p in H.parameters:  # inputs: uncontrolled variables without a flow equation
+        if p.is_input:
+            _sub(comp, "param", name=p.name, **real, dynamics="any", controlled="false")
     if constants:
         for p in H.parameters:
-            _sub(comp, "param", name=p.name, **real, dynamics="const", controlled="true")
+            if not p.is_input:
+                _sub(comp, "param", name=p.name, **real, dynamics="const", controlled="true")
     if labels:
         for e in H.edges:
             _sub(comp, "param", name=e.id, type="label", local="false")
@@ -89,6 +93,14 @@ def _present(**fields: Any) -> dict[str, Any]:
     return {key: value for key, value in fields.items() if value not in ("", None)}
 
 
+def _input_meta(p) -> dict[str, Any]:
+    """An input's range (``None`` for an unbounded side) and the value runs hold."""
+    if not p.is_input:
+        return {}
+    return {"input_range": [b if math.isfinite(b) else None for b in p.input_range],
+            "value": p.value}
+
+
 def _model_meta(H: HybridAutomaton) -> dict[str, Any]:
     meta: dict[str, Any] = {"version": 1, "name": H.name}
     if H.description:
@@ -99,7 +111,7 @@ def _model_meta(H: HybridAutomaton) -> dict[str, Any]:
                                           bounds=None if v.bounds == (None, None)
                                           else list(v.bounds)) for v in H.variables}
     meta["parameters"] = {p.name: _present(unit=p.unit, description=p.description,
-                                           source=p.source)
+                                           source=p.source, **_input_meta(p))
                           for p in H.parameters}
     if H.auxiliaries:
         meta["auxiliaries"] = [{"name": a.name, "expr": to_text(a.expr), "unit": a.unit,
@@ -211,7 +223,10 @@ def to_spaceex_files(H: HybridAutomaton) -> SpaceExFiles:
     for v in H.variables:
         _sub(bind, "map", v.name, key=v.name)
     for p in H.parameters:
-        _sub(bind, "map", _number_text(p.value, f"parameter '{p.name}'"), key=p.name)
+        if p.is_input:
+            _sub(bind, "map", p.name, key=p.name)
+        else:
+            _sub(bind, "map", _number_text(p.value, f"parameter '{p.name}'"), key=p.name)
     for e in H.edges:
         _sub(bind, "map", e.id, key=e.id)
     ET.indent(root, space="  ")

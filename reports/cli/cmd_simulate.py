@@ -19,6 +19,11 @@ def add_arguments(parser) -> None:
     add_init_argument(parser)
     parser.add_argument("--set", action="append", default=[], metavar="NAME=VALUE",
                         help="parameter value, an expression of the parameters (repeatable)")
+    parser.add_argument("--input", action="append", default=[],
+                        metavar="NAME=VALUE|random:SEED",
+                        help="the value an input (an uncontrolled variable) holds in the "
+                             "run: a number in its range, or one drawn uniformly from the "
+                             "range with the seed (repeatable; default: the model's)")
     parser.add_argument("--engine", choices=sorted(ENGINES), default="exact")
     parser.add_argument("--t-end", type=float, default=100.0, metavar="T",
                         help="horizon (default 100)")
@@ -53,6 +58,41 @@ def initial_values(H, texts, values) -> dict[str, float]:
             raise UsageError(f"--initial {text!r}: expected VAR=VALUE")
         H.variable(name)
         out[name] = float(evaluate_value(H, rhs.strip(), values, what=f"initial {name}"))
+    return out
+
+
+def input_values(H, texts) -> dict[str, float]:
+    """``--input NAME=VALUE|random:SEED``: the constant value of each input named."""
+    import math
+    out = {}
+    for text in texts:
+        name, sep, rhs = (part.strip() for part in text.partition("="))
+        if not sep or not rhs:
+            raise UsageError(f"--input {text!r}: expected NAME=VALUE or NAME=random:SEED")
+        p = H.parameter(name)
+        if not p.is_input:
+            inputs = ", ".join(q.name for q in H.parameters if q.is_input) or "none"
+            raise UsageError(f"--input {name}: {name!r} is a parameter, not an input (inputs: "
+                             f"{inputs}); set parameters with --set")
+        lo, hi = p.input_range
+        if rhs.startswith("random:"):
+            seed = rhs.removeprefix("random:")
+            if not seed.isdigit():
+                raise UsageError(f"--input {text!r}: the seed must be a whole number")
+            if not (math.isfinite(lo) and math.isfinite(hi)):
+                raise UsageError(f"--input {name}: its range [{lo:g}, {hi:g}] is unbounded; "
+                                 "give a value")
+            import numpy as np
+            out[name] = float(np.random.default_rng([int(seed)]).uniform(lo, hi))
+            continue
+        try:
+            value = float(rhs)
+        except ValueError:
+            raise UsageError(f"--input {text!r}: expected a number or random:SEED") from None
+        if not lo <= value <= hi:
+            raise UsageError(f"--input {name}={rhs}: outside the input's range "
+                             f"[{lo:g}, {hi:g}]")
+        out[name] = value
     return out
 
 
@@ -95,6 +135,7 @@ def run(args) -> int:
         for name in variables:
             H.variable(name)  # unknown name: ModelError naming the known ones (exit 2)
     values = apply_assignments(H, args.set)
+    values.update(input_values(H, args.input))
     initial = initial_values(H, args.initial, values)
     trace = simulate(H, parameters=values, t_end=args.t_end, engine=args.engine,
                      max_events=args.max_events, initial=initial or None, mode=args.mode)

@@ -6,5 +6,8 @@
     <location id="1" name="a">
       <flow>x' == 1</flow>
     </location>
+    <location id="2" name="b">
+      <flow>x' == 1 &amp; y' == 0</flow>
+    </location>
   </component>
 </sspaceex>

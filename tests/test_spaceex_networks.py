@@ -168,3 +168,25 @@ def test_cli_simulates_a_network_file(capsys):
     assert main(["simulate", str(DATA / "composition.xml"), "--json", "--t-end", "10"]) == 0
     out = capsys.readouterr().out
     assert '"status": "t_end"' in out and '"on1_1"' in out
+
+
+# -- urgent locations -------------------------------------------------------------------------
+def test_an_urgent_location_is_left_at_the_instant_it_is_entered():
+    H = load(DATA / "urgent_location.xml")
+    assert H.mode("pick").invariant == sp.false  # flow false: no time passes there
+    trace = simulate(H, t_end=3.5)
+    picks = [ev for ev in trace.events if ev.source == "pick"]
+    assert [ev.t for ev in picks] == pytest.approx([1.0, 2.0, 3.0], abs=1e-12)
+    entries = [ev.t for ev in trace.events if ev.target == "pick"]
+    assert entries == [ev.t for ev in picks]  # left at the instant of entry
+    assert trace.final["n"] == 3.0
+    files = to_spaceex_files(H)
+    assert loads(files.xml, cfg=files.cfg, source="again.xml") == H
+
+
+def test_flow_true_is_refused_naming_the_feature():
+    xml = (DATA / "urgent_location.xml").read_text().replace("<flow>false</flow>",
+                                                              "<flow>true</flow>")
+    with pytest.raises(SpaceExError) as err:
+        loads(xml, init="loc(ticker) == wait & x == 0 & n == 0", source="u.xml")
+    assert 'flow "true" (any derivative for every variable) is not supported' in str(err.value)

@@ -75,7 +75,18 @@ def _mode_ids(locations: tuple[Location, ...], source: str) -> dict[str, str]:
 
 
 # -- flows ---------------------------------------------------------------------------------
+def _urgent(text: Text | None) -> bool:
+    """``<flow>false</flow>``: an urgent location, where no time may pass."""
+    return text is not None and text.value.strip().lower() == "false"
+
+
 def _flow(text: Text, inst: Instance, where: str, ctx: ModelContext) -> dict[sp.Symbol, sp.Basic]:
+    if _urgent(text):
+        return {}  # the caller makes the invariant false: no time passes
+    if text.value.strip().lower() == "true":
+        ctx.fail(f"{where}: flow \"true\" (any derivative for every variable) is not "
+                 "supported: the toolkit needs one equation x' == ... per variable",
+                 text.line)
     names = ctx.names(inst)
     toks = tokenize(text.value, what=f"{where} flow", source=ctx.source, line=text.line)
     out: dict[sp.Symbol, sp.Basic] = {}
@@ -123,13 +134,23 @@ def _dynamics(parts, ctx: ModelContext) -> tuple[dict, list]:
                 flow[sym] = rhs
         if location.invariant is not None:
             invariants.append(_condition(location.invariant, inst, f"{where} invariant", ctx))
+        if _urgent(location.flow):
+            invariants.append(sp.false)
     return flow, invariants
+
+
+def _zero_flows(flow: dict, ctx: ModelContext) -> dict:
+    """An urgent mode's flow: the variables no component moves stay still (no time passes
+    there anyway)."""
+    return {**{s: sp.Integer(0) for s in ctx.symbols.values() if ctx.is_variable(s)}, **flow}
 
 
 def _mode_dynamics(loc: Location, ctx: ModelContext) -> tuple[dict, sp.Basic]:
     """The flow and invariant of a mode: the location's and the composed components'."""
     flow, invariants = _dynamics([(ctx.flat.main, loc)] + [
         (inst, inst.component.locations[0]) for inst in ctx.flat.extras], ctx)
+    if sp.false in invariants:
+        return _zero_flows(flow, ctx), sp.false
     for sym in ctx.symbols.values():
         if ctx.is_variable(sym) and sym not in flow:
             ctx.fail(f"location {loc.name or loc.id!r}: no flow equation for {sym.name!r}, "
@@ -342,7 +363,7 @@ def _part(inst: Instance, ctx: ModelContext) -> tuple[Part, dict[str, str]]:
         flow = _flow(loc.flow, inst, where, ctx) if loc.flow is not None else {}
         inv = sp.true if loc.invariant is None else \
             _condition(loc.invariant, inst, f"{where} invariant", ctx)
-        modes[ids[loc.id]] = (flow, inv)
+        modes[ids[loc.id]] = (flow, sp.false if _urgent(loc.flow) else inv)
     metas = [Meta({}, source=ctx.source, line=t.line, where="") for t in comp.transitions]
     moves = []
     for t, eid in zip(comp.transitions, _edge_ids(comp.transitions, metas)):
@@ -376,6 +397,8 @@ def _product(flat: Flat, ctx: ModelContext, initially: Initially, may: str):
     P = compose([part for part, _ in parsed], modes, source=ctx.source, common=_common(ctx),
                 more=[combo for combo, _ in regions])
     for mode in P.modes:
+        if mode.invariant is sp.false:
+            continue
         for sym in ctx.symbols.values():
             if ctx.is_variable(sym) and sym not in mode.flow:
                 ctx.fail(f"location {mode.id!r}: no automaton gives a flow equation for "
@@ -383,8 +406,10 @@ def _product(flat: Flat, ctx: ModelContext, initially: Initially, may: str):
                          f"free here; the toolkit needs a flow: {sym.name}' == 0 keeps it "
                          "constant)", None)
     order = {s: i for i, s in enumerate(ctx.symbols.values())}
-    modes = [Mode(m.id, dict(sorted(m.flow.items(), key=lambda kv: order[kv[0]])),
-                  m.invariant, m.label) for m in P.modes]
+    flows = [_zero_flows(dict(m.flow), ctx) if m.invariant is sp.false else m.flow
+             for m in P.modes]
+    modes = [Mode(m.id, dict(sorted(f.items(), key=lambda kv: order[kv[0]])),
+                  m.invariant, m.label) for m, f in zip(P.modes, flows)]
     logger.info("%s: %s", ctx.source, P.size_text())
     regions = [(mode_id(combo), condition) for combo, condition in regions]
     return modes, list(P.edges), P.initial, state, regions, P.size_text()

@@ -112,3 +112,14 @@ def check_of():
             done[ref] = check(load_model(ref))
         return done[ref]
     return of
+
+
+_SHARED = {"synchronizer_report", "sync_report", "check_of"}
+"""Session fixtures that are expensive to build: the tests using them run in one test
+process (``--dist loadgroup``), so that each is built once."""
+
+
+def pytest_collection_modifyitems(config, items):
+    for item in items:
+        if _SHARED & set(getattr(item, "fixturenames", ())):
+            item.add_marker(pytest.mark.xdist_group("synchronizer"))

@@ -377,8 +377,9 @@ def test_cli_export_json_and_dot_go_to_stdout_or_file(tmp_path, capsys):
 
 
 @pytest.mark.parametrize("argv, message", [
-    (["export", str(DATA / "parallel.xml"), "--format", "json", "--init", "x == 0"],
-     "parallel.xml: initial condition: no initial location of 'first'"),
+    (["export", str(DATA / "parallel.xml"), "--format", "json", "--init",
+      "loc(third) == a & x == 0"],
+     "parallel.xml: initial condition: loc(third): 'third' is not an automaton"),
     (["export", "thermostat", "--format", "spaceex"], "needs -o FILE.xml"),
     (["export", "thermostat", "--format", "json", "--out-cfg", "x.cfg"],
      "--out-cfg applies only"),

@@ -189,3 +189,20 @@ def test_cfg_option_picks_another_configuration_on_every_command_that_loads_the_
     assert main(["export", model, "--cfg", str(other), "--format", "spaceex", "-o",
                  str(out)]) == 0
     assert "x == 3" in (tmp_path / "again.cfg").read_text()
+
+
+def test_without_a_location_the_initial_set_is_every_location_and_runs_start_where_allowed():
+    xml = (DATA / "inputs.xml").read_text()
+    H = loads(xml, init="x >= 3 & x <= 5", source="inputs.xml")  # no loc(tank) term
+    assert [r.mode for r in H.initial_set] == ["fill", "drain"]
+    assert H.initial_mode == "fill" and dict(H.initial) == {x: 4}
+    # x = 4 satisfies both invariants: the first region, fill, is where runs start
+    H = loads(xml, init="x >= 11 & x <= 13", source="inputs.xml")
+    assert H.initial_mode == "drain"  # x = 12 is outside fill's invariant x <= 10
+
+
+def test_cfg_section_headings_are_skipped():
+    from hybrid.spaceex import parse_cfg
+    cfg = parse_cfg('system = "m"\n[nonlinear]\n#a comment\nset-aggregation = chull\n',
+                    source="s.cfg")
+    assert cfg.system == "m" and cfg.get("set-aggregation") == "chull"

@@ -32,6 +32,7 @@ MAX_CFG_BYTES = 1024 * 1024
 """Largest configuration file accepted (1 MiB)."""
 
 _KEY = re.compile(r"[A-Za-z][A-Za-z0-9_.-]*")
+_SECTION = re.compile(r"\[[A-Za-z0-9_ .-]*\][ \t]*(?=\n|$)")
 
 
 @dataclass(frozen=True)
@@ -97,6 +98,10 @@ def parse_cfg(text: str, *, source: str) -> SpaceExConfig:
         pos, line = _skip_blank(text, pos, line)
         if pos >= len(text):
             break
+        section = _SECTION.match(text, pos)
+        if section:  # "[nonlinear]": a heading of options the toolkit does not read
+            pos = section.end()
+            continue
         m = _KEY.match(text, pos)
         eq = re.compile(r"[ \t]*=[ \t]*").match(text, m.end()) if m else None
         if m is None or eq is None:

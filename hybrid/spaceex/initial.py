@@ -22,6 +22,7 @@ Example
 """
 from __future__ import annotations
 
+import itertools
 import logging
 import math
 import re
@@ -59,6 +60,9 @@ class Initially:
     from_cfg: bool = False
 
 
+MAX_INITIAL_LOCATIONS = 256
+"""Most location combinations an initial condition without ``loc()`` terms may leave
+open (each becomes a region of the initial set)."""
 _DOT = "__dot__"
 _LOC = re.compile(r"loc\s*\(\s*([A-Za-z_][A-Za-z0-9_.]*)\s*\)")
 
@@ -198,16 +202,17 @@ def initial_state(init: Initially, automata: Sequence[tuple[Instance, Mapping[st
                            src=init.source)
     by_name = [{loc.name: ids[loc.id] for loc in inst.component.locations}
                for inst, ids in automata]
-    for term in terms:
-        for k, mode in enumerate(term.modes):
-            if mode is None:
-                if len(by_name[k]) != 1:
-                    which = f" of {automata[k][0].name!r}" if len(automata) > 1 else ""
-                    fail(f"no initial location{which}; add loc("
-                         f"{automata[k][0].name if len(automata) > 1 else 'NAME'}) == "
-                         "LOCATION")
-                term.modes[k] = next(iter(by_name[k].values()))
+    spread = []
+    for term in terms:  # no loc() for an automaton: any of its locations (SpaceEx)
+        choices = [[m] if m is not None else list(by_name[k].values())
+                   for k, m in enumerate(term.modes)]
+        if math.prod(len(c) for c in choices) > MAX_INITIAL_LOCATIONS:
+            fail(f"the condition leaves more than {MAX_INITIAL_LOCATIONS} combinations of "
+                 "locations open; give them with loc(NAME) == LOCATION")
+        for combo in itertools.product(*choices):
+            spread.append(StateTerm(list(combo), term.values, term.conditions))
         _constants(term.values, ctx, init)
+    terms = spread
     first = terms[0]
     if len(terms) == 1 and not first.conditions:
         return first.modes, _split_initial(first.values, ctx, init), []

@@ -438,6 +438,23 @@ def _forbidden(forbidden: Initially | None, automata, modes: list[Mode],
     return Specification(tuple(out))
 
 
+def _start(regions: list[Region], modes: list[Mode], ctx: ModelContext,
+           initially: Initially) -> tuple[str, dict]:
+    """The initial mode and state of an initial set: the point of the first region whose
+    mode's invariant holds there (else of the first region, which must have one)."""
+    by_id = {m.id: m for m in modes}
+    values = {ctx.symbols[n]: v for n, v in ctx.constants.items() if v is not None}
+    first = (regions[0].mode, set_point(regions[0], ctx, initially))
+    for k, region in enumerate(regions):
+        try:
+            point = first[1] if k == 0 else set_point(region, ctx, initially)
+        except SpaceExError:
+            continue  # an empty region of a later disjunct
+        if by_id[region.mode].invariant.xreplace({**values, **point}) is sp.true:
+            return region.mode, point
+    return first
+
+
 def build_automaton(flat: Flat, *, source: str, name: str, initially: Initially | None,
                     may: str = "urgent", forbidden: Initially | None = None
                     ) -> HybridAutomaton:
@@ -508,7 +525,7 @@ def build_automaton(flat: Flat, *, source: str, name: str, initially: Initially 
     specification = _forbidden(forbidden, automata, modes, ctx)
     initial_set = [Region(m, condition) for m, condition in regions]
     if initial_set:
-        state = set_point(initial_set[0], ctx, initially)
+        mode, state = _start(initial_set, modes, ctx, initially)
     elif initially.from_cfg:
         state = initial_originals(meta, state, names, expanded, ctx)
     variables, parameters = _declarations(flat, meta, ctx)

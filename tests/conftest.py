@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import atexit
+import contextlib
 import os
 import shutil
 import sys
@@ -92,12 +93,14 @@ def third_party(tmp_path, monkeypatch):
 
 
 @pytest.fixture(scope="session")
-def synchronizer_report(tmp_path_factory):
+def synchronizer_report(tmp_path_factory, request):
     """``hybrid report amt_synchronizer`` rendered once for the whole session (the main
-    job takes a minute): ``(folder, result)``. Tests read it and must not change it."""
+    job takes a minute): ``(folder, result)``. Tests read it and must not change it. It
+    is rendered alone, as the tests marked ``alone`` run (see ``_suite_lock``)."""
     from reports.report import render_report
     out = tmp_path_factory.mktemp("sync") / "report"
-    return out, render_report("amt_synchronizer", out, progress=False)
+    with _suite_lock(request.config, True):
+        return out, render_report("amt_synchronizer", out, progress=False)
 
 
 @pytest.fixture(scope="session")
@@ -117,9 +120,40 @@ def check_of():
 _SHARED = {"synchronizer_report", "sync_report", "check_of"}
 """Session fixtures that are expensive to build: the tests using them run in one test
 process (``--dist loadgroup``), so that each is built once."""
+_ALONE = {"synchronizer_report", "sync_report"}
+"""Tests of the synchronizer's report run alone: the report's solver queries have
+wall-clock time-outs, and a second test process beside it changes their verdicts."""
 
 
 def pytest_collection_modifyitems(config, items):
     for item in items:
-        if _SHARED & set(getattr(item, "fixturenames", ())):
+        names = set(getattr(item, "fixturenames", ()))
+        if _SHARED & names:
             item.add_marker(pytest.mark.xdist_group("synchronizer"))
+        if _ALONE & names or item.path.name == "test_browser.py":
+            item.add_marker(pytest.mark.alone)
+
+
+@contextlib.contextmanager
+def _suite_lock(config, exclusive: bool):
+    """A lock over the test processes of one run (a file beside their temporary
+    folders): ``exclusive`` for a test that must run alone, shared for the others."""
+    import fcntl
+    factory = getattr(config, "_tmp_path_factory", None)
+    if factory is None or not hasattr(config, "workerinput"):
+        yield  # one process: nothing runs beside the test
+        return
+    path = factory.getbasetemp().parent / "alone.lock"
+    with open(path, "a+") as handle:
+        fcntl.flock(handle, fcntl.LOCK_EX if exclusive else fcntl.LOCK_SH)
+        try:
+            yield
+        finally:
+            fcntl.flock(handle, fcntl.LOCK_UN)
+
+
+@pytest.fixture(autouse=True)
+def _run_alone_or_beside(request):
+    """Tests marked ``alone`` hold the suite lock exclusively, the others shared."""
+    with _suite_lock(request.config, request.node.get_closest_marker("alone") is not None):
+        yield

@@ -373,3 +373,18 @@ def test_a_tank_that_drains_below_zero_says_where_the_flow_has_no_value():
     assert tr.message.startswith(f"mode 'drain' at t={tr.t_end:.12g}: the flow of mode "
                                  "'drain' has no real value")
     assert tr.final["h"] < 0 and f"h={tr.final['h']:.12g}" in tr.message
+
+
+def test_a_run_that_leaves_its_invariant_at_once_says_what_happened():
+    """On the boundary of the invariant with the flow leaving (van der Pol's (0, 1) with
+    invariant x <= 0): the state satisfies the invariant, the run cannot stay."""
+    b = ModelBuilder("edge_of_quadrant")
+    x = b.variable("x")
+    b.mode("p", flow={x: 1}, invariant=x <= 0)
+    b.initial("p", {x: 0})
+    H = b.build()
+    for engine in ("exact", "numeric"):
+        trace = simulate(H, t_end=1.0, engine=engine)
+        assert trace.status == "blocked" and trace.t_end == 0.0
+        assert "fails at once on entry (the state is outside it, or on its boundary with " \
+               "the flow leaving)" in trace.message

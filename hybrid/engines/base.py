@@ -220,6 +220,7 @@ class Engine:
             return Outcome("event", t0, x0, method, enabled)
         if not inv_ok:
             return Outcome("blocked", t0, x0, method,
-                           message=f"the state violates the invariant of mode '{mode.id}' "
-                                   "on entry and no guard is enabled")
+                           message=f"the invariant of mode '{mode.id}' fails at once on "
+                                   "entry (the state is outside it, or on its boundary with "
+                                   "the flow leaving) and no guard is enabled")
         return None

@@ -265,8 +265,10 @@ class BatchExactEngine:
                                  tuple(edges[enabled[i]].tolist()))
             else:
                 out[i] = Outcome("blocked", float(t0[i]), tuple(rows_x[i]), "exact",
-                                 message=f"the state violates the invariant of mode "
-                                         f"'{mode.id}' on entry and no guard is enabled")
+                                 message=f"the invariant of mode '{mode.id}' fails at "
+                                         "once on entry (the state is outside it, or on "
+                                         "its boundary with the flow leaving) and no guard "
+                                         "is enabled")
         live = np.flatnonzero(~(entry_fire | entry_block))
         if not len(live):
             return out

@@ -37,6 +37,8 @@ class ModelContext:
     inputs: dict[str, tuple[float, float]] = field(default_factory=dict)
     """The inputs (variables without a flow equation anywhere) and their ranges; their
     values are in ``constants``: a run holds them constant."""
+    combinations: dict[str, tuple[str, ...]] = field(default_factory=dict)
+    """For a parallel composition: each mode id's location (mode id) in each automaton."""
 
     def fail(self, message: str, line: int | None, source: str | None = None) -> None:
         raise SpaceExError(message, source=source or self.source, line=line)

@@ -82,6 +82,8 @@ class Product:
     modes: tuple[Mode, ...]
     edges: tuple[Edge, ...]
     initial: str
+    combinations: Mapping[str, tuple[str, ...]] | None = None
+    """Each mode id's location combination (a mode id of each part)."""
 
     def size_text(self) -> str:
         total = math.prod(len(p.modes) for p in self.parts)
@@ -210,7 +212,8 @@ def compose(parts: Sequence[Part], initial: Sequence[str], *, source: str,
         what = " + ".join(f"{parts[i].name}.{mv.id}" for i, mv in joint)
         edges.append(Edge(eid, mode_id(combo), mode_id(target), guard, reset,
                           description=f"{what} from ({', '.join(combo)})"))
-    return Product(parts, tuple(modes), tuple(edges), mode_id(start))
+    return Product(parts, tuple(modes), tuple(edges), mode_id(start),
+                   {mode_id(c): c for c in seen})
 
 
 def _base(parts: Sequence[Part], joint: Sequence[tuple[int, Move]]) -> str:

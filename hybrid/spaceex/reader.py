@@ -412,6 +412,7 @@ def _product(flat: Flat, ctx: ModelContext, initially: Initially, may: str):
                   m.invariant, m.label) for m, f in zip(P.modes, flows)]
     logger.info("%s: %s", ctx.source, P.size_text())
     regions = [(mode_id(combo), condition) for combo, condition in regions]
+    ctx.combinations = dict(P.combinations)
     return modes, list(P.edges), P.initial, state, regions, P.size_text()
 
 
@@ -432,7 +433,7 @@ def _forbidden(forbidden: Initially | None, automata, modes: list[Mode],
             out.append(Region(None, condition))
             continue
         for mode in modes:
-            ids = mode.id.split("__") if len(automata) > 1 else [mode.id]
+            ids = ctx.combinations[mode.id] if len(automata) > 1 else (mode.id,)
             if all(want is None or want == got for want, got in zip(term.modes, ids)):
                 out.append(Region(mode.id, condition))
     return Specification(tuple(out))

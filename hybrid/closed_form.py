@@ -24,7 +24,7 @@ Example
 """
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from math import factorial
 from types import MappingProxyType
@@ -35,8 +35,8 @@ from .errors import ModelError
 from .expressions import MAX_DEGREE, MAX_NODES, MAX_TERMS, check_size
 
 __all__ = ["lie_derivative", "expand_bounded", "ExpressionTooLarge", "MAX_DERIVED_DEGREE",
-           "KINK_ORDER", "lie_series", "is_nilpotent", "ClosedForm", "closed_form",
-           "mode_closed_form", "MAX_ORDER", "TAU"]
+           "KINK_ORDER", "lie_series", "is_nilpotent", "linear_not_nilpotent", "ClosedForm",
+           "closed_form", "mode_closed_form", "MAX_ORDER", "TAU"]
 
 MAX_ORDER = 12
 """Highest Lie derivative tried before a flow is declared not nilpotent."""
@@ -165,6 +165,46 @@ def lie_series(expr: sp.Expr, flow: Mapping[sp.Symbol, sp.Expr], *,
     except ExpressionTooLarge:
         return None  # growing too fast to be a short polynomial in time
     return None
+
+
+def linear_not_nilpotent(flow: Mapping[sp.Symbol, sp.Expr],
+                         state: Sequence[sp.Symbol] | None = None) -> bool:
+    """True when the flow is affine in the state, ``x' = A x + b`` with numeric ``A``, and
+    ``A`` is not nilpotent (``A^n != 0``): no Lie series of a state variable can end, so
+    none needs to be tried. False otherwise (not affine, a parameter in ``A``, or
+    nilpotent: the Lie series decide).
+
+    Example
+    -------
+    >>> import sympy as sp
+    >>> x, v = sp.symbols("x v", real=True)
+    >>> linear_not_nilpotent({x: v, v: -x}), linear_not_nilpotent({x: v, v: 2})
+    (True, False)
+    """
+    import numpy as np
+    state = list(flow) if state is None else list(state)
+    n = len(state)
+    if n == 0:
+        return False
+    A = np.zeros((n, n))
+    index = {x: i for i, x in enumerate(state)}
+    for x, rhs in flow.items():
+        try:
+            poly = sp.Poly(sp.expand(rhs), *state)
+        except sp.PolynomialError:
+            return False
+        if poly.total_degree() > 1:
+            return False
+        for y in state:
+            c = poly.coeff_monomial(y)
+            if not c.is_number:
+                return False
+            A[index[x], index[y]] = float(c)
+    scale = float(np.abs(A).max())
+    if scale == 0.0:
+        return False
+    power = np.linalg.matrix_power(A / scale, n)
+    return float(np.abs(power).max()) > 1e-9
 
 
 def is_nilpotent(flow: Mapping[sp.Symbol, sp.Expr], *, max_order: int = MAX_ORDER) -> bool:

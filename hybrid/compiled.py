@@ -47,7 +47,7 @@ from sympy.printing.pycode import PythonCodePrinter
 
 from . import code_cache
 from .automaton import HybridAutomaton
-from .closed_form import MAX_ORDER, ExpressionTooLarge, lie_series
+from .closed_form import MAX_ORDER, ExpressionTooLarge, lie_series, linear_not_nilpotent
 from .guards import Atom, AtomTable, Tree, compile_tree, lie_jet, polarities
 from .semantics import JET_ORDER, TRUTH_TABLE
 
@@ -317,10 +317,14 @@ class CompiledAutomaton:
         for x in self.state:
             if not flow[x].is_polynomial(*state):
                 return None, f"the flow of '{x}' is not polynomial in the state"
-        series = [lie_series(x, flow, max_order=max_order) for x in self.state]
-        for x, s in zip(self.state, series):
+        if linear_not_nilpotent(flow, self.state):
+            return None, "the flow is linear and not nilpotent (x' = A x + b with A^n != 0)"
+        series = []
+        for x in self.state:  # the first variable whose series does not end decides
+            s = lie_series(x, flow, max_order=max_order)
             if s is None:
                 return None, f"the flow of '{x}' is not nilpotent"
+            series.append(s)
         atom_series = []
         for f in functions:
             s = lie_series(f, flow, max_order=max_order) if f.is_polynomial(*state) else None

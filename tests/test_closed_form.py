@@ -1,9 +1,11 @@
 """Closed forms of nilpotent flows and Lie series."""
+import math
+
 import pytest
 import sympy as sp
 
 from hybrid.closed_form import (TAU, closed_form, is_nilpotent, lie_derivative, lie_series,
-                                mode_closed_form)
+                                linear_not_nilpotent, mode_closed_form)
 from hybrid.errors import ModelError
 from hybrid.registry import load_model
 
@@ -57,3 +59,31 @@ def test_mode_closed_form_of_the_bouncing_ball():
 def test_mode_closed_form_of_a_linear_mode_raises_naming_the_mode():
     with pytest.raises(ModelError, match="mode 'off'"):
         mode_closed_form(load_model("thermostat"), "off")
+
+
+def test_a_linear_flow_is_told_apart_from_a_nilpotent_one_without_lie_series():
+    x, v, w = sp.symbols("x v w", real=True)
+    assert linear_not_nilpotent({x: v, v: -x})                   # rotation: not nilpotent
+    assert not linear_not_nilpotent({x: v, v: w, w: 3})          # a chain: nilpotent
+    assert not linear_not_nilpotent({x: v * v, v: 1})            # not affine: the series decide
+    assert not linear_not_nilpotent({x: sp.Symbol("k") * x})     # a parameter in A: the same
+    # agreement with the Lie series on the flows they both decide
+    for flow in ({x: v, v: -x}, {x: v, v: w, w: 3}, {x: -x + v, v: 0}):
+        assert linear_not_nilpotent(flow) == (not is_nilpotent(flow))
+
+
+def test_a_28_variable_linear_mode_compiles_for_numeric_integration_and_says_why():
+    from hybrid import ModelBuilder
+    from hybrid.compiled import compile_automaton
+    from hybrid.simulation import simulate
+    b = ModelBuilder("chain28")
+    xs = [b.variable(f"x{i}") for i in range(28)]
+    flow = {x: -x + (xs[i + 1] / 2 if i + 1 < len(xs) else 0) for i, x in enumerate(xs)}
+    b.mode("run", flow=flow, invariant=xs[0] <= 10)
+    b.initial("run", {x: 1 for x in xs})
+    H = b.build()
+    mode = compile_automaton(H).modes[0]
+    assert mode.exact is None and "linear and not nilpotent" in mode.numeric_reason
+    trace = simulate(H, t_end=1.0)
+    assert trace.status == "t_end" and trace.numeric_modes == ("run",)
+    assert trace.final["x27"] == pytest.approx(math.exp(-1.0), rel=1e-6)  # x27' = -x27

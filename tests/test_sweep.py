@@ -233,8 +233,9 @@ def test_worker_processes_end_when_the_sweep_is_killed(tmp_path):
     proc = subprocess.Popen([*HYBRID, *SWEEP, "--out", str(out), "--workers", "2",
                              "--batch-size", "5"], env=env, cwd=REPO,
                             stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
-    deadline = time.monotonic() + 60
-    while time.monotonic() < deadline and (not out.exists() or out.stat().st_size == 0):
+    deadline = time.monotonic() + 60  # the journal's first line, then the pool's workers
+    while time.monotonic() < deadline and (not out.exists() or out.stat().st_size == 0
+                                           or len(_children(proc.pid)) < 2):
         time.sleep(0.05)
     children = _children(proc.pid)
     assert len(children) >= 2 and proc.poll() is None  # the two workers (and helpers)

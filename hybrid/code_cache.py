@@ -161,6 +161,7 @@ def function_from_source(source: str) -> Callable:
     name = tree.body[0].name
     namespace: dict[str, Any] = {"__builtins__": dict(_BUILTINS), "math": math}
     namespace.update((n, getattr(math, n)) for n in _MATH_NAMES)
+    # only code check_generated accepted runs: one def over its arguments, math and abs
     exec(compile(tree, f"<hybrid generated {name}>", "exec"), namespace)  # noqa: S102
     fn = namespace[name]
     fn.generated_source = source

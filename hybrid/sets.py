@@ -31,7 +31,7 @@ import sympy as sp
 from .errors import ModelError
 
 __all__ = ["Region", "Specification", "region_box", "region_point", "contains",
-           "conjuncts"]
+           "conjuncts", "midpoint"]
 
 Interval = tuple[float, float]
 
@@ -152,7 +152,7 @@ def region_point(region: Region, variables: Sequence[sp.Symbol], values: Mapping
         if lo > hi:
             raise ModelError(f"the region of mode '{region.mode}' is empty: {x} >= {lo:g} "
                              f"and {x} <= {hi:g}")
-    point = {x: _middle(lo, hi) for x, (lo, hi) in box.items()}
+    point = {x: midpoint(lo, hi) for x, (lo, hi) in box.items()}
     if contains(region, region.mode or "", point, values):
         return point
     ball = _chebyshev_centre(region, variables, values)
@@ -162,7 +162,9 @@ def region_point(region: Region, variables: Sequence[sp.Symbol], values: Mapping
                      f"({region.condition}): give the initial state as a point")
 
 
-def _middle(lo: float, hi: float) -> float:
+def midpoint(lo: float, hi: float) -> float:
+    """The middle of ``[lo, hi]``; the finite end of a half-bounded interval; 0 for the
+    whole line."""
     if math.isfinite(lo) and math.isfinite(hi):
         return (lo + hi) / 2
     if math.isfinite(lo):

@@ -143,6 +143,7 @@ def _translate(fn: Callable) -> Callable | None:
                                  "__pow": _POW}
     namespace.update((n, _wrap(n, getattr(math, n))) for n in _MATH_NAMES)
     name = tree.body[0].name
+    # only code check_generated accepted runs: one def over its arguments, math and abs
     exec(compile(tree, f"<hybrid array {name}>", "exec"), namespace)  # noqa: S102
     return namespace[name]
 

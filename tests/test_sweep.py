@@ -226,17 +226,25 @@ def _children(pid: int) -> list[int]:
     return found
 
 
+def _started_sweep(out: Path, *, workers: int, batch: int, ready=lambda proc: True):
+    """The 500-run sweep started in the background, once its journal has a first line
+    and ``ready(proc)`` holds (or 60 s have passed)."""
+    env = dict(os.environ, PYTHONPATH=str(REPO))
+    proc = subprocess.Popen([*HYBRID, *SWEEP, "--out", str(out), "--workers", str(workers),
+                             "--batch-size", str(batch)], env=env, cwd=REPO,
+                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+    deadline = time.monotonic() + 60
+    while time.monotonic() < deadline and (not out.exists() or out.stat().st_size == 0
+                                           or not ready(proc)):
+        time.sleep(0.05)
+    return proc
+
+
 @pytest.mark.skipif(not Path("/proc/self/stat").exists(), reason="needs Linux /proc")
 def test_worker_processes_end_when_the_sweep_is_killed(tmp_path):
     out = tmp_path / "killed.jsonl"
-    env = dict(os.environ, PYTHONPATH=str(REPO))
-    proc = subprocess.Popen([*HYBRID, *SWEEP, "--out", str(out), "--workers", "2",
-                             "--batch-size", "5"], env=env, cwd=REPO,
-                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
-    deadline = time.monotonic() + 60  # the journal's first line, then the pool's workers
-    while time.monotonic() < deadline and (not out.exists() or out.stat().st_size == 0
-                                           or len(_children(proc.pid)) < 2):
-        time.sleep(0.05)
+    proc = _started_sweep(out, workers=2, batch=5,  # and the pool's two workers
+                          ready=lambda p: len(_children(p.pid)) >= 2)
     children = _children(proc.pid)
     assert len(children) >= 2 and proc.poll() is None  # the two workers (and helpers)
     proc.send_signal(signal.SIGKILL)
@@ -250,13 +258,7 @@ def test_worker_processes_end_when_the_sweep_is_killed(tmp_path):
 @pytest.mark.slow
 def test_sweep_killed_with_sigkill_and_resumed_equals_an_uninterrupted_sweep(tmp_path):
     out = tmp_path / "killed.jsonl"
-    env = dict(os.environ, PYTHONPATH=str(REPO))
-    proc = subprocess.Popen([*HYBRID, *SWEEP, "--out", str(out), "--workers", "1",
-                             "--batch-size", "10"], env=env, cwd=REPO,
-                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
-    deadline = time.monotonic() + 60
-    while time.monotonic() < deadline and (not out.exists() or out.stat().st_size == 0):
-        time.sleep(0.05)
+    proc = _started_sweep(out, workers=1, batch=10)
     time.sleep(2.0)
     assert proc.poll() is None, "the sweep finished before it could be killed"
     proc.send_signal(signal.SIGKILL)

@@ -33,7 +33,7 @@ import sympy as sp
 from ..automaton import Edge, HybridAutomaton, Mode, Parameter, Variable
 from ..errors import StructureError
 from ..expressions import CONSTANTS, FUNCTIONS, KEYWORDS
-from ..sets import Region, Specification, region_box
+from ..sets import Region, Specification, midpoint, region_box
 from .components import Component, Location, Text, Transition
 from .context import RANGE_OPS, ModelContext
 from .errors import SpaceExError
@@ -317,10 +317,10 @@ def _inputs(flat: Flat, ctx: ModelContext) -> dict[str, tuple[float, float]]:
 
 def _input_value(span: tuple[float, float]) -> int | float:
     lo, hi = span
+    mid = midpoint(lo, hi)
     if math.isfinite(lo) and math.isfinite(hi):
-        mid = (lo + hi) / 2
         return int(mid) if mid == int(mid) else mid
-    return lo if math.isfinite(lo) else hi if math.isfinite(hi) else 0
+    return mid if math.isfinite(lo) or math.isfinite(hi) else 0
 
 
 def _declarations(flat: Flat, meta: Meta, ctx: ModelContext) -> tuple[list, list]:

@@ -29,14 +29,16 @@ from functools import cached_property
 from numbers import Integral
 from numbers import Rational as NumbersRational
 from types import MappingProxyType
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
-import networkx as nx
 import sympy as sp
 
 from .errors import ModelError, StructureError
 from .sets import Region, Specification
 from .validation import is_finite_number, validate
+
+if TYPE_CHECKING:  # pragma: no cover
+    import networkx as nx
 
 __all__ = [
     "Variable",
@@ -331,6 +333,7 @@ class HybridAutomaton:
     @cached_property
     def graph(self) -> nx.MultiDiGraph:
         """Modes as nodes (attribute ``mode``), edges keyed by id (attribute ``edge``)."""
+        import networkx as nx   # imported on first use: most commands never need it
         g = nx.MultiDiGraph(name=self.name)
         for m in self.modes:
             g.add_node(m.id, mode=m, label=m.label, terminal=m.terminal)
@@ -439,7 +442,8 @@ class HybridAutomaton:
                                             for r in self.initial_set),
                           specification=Specification(tuple(
                               Region(r.mode, sub(r.condition))
-                              for r in self.specification.forbidden)))
+                              for r in self.specification.forbidden),
+                              self.specification.horizon))
 
     def _copy(self, **changes) -> "HybridAutomaton":
         fields = dict(name=self.name, variables=self.variables, parameters=self.parameters,
@@ -480,7 +484,9 @@ class HybridAutomaton:
              if self.initial_set else ()) + (
             (("forbidden", tuple((r.mode, r.condition)
                                  for r in self.specification.forbidden)),)
-            if self.specification else ())
+            if self.specification else ()) + (
+            (("horizon", self.specification.horizon),)
+            if self.specification.horizon is not None else ())
 
     def __eq__(self, other: object) -> bool:
         if not isinstance(other, HybridAutomaton):

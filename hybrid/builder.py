@@ -24,6 +24,7 @@ import sympy as sp
 from .automaton import Analysis, Auxiliary, Edge, HybridAutomaton, Mode, Parameter, Variable
 from .automaton import _plain_number
 from .errors import ModelError
+from .sets import Region, Specification
 
 __all__ = ["ModelBuilder"]
 
@@ -62,6 +63,9 @@ class ModelBuilder:
         self._initial: dict[sp.Symbol, sp.Basic] = {}
         self._metrics: dict[str, Callable[[Any], Any]] = {}
         self._analyses: list[Analysis] = []
+        self._initial_set: list[Region] = []
+        self._forbidden: list[Region] = []
+        self._horizon: float | None = None
 
     # -- declarations ------------------------------------------------------------------
     def variable(self, name: str, unit: str = "", *, bounds: tuple = (None, None),
@@ -106,6 +110,20 @@ class ModelBuilder:
         self._initial_mode = mode
         self._initial = {x: _as_expr(v) for x, v in state.items()}
 
+    def initial_set(self, mode: str | None, condition: Any) -> None:
+        """Add a region to the initial set: states of ``mode`` (None: any) satisfying
+        ``condition`` (see :mod:`hybrid.sets`); the runs start from :meth:`initial`."""
+        self._initial_set.append(Region(mode, _as_expr(condition)))
+
+    def forbidden(self, mode: str | None, condition: Any) -> None:
+        """Add a region to the forbidden set of the model's safety specification."""
+        self._forbidden.append(Region(mode, _as_expr(condition)))
+
+    def horizon(self, t: float) -> None:
+        """The time up to which the safety specification is asked (``hybrid verify``'s
+        default horizon)."""
+        self._horizon = float(t)
+
     def metric(self, name: str, function: Callable[[Any], Any]) -> None:
         """Declare a metric: a function of a simulation trace."""
         self._metrics[name] = function
@@ -125,4 +143,5 @@ class ModelBuilder:
             source=source, variables=self._variables, parameters=self._parameters,
             auxiliaries=self._auxiliaries, modes=self._modes, edges=self._edges,
             initial_mode=self._initial_mode, initial=self._initial, metrics=self._metrics,
-            analyses=self._analyses)
+            analyses=self._analyses, initial_set=self._initial_set,
+            specification=Specification(tuple(self._forbidden), self._horizon))

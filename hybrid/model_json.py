@@ -51,7 +51,7 @@ _EDGE_KEYS = {"id", "source", "target", "guard", "reset", "priority", "impulse",
               "description"}
 _INITIAL_KEYS = {"mode", "state", "set"}
 _REGION_KEYS = {"mode", "condition"}
-_SPECIFICATION_KEYS = {"forbidden"}
+_SPECIFICATION_KEYS = {"forbidden", "horizon"}
 _ANALYSIS_KEYS = {"name", "title", "grid", "metrics", "x", "group", "description"}
 
 
@@ -91,6 +91,8 @@ def to_dict(H: HybridAutomaton) -> dict[str, Any]:
         out["initial"]["set"] = _regions(H.initial_set)
     if H.specification:
         out["specification"] = {"forbidden": _regions(H.specification.forbidden)}
+    if H.specification.horizon is not None:
+        out.setdefault("specification", {})["horizon"] = H.specification.horizon
     if H.analyses:
         out["analyses"] = [{"name": a.name, "title": a.title, "grid": dict(a.grid),
                             "metrics": list(a.metrics), "x": a.x, "group": a.group,
@@ -263,6 +265,10 @@ def from_dict(data: Any, *, source: str = "<dict>") -> HybridAutomaton:
     initial_set = r.regions(init.get("set", []), "initial.set")
     spec = r.obj(top.get("specification", {}), "specification", _SPECIFICATION_KEYS, set())
     forbidden = r.regions(spec.get("forbidden", []), "specification.forbidden")
+    horizon = r.number(spec.get("horizon"), "specification.horizon", optional=True)
+    if horizon is not None and not horizon > 0:
+        r.fail("specification.horizon", f"must be a positive number of time units, got "
+               f"{horizon}")
     try:
         return HybridAutomaton(
             name=name, description=r.string(top.get("description"), "description",
@@ -272,7 +278,9 @@ def from_dict(data: Any, *, source: str = "<dict>") -> HybridAutomaton:
             auxiliaries=auxiliaries, modes=modes, edges=edges,
             initial_mode=r.string(init["mode"], "initial.mode"),
             initial=r.emap(init["state"], "initial.state"), analyses=analyses,
-            initial_set=initial_set, specification=Specification(tuple(forbidden)))
+            initial_set=initial_set,
+            specification=Specification(tuple(forbidden),
+                                        None if horizon is None else float(horizon)))
     except StructureError as exc:
         # still a StructureError (``hybrid check`` reports each problem), naming the file
         exc.args = (f"{source}: {exc}",)

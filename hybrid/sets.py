@@ -30,8 +30,8 @@ import sympy as sp
 
 from .errors import ModelError
 
-__all__ = ["Region", "Specification", "region_box", "region_point", "contains",
-           "conjuncts", "midpoint"]
+__all__ = ["Region", "Specification", "region_box", "bounding_box", "region_point",
+           "contains", "conjuncts", "midpoint"]
 
 Interval = tuple[float, float]
 
@@ -46,9 +46,12 @@ class Region:
 
 @dataclass(frozen=True)
 class Specification:
-    """What a model must not do: reach a state of ``forbidden`` (a union of regions)."""
+    """What a model must not do: reach a state of ``forbidden`` (a union of regions);
+    ``horizon`` is the time up to which the question is asked (None: the analysis's
+    default; a SpaceEx .cfg's ``time-horizon``)."""
 
     forbidden: tuple[Region, ...] = field(default_factory=tuple)
+    horizon: float | None = None
 
     def __post_init__(self):
         object.__setattr__(self, "forbidden", tuple(self.forbidden))
@@ -113,6 +116,57 @@ def region_box(region: Region, variables: Sequence[sp.Symbol], values: Mapping
             lo = max(lo, bound)
         box[x] = (lo, hi)
     return box
+
+
+def bounding_box(region: Region, variables: Sequence[sp.Symbol], values: Mapping
+                 ) -> dict[sp.Symbol, Interval]:
+    """The smallest box around the polyhedron of ``region``'s linear conjuncts (two linear
+    programs per variable, scipy's HiGHS), within :func:`region_box`; the box of the
+    one-variable bounds when every conjunct is one. Conjuncts that are not linear are left
+    out: the box contains the region.
+
+    >>> x, v = sp.symbols("x v", real=True)
+    >>> r = Region("fall", (x - v >= 2.5) & (x <= 3) & (v >= 0) & (v <= 1) & (x >= 0))
+    >>> {k: (round(lo, 5), round(hi, 5)) for k, (lo, hi) in bounding_box(r, (x, v), {}).items()}
+    {x: (2.5, 3.0), v: (0.0, 0.5)}
+    """
+    box = region_box(region, variables, values)
+    rows, rhs, eq_rows, eq_rhs = [], [], [], []
+    for atom in conjuncts(region.condition):
+        found = _linear_atom(atom, variables, values)
+        if found is None or len(found[0]) < 2:
+            continue
+        coeffs, op, b = found
+        a = [coeffs.get(x, 0.0) for x in variables]
+        if op == "==":
+            eq_rows.append(a)
+            eq_rhs.append(b)
+        else:
+            sign = 1.0 if op == "<=" else -1.0
+            rows.append([sign * c for c in a])
+            rhs.append(sign * b)
+    if not rows and not eq_rows:
+        return box
+    from scipy.optimize import linprog  # only for a region that is not a box
+
+    bounds = [(None if math.isinf(lo) else lo, None if math.isinf(hi) else hi)
+              for lo, hi in box.values()]
+    out = {}
+    for k, x in enumerate(variables):
+        ends = []
+        for sign in (1.0, -1.0):
+            cost = [0.0] * len(variables)
+            cost[k] = sign
+            res = linprog(cost, A_ub=rows or None, b_ub=rhs or None, A_eq=eq_rows or None,
+                          b_eq=eq_rhs or None, bounds=bounds, method="highs")
+            if res.status == 2:    # infeasible: the region is empty
+                raise ModelError(f"the region of mode '{region.mode}' is empty")
+            ends.append(sign * res.fun if res.status == 0 else sign * -math.inf)
+        lo, hi = box[x]
+        # widen by the solver's feasibility tolerance: the box must contain the region
+        slack = 1e-6 * max(1.0, abs(ends[0]), abs(ends[1]))
+        out[x] = (max(lo, ends[0] - slack), min(hi, ends[1] + slack))
+    return out
 
 
 def contains(region: Region, mode: str, state: Mapping[sp.Symbol, float], values: Mapping,

@@ -29,7 +29,6 @@ import re
 from numbers import Real
 from typing import Any
 
-import networkx as nx
 import sympy as sp
 
 from .errors import Problem
@@ -159,6 +158,9 @@ class _Validation:
         """Auxiliaries: defined symbols, no cycles."""
         for a in self.H.auxiliaries:
             self.expression(f"auxiliary '{a.name}'", "its expression", a.expr, boolean=False)
+        if not self.H.auxiliaries:
+            return
+        import networkx as nx   # only for models with auxiliaries (startup time)
         graph = nx.DiGraph()
         for a in self.H.auxiliaries:
             graph.add_node(a.symbol)

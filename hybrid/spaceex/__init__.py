@@ -18,6 +18,7 @@ True
 """
 from __future__ import annotations
 
+import math
 import os
 import re
 from pathlib import Path
@@ -105,7 +106,23 @@ def loads(xml: str | bytes, *, cfg: str | None = None, init: str | None = None,
         name = re.sub(r"\W", "_", Path(source).stem) or "spaceex_model"
         name = name if name[0].isalpha() else f"m_{name}"
     return build_automaton(flat, source=source, name=name, initially=initially, may=may,
-                           forbidden=forbidden)
+                           forbidden=forbidden, horizon=_horizon(config))
+
+
+def _horizon(config) -> float | None:
+    """The configuration's ``time-horizon`` as a number (None when absent); a value that
+    is not a positive number is refused, naming its line."""
+    if config is None or config.get("time-horizon") is None:
+        return None
+    setting = config.settings["time-horizon"]
+    try:
+        value = float(setting.value)
+    except ValueError:
+        value = math.nan
+    if not (math.isfinite(value) and value > 0):
+        raise SpaceExError(f"time-horizon {setting.value!r} is not a positive number",
+                           source=config.source, line=setting.line)
+    return value
 
 
 def _read(reader, path: Path, limit: int, what: str):

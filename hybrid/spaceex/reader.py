@@ -457,8 +457,8 @@ def _start(regions: list[Region], modes: list[Mode], ctx: ModelContext,
 
 
 def build_automaton(flat: Flat, *, source: str, name: str, initially: Initially | None,
-                    may: str = "urgent", forbidden: Initially | None = None
-                    ) -> HybridAutomaton:
+                    may: str = "urgent", forbidden: Initially | None = None,
+                    horizon: float | None = None) -> HybridAutomaton:
     """The automaton of a flattened SpaceEx model.
 
     Parameters
@@ -473,6 +473,8 @@ def build_automaton(flat: Flat, *, source: str, name: str, initially: Initially 
         The SpaceEx initial condition and where it comes from.
     forbidden : Initially or None
         The configuration's forbidden states (the model's specification).
+    horizon : float or None
+        The configuration's ``time-horizon`` (the specification's horizon).
     may : {"urgent", "refuse"}
         What to do with transitions not marked ``asap="true"``.
 
@@ -524,6 +526,8 @@ def build_automaton(flat: Flat, *, source: str, name: str, initially: Initially 
     automata = [(inst, _mode_ids(inst.component.locations, source))
                 for inst in flat.automata]
     specification = _forbidden(forbidden, automata, modes, ctx)
+    if horizon is not None:
+        specification = Specification(specification.forbidden, horizon)
     initial_set = [Region(m, condition) for m, condition in regions]
     if initial_set:
         mode, state = _start(initial_set, modes, ctx, initially)

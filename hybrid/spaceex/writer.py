@@ -242,6 +242,8 @@ def to_spaceex_files(H: HybridAutomaton) -> SpaceExFiles:
     if H.specification:
         settings.append(("forbidden", _state_set(H, H.specification.forbidden, base_id,
                                                  values)))
+    if H.specification.horizon is not None:
+        settings.append(("time-horizon", H.specification.horizon))
     cfg = format_cfg(settings + [("output-variables", ",".join(v.name for v in H.variables))],
                      comment=f"SpaceEx configuration of model '{H.name}', written by the "
                              "hybrid toolkit.\nAdd the analysis options (scenario, "

@@ -34,6 +34,8 @@ COMMANDS: dict[str, str] = {
                "with confidence intervals",
     "crosscheck": "cross-validate simulation and reachability over a sweep (jumps, sequences, "
                   "engines)",
+    "verify": "decide whether a run from the initial set can reach the forbidden set "
+              "(flowpipes: safe, unsafe with a replayed run, or unknown)",
     "calibrate": "fit parameters to event times and state values of a targets file",
     "report": "write the full report of a model: index.html, report.md, report.json, sweep.jsonl",
     "export": "export a model as JSON, SpaceEx XML (with its .cfg) or Graphviz DOT",
@@ -70,7 +72,8 @@ def build_parser(command: str | None = None) -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
-    """Run the command line; returns the exit status (0 ok, 1 findings, 2 bad input)."""
+    """Run the command line; returns the exit status (0 ok, 1 findings, 2 bad input;
+    ``verify``: 3 unknown)."""
     argv = sys.argv[1:] if argv is None else list(argv)
     command = argv[0] if argv and argv[0] in COMMANDS else ""
     args = build_parser(command).parse_args(argv)

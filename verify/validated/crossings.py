@@ -25,7 +25,7 @@ from ..affine import Affine
 from .cases import case_signs, completions
 from .entry import (Entry, entry, first_step, instant_truth, may_vanish, piece_truth,
                     ranges, sides_known, weights)
-from .options import GROWTHS, SHRINKS, TOUCH_BISECTIONS
+from .options import GROWTHS, ROOT_TIGHTENINGS, SHRINKS, TOUCH_BISECTIONS
 from .polynomials import (bends_across, derivative_range, interval_time, is_parabola,
                           lift, poly_interval, root, sign_of, vertex)
 from .records import Advance, Continue, ContinueAt, Fire, Undecided
@@ -241,7 +241,8 @@ class Crossings:
         if not (crossed and unique):
             return None, why
         tau = root(forms, a, b, sa, -sa, self.runner.symbols,
-                   from_zero=a == 0.0 and f in E.assumed)
+                   from_zero=a == 0.0 and f in E.assumed,
+                   tighten=ROOT_TIGHTENINGS if self.runner.record else 0)
         if tau is None and self.runner.branch:
             # the unique crossing lies in (a, c] for the earliest c past it
             c = b
@@ -373,7 +374,7 @@ class Crossings:
                 elif E.zero[f] and a == 0.0:
                     continue
                 if f not in signs:
-                    signs[f] = sign_of(*poly_interval(E.forms[f], a))
+                    signs[f] = _sign_at(E, f, a)
                 if signs[f] == 0:
                     continue
                 if kleene(tree, _held(mode, truth, f, signs[f])) == _F:
@@ -383,6 +384,17 @@ class Crossings:
                 return None
             groups.setdefault(chosen, []).append((e, tree))
         return groups
+
+
+def _sign_at(E: Entry, f: int, a: float) -> int:
+    """The sign of function ``f`` at ``a`` for the whole box: from its affine form, else
+    (when the affine remainder hides it) from the interval enclosure of the coefficients;
+    both enclose every value, so either sign is proved."""
+    sign = sign_of(*poly_interval(E.forms[f], a))
+    if sign == 0:
+        lo, hi = ranges(E, a, a)
+        sign = sign_of(lo[f], hi[f])
+    return sign
 
 
 def _held(mode, truth, f: int, sign: int) -> list:

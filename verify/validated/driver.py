@@ -44,7 +44,7 @@ def validated_runs(H: HybridAutomaton, *, free: Mapping[str, tuple[float, float]
                    progress=None, cells: int | None = None,
                    journal: str | os.PathLike | None = None, resume: bool = False,
                    force: bool = False, executor: Executor | None = None,
-                   **option_values) -> ValidatedRuns:
+                   record: int = 0, **option_values) -> ValidatedRuns:
     """Run ``H`` over the box ``free`` (name -> (low, high)) with validated enclosures.
 
     Parameters
@@ -70,6 +70,9 @@ def validated_runs(H: HybridAutomaton, *, free: Mapping[str, tuple[float, float]
         ``journal`` (an existing one refused unless ``resume``, which reads its decided
         cells back, or ``force``), on ``executor`` (:class:`CellOptions`,
         :mod:`verify.validated.cells`).
+    record : int
+        When positive, each decided box keeps its runs' stretches of flow in ``record``
+        time pieces (``BoxRun.visits``: :mod:`verify.reachsets`' flowpipes); no cells.
 
     Returns
     -------
@@ -86,18 +89,26 @@ def validated_runs(H: HybridAutomaton, *, free: Mapping[str, tuple[float, float]
         H.mode(mode_id)
     settings = options.settings()
     if cells is not None or journal is not None or resume or force:
-        done, count, progress_of_cells = run_cells(
-            H, bounds, DEFAULT_CELLS if cells is None else cells, options,
-            journal=journal, resume=resume, force=force, workers=workers,
-            executor=executor, progress=progress)
-        settings.update(progress_of_cells.settings(), boxes_run=count)
-        return ValidatedRuns(H.name, bounds, tuple(done), tuple(e.id for e in H.edges),
-                             settings, progress_of_cells, options)
-    done, count = explore_all(H, bounds, options, workers, progress)
+        if record:
+            raise OptionError("validated runs cell by cell do not record visits")
+        return _by_cells(H, bounds, cells, options, settings, journal=journal,
+                         resume=resume, force=force, workers=workers, executor=executor,
+                         progress=progress)
+    done, count = explore_all(H, bounds, options, workers, progress, record)
     done.sort(key=lambda b: tuple(b.box[n] for n in bounds))
     settings["boxes_run"] = count
     return ValidatedRuns(H.name, bounds, tuple(done), tuple(e.id for e in H.edges), settings,
                          None, options)
+
+
+def _by_cells(H: HybridAutomaton, bounds: dict, cells: int | None, options: ProofOptions,
+              settings: dict, **how) -> ValidatedRuns:
+    """The runs cell by cell (:func:`verify.validated.cells.run_cells`)."""
+    done, count, progress_of_cells = run_cells(
+        H, bounds, DEFAULT_CELLS if cells is None else cells, options, **how)
+    settings.update(progress_of_cells.settings(), boxes_run=count)
+    return ValidatedRuns(H.name, bounds, tuple(done), tuple(e.id for e in H.edges),
+                         settings, progress_of_cells, options)
 
 
 def _options(options: ProofOptions | None, values: Mapping) -> ProofOptions:

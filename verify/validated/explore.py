@@ -55,13 +55,14 @@ class _Pending(NamedTuple):
     idle: frozenset
 
 
-def _runner(H: HybridAutomaton, bounds, options: ProofOptions) -> BoxRunner:
+def _runner(H: HybridAutomaton, bounds, options: ProofOptions, record: int = 0
+            ) -> BoxRunner:
     key = (H.structure_key(), tuple(H.parameter_values.items()), tuple(bounds.items()),
-           float(options.t_end), options.max_events, options.stop_at)
+           float(options.t_end), options.max_events, options.stop_at, record)
     runner = _RUNNERS.get(key)
     if runner is None:
         runner = BoxRunner(H, bounds, t_end=options.t_end, max_events=options.max_events,
-                           stop_at=options.stop_at)
+                           stop_at=options.stop_at, record=record)
         _RUNNERS[key] = runner
         while len(_RUNNERS) > RUNNER_CACHE_SIZE:
             _RUNNERS.popitem(last=False)
@@ -71,11 +72,12 @@ def _runner(H: HybridAutomaton, bounds, options: ProofOptions) -> BoxRunner:
 
 
 def explore(H: HybridAutomaton, bounds: Mapping[str, tuple[float, float]], root,
-            options: ProofOptions, progress=None, *, max_boxes: int | None = None
-            ) -> tuple[list[BoxRun], int]:
-    """Split-and-run over one root box (in this process); the boxes and how many ran."""
+            options: ProofOptions, progress=None, *, max_boxes: int | None = None,
+            record: int = 0) -> tuple[list[BoxRun], int]:
+    """Split-and-run over one root box (in this process); the boxes and how many ran.
+    With ``record``, each decided box keeps its runs' visits (``BoxRun.visits``)."""
     max_boxes = options.max_boxes if max_boxes is None else max_boxes
-    runner = _runner(H, bounds, options)
+    runner = _runner(H, bounds, options, record)
     names = list(bounds)
     widths = np.array([hi - lo for lo, hi in bounds.values()], dtype=float)
     stack = [_Pending(list(root), 0, -1, None, frozenset())]
@@ -104,7 +106,8 @@ def explore(H: HybridAutomaton, bounds: Mapping[str, tuple[float, float]], root,
                 stack += halves
         else:
             unique = tuple(dict.fromkeys((edges, status) for edges, status, _ in runs))
-            done.append(BoxRun(named, unique, True, branch and len(unique) > 1))
+            done.append(BoxRun(named, unique, True, branch and len(unique) > 1,
+                               visits=tuple(runner.visits)))
         if progress:
             progress(count, len(stack))
     for item in stack:   # left over when the budget ran out
@@ -143,11 +146,12 @@ def _halves(runner: BoxRunner, item: _Pending, exc: Undecided, widths, branch: b
             _Pending(left, stale, progress_now, resume, idle)]
 
 
-def explore_job(reference: str, values, bounds, root, options: ProofOptions, max_boxes: int):
+def explore_job(reference: str, values, bounds, root, options: ProofOptions, max_boxes: int,
+                record: int = 0):
     """Worker task: :func:`explore` on the model loaded from its reference."""
     from hybrid.jobs import worker_model
     H = worker_model(reference).with_parameters(values)
-    return explore(H, bounds, root, options, None, max_boxes=max_boxes)
+    return explore(H, bounds, root, options, None, max_boxes=max_boxes, record=record)
 
 
 def chunks(box, n: int) -> list:
@@ -184,7 +188,8 @@ def split_axis(box, widths, weights, min_width, by_weight: bool = True) -> int |
 
 
 def explore_all(H: HybridAutomaton, bounds: dict, options: ProofOptions,
-                 workers: int | None, progress) -> tuple[list[BoxRun], int]:
+                workers: int | None, progress, record: int = 0
+                ) -> tuple[list[BoxRun], int]:
     """The boxes of the whole initial set: in this process, or in pieces on workers."""
     roots = chunks(list(bounds.values()), 1 if not workers or workers < 2 else 4 * workers)
     reference = None
@@ -196,7 +201,7 @@ def explore_all(H: HybridAutomaton, bounds: dict, options: ProofOptions,
                      H.name)
             roots = [list(bounds.values())]
     if len(roots) == 1:
-        return explore(H, bounds, roots[0], options, progress)
+        return explore(H, bounds, roots[0], options, progress, record=record)
     from hybrid.jobs import run_unordered
     share = max(1, options.max_boxes // len(roots))
     values = dict(H.parameter_values)
@@ -209,6 +214,7 @@ def explore_all(H: HybridAutomaton, bounds: dict, options: ProofOptions,
         count += result[1]
         if progress:
             progress(count, 0)
-    run_unordered(((None, explore_job, (reference, values, bounds, root, options, share))
+    run_unordered(((None, explore_job, (reference, values, bounds, root, options, share,
+                                        record))
                    for root in roots), collect, workers=workers, window=len(roots))
     return done, count

@@ -110,18 +110,20 @@ class Facts:
         not a polynomial)."""
         key = f
         if key not in self._coefficients:
-            try:
-                poly = sp.Poly(sp.expand(f), *self.state)
-            except sp.PolynomialError:
-                self._coefficients[key] = None
-            else:
-                with mpmath.workdps(40):
-                    out = {}
-                    for mono, c in poly.as_dict().items():
-                        v = mpmath.mpf(str(sp.N(c, 45)))
-                        if v != 0:
-                            out[mono] = v
-                self._coefficients[key] = out
+            terms = _monomials(sp.expand(f), self.state)
+            if terms is None:
+                try:
+                    terms = sp.Poly(sp.expand(f), *self.state).as_dict()
+                except sp.PolynomialError:
+                    self._coefficients[key] = None
+                    return None
+            with mpmath.workdps(40):
+                out = {}
+                for mono, c in terms.items():
+                    v = mpmath.mpf(str(sp.N(c, 45)))
+                    if v != 0:
+                        out[mono] = v
+            self._coefficients[key] = out
         return self._coefficients[key]
 
     # -- the rules -----------------------------------------------------------------------
@@ -180,6 +182,26 @@ class Facts:
 
     def _reset(self, edge) -> dict:
         return {x: self.numeric(self.H.expand(edge.reset[x])) for x in edge.reset}
+
+
+def _monomials(expr: sp.Expr, state) -> dict | None:
+    """``{exponents: coefficient}`` of an expanded polynomial in ``state`` whose
+    coefficients are numbers, read off its terms (much faster than ``sp.Poly``); None
+    when a term is anything else (then ``sp.Poly`` decides)."""
+    index = {x: i for i, x in enumerate(state)}
+    out: dict[tuple, sp.Expr] = {}
+    for term, c in expr.as_coefficients_dict().items():
+        if not c.is_Number:
+            return None
+        exps = [0] * len(state)
+        if term != 1:
+            for base, e in term.as_powers_dict().items():
+                if base not in index or not (e.is_Integer and e >= 0):
+                    return None
+                exps[index[base]] += int(e)
+        mono = tuple(exps)
+        out[mono] = out.get(mono, sp.Integer(0)) + c
+    return out
 
 
 def _orthonormal(vectors: list[list]) -> list[list]:

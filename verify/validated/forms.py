@@ -91,6 +91,8 @@ class ModeForms:
         self.id, self.terminal = mode_id, mode.terminal
         sol = [cf.solution[x] for x in state]
         self.phi = compile_affine((*state, TAU), [facts.numeric(e) for e in sol])
+        self._solution, self._facts, self._state = sol, facts, state
+        self._state_coefficients = None
         table = AtomTable(state)
         self.edges = [(e, table.add(H.expand(e.guard), where=f"edge '{e.id}'"))
                       for e in H.out_edges(mode_id)]
@@ -126,6 +128,20 @@ class ModeForms:
                                    dtype=bool).reshape(len(padded), self.degree)
         flat = [facts.numeric(c) for row in padded for c in row]
         self.coefficients = compile_affine(state, flat) if flat else None
+
+    def state_coefficients(self, state) -> tuple[int, list]:
+        """The degree ``d`` of the closed form in tau and its coefficients at the entry
+        ``state``: ``d * len(state)`` values, variable by variable, lowest power first
+        (compiled on first use: only flowpipes need them)."""
+        if self._state_coefficients is None:
+            rows = [[sp.expand(c) for c in reversed(sp.Poly(sp.expand(e), TAU).all_coeffs())]
+                    for e in self._solution]
+            d = max(len(r) for r in rows)
+            flat = [self._facts.numeric(c) for r in rows
+                    for c in r + [sp.Integer(0)] * (d - len(r))]
+            self._state_coefficients = (d, compile_affine(self._state, flat))
+        d, fn = self._state_coefficients
+        return d, fn(*state)
 
     def still(self, zero: np.ndarray) -> np.ndarray:
         """The functions identically zero along the flow: zero at entry, with every

@@ -24,8 +24,8 @@ from hybrid.options import check_integer, check_number
 
 __all__ = ["ProofOptions", "CellOptions", "DEFAULT_MAX_BOXES", "DEFAULT_MAX_EVENTS", "DEFAULT_BRANCH_WIDTH",
            "DEFAULT_PATIENCE", "DEFAULT_MIN_WIDTH", "MAX_BRANCHES", "SHRINKS", "GROWTHS",
-           "TOUCH_BISECTIONS", "ROOT_BISECTIONS", "ROOT_WIDENINGS", "MAX_ASSIGNMENTS",
-           "GUARD_CACHE"]
+           "TOUCH_BISECTIONS", "ROOT_BISECTIONS", "ROOT_WIDENINGS", "ROOT_TIGHTENINGS",
+           "MAX_ASSIGNMENTS", "GUARD_CACHE"]
 
 DEFAULT_MAX_BOXES = 4000
 """Most boxes run before giving up on the rest."""
@@ -50,6 +50,8 @@ ROOT_BISECTIONS = 200
 """Bisections of a crossing time at the centre of the box (to a few ulps)."""
 ROOT_WIDENINGS = 80
 """Doublings of a crossing time's error bound until both of its ends are verified."""
+ROOT_TIGHTENINGS = 12
+"""Bisections of a verified error bound towards the last one that failed (flowpipes)."""
 MAX_ASSIGNMENTS = 6
 """Most undecided choices (functions' signs, equalities) an instant may branch over."""
 GUARD_CACHE = 100_000

@@ -144,7 +144,7 @@ def _centre_root(c: Sequence[float], a: float, b: float, sa: int,
 
 
 def root(forms: Sequence[Affine], a: float, b: float, sa: int, sb: int, new: int,
-         from_zero: bool = False) -> Affine | None:
+         from_zero: bool = False, tighten: int = 0) -> Affine | None:
     """The crossing time as an affine function of the noise symbols, verified, or None.
 
     The atom's polynomial is monotone on ``[a, b]`` with signs ``sa`` at ``a`` and ``sb``
@@ -155,7 +155,10 @@ def root(forms: Sequence[Affine], a: float, b: float, sa: int, sb: int, new: int
 
     ``tc + d . eps`` is the implicit function's linearisation at the centre; its error
     bound ``rho`` becomes the coefficient of a new symbol (index ``new``), so that every
-    quantity computed from the event time stays correlated with it.
+    quantity computed from the event time stays correlated with it. ``rho`` is doubled
+    until both ends are verified, then (``tighten`` times) bisected between the last
+    bound that failed and the first that held: a bound within ``2**-tighten`` of the
+    smallest one this test verifies instead of within a factor two.
     """
     m = max(f.g.shape[0] for f in forms)
     forms = [f if f.g.shape[0] == m else f + Affine.constant(0.0, m) for f in forms]
@@ -170,18 +173,30 @@ def root(forms: Sequence[Affine], a: float, b: float, sa: int, sb: int, new: int
         return None
     d = -grad / slope
     rho = 4 * ULP * max(tc, 1e-300) + sum(f.r * tc ** k for k, f in enumerate(forms)) / abs(slope)
-    return _verified(forms, a, b, sa, sb, new, m, tc, d, rho, from_zero)
+    return _verified(forms, a, b, sa, sb, new, m, tc, d, rho, from_zero, tighten)
 
 
-def _verified(forms, a, b, sa, sb, new, m, tc, d, rho, from_zero) -> Affine | None:
+def _verified(forms, a, b, sa, sb, new, m, tc, d, rho, from_zero, tighten=0
+              ) -> Affine | None:
     """``tc + d . eps`` widened by ``rho`` until both ends are verified (the polynomial
     has sign ``sa`` at the lower end, ``sb`` at the upper one, for every parameter)."""
     spread = float(np.abs(d).sum())
+
+    def holds(r: float) -> bool:
+        return (sign_of(*horner(forms, Affine(tc + r, d, 0.0)).interval()) == sb
+                and sign_of(*horner(forms, Affine(tc - r, d, 0.0)).interval()) == sa)
+    failed = 0.0
     for _ in range(ROOT_WIDENINGS):
         low = Affine(tc - rho, d, 0.0)
         high = Affine(tc + rho, d, 0.0)
         high_ok = sign_of(*horner(forms, high).interval()) == sb
         if high_ok and sign_of(*horner(forms, low).interval()) == sa:
+            for _ in range(tighten):
+                mid = 0.5 * (failed + rho)
+                if holds(mid):
+                    rho = mid
+                else:
+                    failed = mid
             g = np.zeros(max(new + 1, m))
             g[:m] = d
             g[new] += rho
@@ -198,6 +213,7 @@ def _verified(forms, a, b, sa, sb, new, m, tc, d, rho, from_zero) -> Affine | No
             top = tc + rho + spread
             g[new] += 0.5 * top
             return Affine(0.5 * (tc + rho), g, 0.0)
+        failed = rho
         rho *= 2
         if rho > (b - a):
             return None

@@ -19,7 +19,7 @@ import numpy as np
 
 from ..affine import Affine
 
-__all__ = ["Frame", "Checkpoint", "Fire", "Nondeterministic", "Continue", "ContinueAt",
+__all__ = ["Frame", "Checkpoint", "Visit", "Fire", "Nondeterministic", "Continue", "ContinueAt",
            "Advance", "Event", "Leaf", "Undecided", "Unsupported"]
 
 
@@ -48,6 +48,27 @@ class Checkpoint(NamedTuple):
     box: list[tuple[float, float]]
     frame: Frame
     symbols: int
+    visits: tuple = ()
+
+
+class Visit(NamedTuple):
+    """A recorded stretch of a mode visit, for flowpipes (``BoxRunner(record=pieces)``).
+
+    ``mode`` is the mode's id, ``edges`` the transitions before it, ``end`` the edge that
+    ends it (or ``"horizon"``, ``"terminal"``, ``"stopped"``, ``"continue"``), ``dwell``
+    the enclosure of its duration. ``times[k]`` and ``boxes[k]`` (a ``(variables, 2)``
+    array of lows and highs) enclose, for time piece ``k`` of the dwell, the global time
+    and the state of every run of the box that is in the mode then; ``exit`` the box of the
+    state where the stretch ends (None at the horizon and at an instant).
+    """
+
+    mode: str
+    edges: tuple[str, ...]
+    end: str
+    dwell: tuple[float, float]
+    times: np.ndarray
+    boxes: np.ndarray
+    exit: np.ndarray | None = None
 
 
 class Fire(NamedTuple):

@@ -33,6 +33,9 @@ class BoxRun:
     decided: bool = True
     branched: bool = False
     reason: str = ""
+    visits: tuple = field(default=(), compare=False, repr=False)
+    """With recording (flowpipes), the :class:`verify.validated.records.Visit` of every
+    stretch of flow of the box's runs."""
 
     def to_dict(self) -> dict[str, Any]:
         return {"box": {k: list(v) for k, v in self.box.items()},

@@ -25,7 +25,7 @@ import sympy as sp
 from hybrid.automaton import HybridAutomaton
 from hybrid.semantics import Truth, kleene
 
-from ..affine import Affine
+from ..affine import ULP, Affine
 from ..initial_set import FreeParameter, free_model
 from .crossings import Crossings
 from .facts import Facts
@@ -33,7 +33,7 @@ from .forms import ModeForms, compile_affine
 from .options import GUARD_CACHE, MAX_BRANCHES
 from .polynomials import lift, restrict
 from .records import (Checkpoint, Continue, ContinueAt, Fire, Frame, Leaf,
-                      Nondeterministic, Undecided)
+                      Nondeterministic, Undecided, Visit)
 
 __all__ = ["BoxRunner"]
 
@@ -51,10 +51,14 @@ class BoxRunner:
         The horizon, and the most transitions of one run.
     stop_at : frozenset of str
         Modes where runs stop, as if terminal.
+    record : int
+        When positive, every stretch of flow of a run is kept in :attr:`visits` as a
+        :class:`verify.validated.records.Visit` with this many time pieces (flowpipes).
     """
 
     def __init__(self, H: HybridAutomaton, free: Mapping[str, tuple[float, float]], *,
-                 t_end: float, max_events: int, stop_at: frozenset = frozenset()):
+                 t_end: float, max_events: int, stop_at: frozenset = frozenset(),
+                 record: int = 0):
         self.original = H
         self.free_names = tuple(free)
         fp = [FreeParameter(n, sp.Rational(repr(float(lo))), sp.Rational(repr(float(hi))))
@@ -68,6 +72,7 @@ class BoxRunner:
         self.stop_at = frozenset(stop_at)
         self.branch, self.symbols, self.progress = False, self.m, 0
         self.checkpoints: list[Checkpoint] = []
+        self.record, self.visits = int(record), []
         self._modes: dict[str, ModeForms] = {}
         self.facts = Facts(self.H, subs)
         init = [self.facts.numeric(H.expand(H.initial[v.symbol])) for v in H.variables]
@@ -126,6 +131,7 @@ class BoxRunner:
         """
         self.symbols, self.branch, self.progress = self.m, branch, 0
         self.checkpoints = []
+        self.visits = list(start.visits) if start is not None else []
         if start is None:
             state, facts = self.initial(box)
             stack = [Frame(state, self.mode(self.H.initial_mode), facts, (), (0.0, 0.0),
@@ -149,8 +155,10 @@ class BoxRunner:
         mode = frame.mode
         self.progress = max(self.progress, len(frame.edges))
         if not leaves and not stack and frame.assumed is None:
-            self.checkpoints.append(Checkpoint(list(box), frame, self.symbols))
+            self.checkpoints.append(Checkpoint(list(box), frame, self.symbols,
+                                               tuple(self.visits)))
         if mode.terminal or mode.id in self.stop_at:
+            self._visit(frame, None, "terminal" if mode.terminal else "stopped")
             leaves.append(Leaf(frame.edges, "terminal" if mode.terminal else "stopped", ""))
             return None, steps
         steps += 1
@@ -160,6 +168,7 @@ class BoxRunner:
                                             self.t_end - frame.window[0], frame.assumed,
                                             frame.sides)
         if events is None:
+            self._visit(frame, self.t_end - frame.window[0], "horizon")
             leaves.append(Leaf(frame.edges, "horizon", ""))
             return None, steps
         if len(leaves) + len(stack) + len(events) > MAX_BRANCHES:
@@ -180,11 +189,13 @@ class BoxRunner:
         if isinstance(ev, Continue):   # no edge at the entry instant, on one side
             return frame._replace(assumed=ev.signs)
         if isinstance(ev, ContinueAt):   # a crossing that enables no edge there
+            self._visit(frame, ev.tau, "continue", ev.state)
             kept = self.facts.persistent(mode.id, frame.facts) | {mode.uids[ev.trigger]}
             return Frame([lift(v, self.m) for v in ev.state], mode, kept, frame.edges,
                          self.later(frame.window, ev.tau, frame.edges, leaves), ev.signs,
                          ev.order)
         assert isinstance(ev, Fire)
+        self._visit(frame, ev.tau, ev.edge.id, ev.state)
         instant = ev.tau.radius == 0 and ev.tau.c == 0
         carried = self.facts.carry(ev.edge, (frame.sides if instant else frozenset())
                                    | ev.order)
@@ -195,6 +206,31 @@ class BoxRunner:
         return Frame(post, self.mode(ev.edge.target), self.facts.after(ev.edge, kept),
                      frame.edges + (ev.edge.id,),
                      self.later(frame.window, ev.tau, frame.edges, leaves), None, carried)
+
+    def _visit(self, frame: Frame, tau, end: str, exit_state=None) -> None:
+        """Record the stretch of ``frame``'s visit up to ``tau`` (an affine form, a number:
+        the time left to the horizon, or None: an instant) when recording, and the state
+        it ends in."""
+        if not self.record:
+            return
+        if tau is None:
+            hi, pieces = 0.0, 1
+        else:
+            hi = tau.interval()[1] if isinstance(tau, Affine) else float(tau)
+            hi = max(0.0, min(hi, self.t_end - frame.window[0]))
+            pieces = self.record if hi > 0 else 1
+        lo = max(0.0, tau.interval()[0]) if isinstance(tau, Affine) else hi
+        edges = np.linspace(0.0, hi, pieces + 1)
+        times = np.stack([frame.window[0] + edges[:-1], frame.window[1] + edges[1:]], axis=1)
+        if hi > 0:
+            degree, flat = frame.mode.state_coefficients(frame.state)
+            boxes = piece_boxes([lift(c, self.symbols) for c in flat], degree, edges)
+        else:
+            boxes = np.array([[v.interval() for v in frame.state]])
+        out = None if exit_state is None else \
+            np.array([lift(v, self.symbols).interval() for v in exit_state])
+        self.visits.append(Visit(frame.mode.id, frame.edges, end, (min(lo, hi), hi), times,
+                                 boxes, out))
 
     def later(self, window: tuple, tau: Affine, edges: tuple, leaves: list) -> tuple:
         """The time window after an event ``tau`` past ``window`` (lowest, highest over
@@ -224,6 +260,46 @@ class BoxRunner:
         if len(best) > 1:
             return Nondeterministic(", ".join(e.id for e in best))
         return Fire(best[0], tau, state, trigger, frozenset())
+
+
+def piece_boxes(coefficients: list[Affine], degree: int, edges: np.ndarray) -> np.ndarray:
+    """Boxes (pieces x variables x (low, high)) enclosing ``sum_k c_k tau**k`` for every
+    ``tau`` of each piece ``[edges[p], edges[p + 1]]`` (``tau >= 0``), for each variable's
+    affine coefficients ``c`` (``degree`` of them, lowest power first, variable after
+    variable): the value at the piece's midpoint in affine arithmetic (the correlations
+    kept), plus the largest slope over the piece (interval arithmetic) times the half-width.
+    Every sum is widened by a few units in the last place of its magnitude.
+
+    >>> x = [Affine.constant(1.0, 1), Affine.constant(2.0, 1)]      # 1 + 2 tau
+    >>> b = piece_boxes(x, 2, np.array([0.0, 0.5, 1.0]))
+    >>> [[round(v, 9) for v in row] for row in b[:, 0, :]]
+    [[1.0, 2.0], [2.0, 3.0]]
+    """
+    m = max(c.g.shape[0] for c in coefficients)
+    n = len(coefficients) // degree
+    centre = np.array([c.c for c in coefficients]).reshape(n, degree)
+    gens = np.array([np.pad(c.g, (0, m - c.g.shape[0])) for c in coefficients]
+                    ).reshape(n, degree, m)
+    rem = np.array([c.r for c in coefficients]).reshape(n, degree)
+    rad = np.abs(gens).sum(axis=2) + rem                     # each coefficient's radius
+    a, b = edges[:-1], edges[1:]
+    mid, half = 0.5 * (a + b), 0.5 * (b - a)
+    powers = mid[:, None] ** np.arange(degree)[None, :]      # pieces x degree
+    c_mid = powers @ centre.T                                # pieces x variables
+    g_mid = np.einsum("pk,vkm->pvm", powers, gens)
+    r_mid = powers @ rem.T
+    # slope sum_k k c_k tau^(k-1) over [a, b]: |c_k| bound times k b^(k-1) (tau >= 0)
+    k = np.arange(1, degree)
+    slope_pow = k[None, :] * b[:, None] ** (k - 1)[None, :]  # pieces x (degree - 1)
+    slope = slope_pow @ (np.abs(centre[:, 1:]) + rad[:, 1:]).T if degree > 1 \
+        else np.zeros_like(c_mid)
+    spread = np.abs(g_mid).sum(axis=2) + r_mid + slope * half[:, None]
+    magnitude = np.abs(powers) @ (np.abs(centre) + rad).T + slope * half[:, None]
+    spread = spread + 8 * degree * ULP * magnitude
+    exact = spread == 0   # exact zeros stay exact (no rounding happened)
+    lo = np.where(exact, c_mid, np.nextafter(c_mid - spread, -np.inf))
+    hi = np.where(exact, c_mid, np.nextafter(c_mid + spread, np.inf))
+    return np.stack([lo, hi], axis=2)
 
 
 def is_true(v) -> bool:

@@ -1,0 +1,95 @@
+"""The ARCH gearbox benchmark (GRBX01, GRBX02) with ``hybrid verify``, beside the anchors.
+
+For each instance: the wall time and the CPU time of the whole ``hybrid verify
+gearbox:INSTANCE --json`` process (start-up and imports included; the least of three runs,
+warm compiled-code cache), the time ``verify_safety`` itself reports, the verdict, the
+number of boxes (sets) of the flowpipe, the enclosures of the impulse ``I`` and of the
+meshing time, and the range 1,000 simulations from the box reach, with how far each
+enclosure sticks out of it. Beside them, the times the ARCH-COMP 2026 report gives for
+CORA and JuliaReach (../shared/benchmarks/gearbox.md), **measured on the participants'
+machines, not this one**, and the ratio of ours to theirs.
+
+Run from the repository root::
+
+    python benchmarks/bench_reachsets.py            # about 15 s
+"""
+from __future__ import annotations
+
+import json
+import resource
+import subprocess
+import sys
+import time
+
+import numpy as np
+
+from hybrid.registry import load_model
+from hybrid.simulation import simulate
+
+HYBRID = [sys.executable, "-m", "reports.cli"]
+REPEAT = 3
+RUNS = 1000
+ANCHORS = {"GRBX01": {"CORA": 2.28, "JuliaReach": 2.89},
+           "GRBX02": {"CORA": 2.44, "JuliaReach": 3.15}}
+"""Seconds, ARCH-COMP 2026 linear-dynamics report, on the participants' machines."""
+
+
+def timed(args: list[str]) -> tuple[float, float, str]:
+    """(CPU seconds of the process tree, wall seconds, stdout) of one command."""
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
+    t0 = time.perf_counter()
+    done = subprocess.run(HYBRID + args, capture_output=True, text=True, check=False)
+    wall = time.perf_counter() - t0
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    if done.returncode not in (0, 1, 3):
+        raise SystemExit(f"failed: hybrid {' '.join(args)}: {done.stderr.strip()}")
+    cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
+    return cpu, wall, done.stdout
+
+
+def simulated_ranges(instance: str, start: dict) -> dict[str, tuple[float, float]]:
+    """The range of I and of the meshing time over 1,000 runs from random points."""
+    H = load_model(f"gearbox:{instance}")
+    rng = np.random.default_rng(1)
+    I, t = [], []
+    for _ in range(RUNS):
+        x = {n: float(rng.uniform(lo, hi)) for n, (lo, hi) in start.items()}
+        tr = simulate(H, initial=x, t_end=0.3)
+        I.append(tr.final["I"])
+        t.append(tr.t_end)
+    return {"I": (min(I), max(I)), "t": (min(t), max(t))}
+
+
+def main() -> None:
+    timed(["verify", "gearbox", "--json"])   # fill the compiled-code cache
+    print(f"{'instance':<8} {'verdict':<7} {'wall s':>7} {'CPU s':>6} {'verify s':>8} "
+          f"{'sets':>5}  {'CORA s*':>7} {'ratio':>6}  {'JuliaReach s*':>13} {'ratio':>6}")
+    details = []
+    for instance, anchor in ANCHORS.items():
+        runs = [timed(["verify", f"gearbox:{instance}", "--json"]) for _ in range(REPEAT)]
+        cpu = min(r[0] for r in runs)
+        wall = min(r[1] for r in runs)
+        out = json.loads(runs[0][2])
+        print(f"{instance:<8} {out['verdict']:<7} {wall:>7.2f} {cpu:>6.2f} "
+              f"{out['seconds']:>8.3f} {out['sets']:>5}  {anchor['CORA']:>7.2f} "
+              f"{wall / anchor['CORA']:>6.2f}  {anchor['JuliaReach']:>13.2f} "
+              f"{wall / anchor['JuliaReach']:>6.2f}")
+        start = {n: tuple(v) for n, v in out["initial"][0]["state"].items() if v[1] > v[0]}
+        details.append((instance, out["modes"]["meshed"]["bounds"],
+                        simulated_ranges(instance, start)))
+    print("* on the ARCH-COMP participants' machines, not this one; ratio: our wall time "
+          "over theirs")
+    print()
+    print(f"{'instance':<8} {'':<3} {'enclosure':>29} {f'{RUNS} simulations':>29} "
+          f"{'out low':>8} {'out high':>8}")
+    for instance, bounds, reached in details:
+        for name, label in (("I", "I"), ("t", "t_mesh")):
+            lo, hi = bounds[name]
+            a, b = reached[name]
+            span = b - a
+            print(f"{instance:<8} {label:<6} [{lo:.9f}, {hi:.9f}] [{a:.9f}, {b:.9f}] "
+                  f"{100 * (a - lo) / span:>7.1f}% {100 * (hi - b) / span:>7.1f}%")
+
+
+if __name__ == "__main__":
+    main()

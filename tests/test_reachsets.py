@@ -1,0 +1,216 @@
+"""Flowpipes and safety verdicts (verify.reachsets, ``hybrid verify``).
+
+The soundness tests come first: 1,000 runs simulated from random points of the initial
+set stay inside the flowpipe at every sampled time (and at every event), in the mode they
+are in; a verdict ``unsafe`` comes with a run that, simulated again here, enters the
+forbidden set.
+"""
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from hybrid.engines.base import Tolerances
+from hybrid.registry import load_model
+from hybrid.simulation import simulate
+from reports.cli import main
+from verify.reachsets import parse_forbidden, starts, verify_safety
+from verify.reachsets.falsify import first_hit, region_tests
+
+RUNS = 1000
+TOL = 1e-9   # the simulator's floating-point roots against the proved enclosures
+
+
+def random_points(start, count: int, seed: int = 0):
+    rng = np.random.default_rng(seed)
+    for _ in range(count):
+        yield {n: float(rng.uniform(lo, hi)) if hi > lo else lo
+               for n, (lo, hi) in start.state.items()}
+
+
+def simulate_from(H, start, count, horizon, seed=0, tolerances=None):
+    return [simulate(H, initial=x, mode=start.mode, t_end=horizon, max_events=400,
+                     tolerances=tolerances)
+            for x in random_points(start, count, seed)]
+
+
+def points_of(traces):
+    """mode -> (times, states) of every sampled point and event state of the traces."""
+    out: dict[str, tuple[list, list]] = {}
+    for tr in traces:
+        for seg in tr.segments:
+            t, X = seg.sample(25)
+            out.setdefault(seg.mode, ([], []))
+            out[seg.mode][0].append(t)
+            out[seg.mode][1].append(X)
+        for ev in tr.events:
+            out.setdefault(ev.target, ([], []))
+            out[ev.target][0].append(np.array([ev.t]))
+            out[ev.target][1].append(np.array([[ev.post[n] for n in tr.variables]]))
+    return {m: (np.concatenate(t), np.concatenate(X)) for m, (t, X) in out.items()}
+
+
+def assert_inside(pipe, traces):
+    for mode, (t, X) in points_of(traces).items():
+        inside = pipe.contains_all(mode, t, X, tol=TOL)
+        assert inside.all(), (f"{(~inside).sum()} of {len(t)} simulated states in {mode} "
+                              f"lie outside the flowpipe, e.g. t = {t[~inside][0]}, "
+                              f"state = {X[~inside][0]}")
+        assert len(t) > 0
+
+
+# -- soundness: random runs stay inside ---------------------------------------------------
+@pytest.mark.parametrize("variant", ["GRBX01", "GRBX02"])
+def test_gearbox_runs_stay_inside_the_flowpipe(variant):
+    H = load_model(f"gearbox:{variant}")
+    result = verify_safety(H)
+    assert result.verdict == "safe"
+    assert result.up_to == ()          # every run meshes: a proof for all time
+    traces = simulate_from(H, result.starts[0], RUNS, 0.3)
+    assert all(tr.final_mode == "meshed" for tr in traces)
+    assert_inside(result.pipe, traces)
+
+
+def test_bouncing_ball_box_runs_stay_inside_over_eight_bounces():
+    H = load_model("bouncing_ball")
+    init = {"h": (9.9, 10.1), "v": (-0.1, 0.1)}
+    forbidden = parse_forbidden("h >= 10.5", H.names, ["fall"])
+    result = verify_safety(H, init=init, forbidden=forbidden, horizon=11.0)
+    assert result.verdict == "safe" and result.up_to == ("horizon",)
+    bounces = max(len(s.edges) for s in result.pipe.segments)
+    assert bounces >= 8
+    # the simulator would stop at its Zeno estimate after five bounces: not here
+    traces = simulate_from(H, result.starts[0], RUNS, 11.0,
+                           tolerances=Tolerances(zeno_cycles=1000))
+    assert min(len(tr.events) for tr in traces) >= 8
+    assert_inside(result.pipe, traces)
+    lo, hi = result.bounds()["h"]
+    assert lo >= 0.0 and hi < 10.5       # the invariant h >= 0 cuts the boxes
+
+
+def test_water_tank_box_runs_stay_inside():
+    H = load_model("water_tank")
+    init = {"x1": (0.9, 1.1), "x2": (0.9, 1.1)}
+    forbidden = parse_forbidden("x1 >= 2 | x2 >= 2", H.names, ["fill1", "fill2"])
+    result = verify_safety(H, init=init, forbidden=forbidden, horizon=6.0)
+    assert result.verdict == "safe"
+    traces = simulate_from(H, result.starts[0], RUNS, 6.0)
+    assert {e.edge for tr in traces for e in tr.events} == {"to_tank2", "to_tank1"}
+    assert_inside(result.pipe, traces)
+
+
+# -- tightness: the gearbox's enclosures against what runs reach ----------------------------
+@pytest.mark.parametrize("variant", ["GRBX01", "GRBX02"])
+def test_gearbox_enclosures_stick_out_at_most_ten_percent(variant):
+    H = load_model(f"gearbox:{variant}")
+    result = verify_safety(H)
+    meshed = result.pipe.bounds("meshed")
+    traces = simulate_from(H, result.starts[0], RUNS, 0.3, seed=1)
+    reached = {"I": [tr.final["I"] for tr in traces], "t": [tr.t_end for tr in traces]}
+    for name, values in reached.items():
+        lo, hi = meshed[name]
+        span = max(values) - min(values)
+        assert lo <= min(values) and max(values) <= hi
+        assert (min(values) - lo) / span <= 0.10, (name, lo, min(values))
+        assert (hi - max(values)) / span <= 0.10, (name, hi, max(values))
+    assert 16.5 < meshed["I"][0] < meshed["I"][1] < 20.0
+    assert 0.14 < meshed["t"][0] < meshed["t"][1] < 0.2
+
+
+# -- counterexamples ------------------------------------------------------------------------
+def test_unsafe_variant_gives_a_replayed_counterexample():
+    H = load_model("gearbox:GRBX01-I16")
+    result = verify_safety(H)
+    assert result.verdict == "unsafe"
+    ce = result.counterexample
+    (start,) = result.starts
+    for name, value in ce["initial"].items():
+        lo, hi = start.state[name]
+        assert lo <= value <= hi
+    tests = region_tests(H, H.specification.forbidden)
+    for engine in ("exact", "numeric"):
+        trace = simulate(H, initial=ce["initial"], mode=ce["mode"], t_end=result.horizon,
+                         engine=engine)
+        hit = first_hit(trace, *tests)
+        assert hit is not None and hit["state"]["I"] >= 16.0
+    assert ce["hit"]["state"]["I"] >= 16.0
+    assert [e["edge"] for e in ce["events"]][-1] == "mesh"
+
+
+def test_a_flowpipe_that_meets_the_set_without_a_counterexample_is_unknown():
+    H = load_model("gearbox")
+    # the reach set's I ends in [16.68, 16.97]: I >= 16.96 meets it, and few runs reach it
+    forbidden = parse_forbidden("I >= 16.965", H.names, ["free", "meshed"])
+    result = verify_safety(H, forbidden=forbidden, max_sets=1, falsify=4)
+    assert result.verdict == "unknown"
+    assert result.meets and result.meets[0]["mode"] == "meshed"
+    assert result.meets[0]["box"]["I"][1] >= 16.965
+
+
+def test_flows_without_a_polynomial_closed_form_are_never_proved():
+    H = load_model("thermostat")
+    forbidden = parse_forbidden("x >= 1000", H.names, [m.id for m in H.modes])
+    result = verify_safety(H, forbidden=forbidden, horizon=5.0, falsify=2)
+    assert result.verdict == "unknown"
+    assert any("not nilpotent" in r for r in result.undecided)
+
+
+# -- the command line ------------------------------------------------------------------------
+def test_verify_json_has_the_contract_keys(capsys):
+    assert main(["verify", "gearbox:GRBX02", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["verdict"] == "safe"
+    for key in ("bounds", "modes", "counterexample", "sets", "seconds"):
+        assert key in out
+    assert set(out["modes"]) == {"free", "meshed"}
+    assert out["modes"]["meshed"]["t"][1] < 0.2 and out["modes"]["meshed"]["bounds"]["I"][1] < 20
+    assert out["counterexample"] is None and out["sets"] > 0
+
+
+def test_verify_exit_status_and_plot(tmp_path, capsys):
+    plot = tmp_path / "pipe.png"
+    assert main(["verify", "gearbox:GRBX01-I16", "--plot", str(plot), "--vars", "px,py"]) == 1
+    text = capsys.readouterr().out
+    assert "UNSAFE" in text and "counterexample" in text
+    assert plot.read_bytes()[:4] == b"\x89PNG"
+    assert main(["verify", "gearbox", "--forbidden", "I >= 16.965", "--max-sets", "1",
+                 "--falsify", "2"]) == 3
+    assert main(["verify", "bouncing_ball", "--init", "h=9.9:10.1", "--forbidden",
+                 "h >= 10.5", "--horizon", "5"]) == 0
+
+
+def test_verify_output_is_deterministic(capsys):
+    outs = []
+    for _ in range(2):
+        main(["verify", "gearbox:GRBX01-I16", "--json"])
+        out = json.loads(capsys.readouterr().out)
+        out.pop("seconds")
+        outs.append(out)
+    assert outs[0] == outs[1]
+
+
+@pytest.mark.parametrize("argv, words", [
+    (["gearbox", "--forbidden", "loc() == nowhere & t >= 1"], "unknown mode 'nowhere'"),
+    (["gearbox", "--forbidden", "Q >= 1"], "Q"),
+    (["gearbox", "--init", "px=1:0"], "low bound is above"),
+    (["gearbox", "--init", "zz=1:2"], "no variable or parameter 'zz'"),
+    (["gearbox", "--semantics", "may"], "may-transitions are not supported"),
+    (["gearbox", "--horizon", "-1"], "--horizon"),
+    (["bouncing_ball"], "no forbidden set"),
+    (["gearbox", "--plot", "x.pdf"], ".png or .svg"),
+])
+def test_verify_bad_input_is_one_line_exit_2(argv, words, capsys, tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    assert main(["verify", *argv]) == 2
+    err = capsys.readouterr().err
+    assert words in err and len(err.strip().splitlines()) == 1
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_starts_read_the_model_initial_set():
+    H = load_model("gearbox:GRBX02")
+    (s,) = starts(H)
+    assert s.state["px"] == (-0.01675, -0.01665) and s.state["py"] == (0.00285, 0.00315)
+    assert s.free.keys() == {"px", "py"}

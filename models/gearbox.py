@@ -13,6 +13,10 @@ of the impact adds to ``I``. Once px reaches Δp the sleeve has meshed: the velo
 stop and their momentum is added to ``I``. The safety property: every run meshes before
 t = 0.2 s with an accumulated impulse below 20 N·s.
 
+Where a flank meets the meshing depth both an impact's guard and the meshing guard hold
+(``hybrid check`` finds the overlap in the benchmark as published); here the meshing has
+priority: the sleeve has reached the depth.
+
 Variants ``GRBX01`` (default) and ``GRBX02`` differ in the initial box of (px, py);
 ``GRBX01-I16`` asks for an impulse below 16 N·s, which the runs exceed (a variant made
 unsafe on purpose, for the counterexample path of ``hybrid verify``).
@@ -99,7 +103,7 @@ def build(variant=None):
                   I: I + (zeta + 1) * ms * mg2 * lower / D},
            impulse=(zeta + 1) * ms * mg2 * lower / D,
            description="the tip hits the lower flank and rebounds")
-    b.edge("mesh", "free", "meshed", guard=px >= dp,
+    b.edge("mesh", "free", "meshed", guard=px >= dp, priority=1,
            reset={vx: 0, vy: 0, I: I + ms * (sp.Abs(vx) + sp.Abs(vy))},
            impulse=ms * (sp.Abs(vx) + sp.Abs(vy)),
            description="the sleeve reaches the meshing depth: its momentum is absorbed")

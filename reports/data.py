@@ -81,6 +81,9 @@ class ReportData:
     failed: tuple[str, ...] = ()
     """Parts that raised an error (their reason in ``unavailable``), as opposed to parts
     missing from the installation."""
+    safety: Any = None
+    """The :class:`verify.reachsets.SafetyResult` of the model's specification (None when
+    the model has none)."""
 
     def analysis_rows(self, item: AnalysisRuns) -> list[dict[str, Any]]:
         """The sweep lines of one analysis, in its grid order."""

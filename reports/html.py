@@ -146,6 +146,10 @@ def _summary(doc: Mapping[str, Any]) -> str:
                   f'({x["engines_compared"]} runs rerun by the other engine); '
                   f'{x["confirmed_witnesses"]} witnesses confirmed in the simulator, '
                   f'{x["feasible_not_simulated"]} not'))
+    if s.get("reachsets"):
+        v = s["reachsets"]
+        cards.append(("Reachable set", esc(v["verdict"]),
+                      f'{v["sets"]} sets; horizon {_num(v["horizon"])}'))
     d = s["default_run"]
     metrics = ", ".join(f"{esc(k)} = {_num(v)}" for k, v in d["metrics"].items())
     cards.append(("Default run", esc(d["status"]),
@@ -432,6 +436,53 @@ def _scalar(v: Any) -> str:
 
 
 # -- default run ----------------------------------------------------------------------------
+def _reachsets(data: "ReportData", doc, figures) -> str:
+    """The specification's verdict (``hybrid verify``), for a model that has one."""
+    r = doc.get("reachsets")
+    if r is None:
+        reason = data.unavailable.get("reachsets")
+        return (f'<section id="reachsets"><h2>Reachable set</h2><p class="note">'
+                f"{esc(reason)}</p></section>") if reason else ""
+    forbidden = " or ".join(f"<code>{esc(f['condition'])}</code>"
+                            + (f" in <code>{esc(f['mode'])}</code>" if f["mode"] else "")
+                            for f in r["forbidden"])
+    limit = (f"up to the {esc(' and '.join(r['up_to']))} limit (horizon "
+             f"{_num(r['horizon'])})" if r["up_to"]
+             else "for all time (every run ends in a terminal mode)")
+    out = ['<section id="reachsets"><h2>Reachable set</h2>',
+           f"<p><strong>{esc(r['verdict'].upper())}</strong>: can a run from the initial set "
+           f"reach {forbidden}? Flowpipes of {r['boxes']} box(es) of the initial set, "
+           f"{r['sets']} sets, {limit}; methods: {esc(', '.join(r['methods']) or 'none')}."
+           "</p>"]
+    names = list(data.safety.pipe.variables)
+    names += [] if "t" in names else ["t"]
+    rows = [[f"<code>{esc(mode)}</code>"] + [f"[{_num(lo)}, {_num(hi)}]" for lo, hi in
+                                             (info["bounds"].get(v, (None, None))
+                                              for v in names)]
+            for mode, info in r["modes"].items()]
+    out.append("<p>Bounds of the reachable set in each mode:</p>")
+    out.append(_table(["mode", *names], rows, nowrap=range(1, len(names) + 1)))
+    ce = r["counterexample"]
+    if ce:
+        start = ", ".join(f"{esc(k)} = {_num(v)}" for k, v in ce["initial"].items())
+        out.append(f"<p>Counterexample, from <code>{esc(ce['mode'])}</code> with {start}: it "
+                   f"enters the forbidden set at t = {_num(ce['hit']['t'])} in "
+                   f"<code>{esc(ce['hit']['mode'])}</code> (both engines).</p>")
+        out.append(_table(["t", "edge", "from", "to"],
+                          [[_num(e["t"]), f"<code>{esc(e['edge'])}</code>",
+                            f"<code>{esc(e['source'])}</code>",
+                            f"<code>{esc(e['target'])}</code>"] for e in ce["events"]],
+                          numeric=(0,)))
+    elif r["verdict"] == "unknown":
+        items = [f"<li>meets <code>{esc(m['region']['condition'])}</code> in "
+                 f"<code>{esc(m['mode'])}</code> at t in [{_num(m['t'][0])}, "
+                 f"{_num(m['t'][1])}]</li>" for m in r["meets"][:5]]
+        items += [f"<li>undecided: {esc(u)}</li>" for u in r["undecided"][:5]]
+        out.append(f"<ul>{''.join(items)}</ul>")
+    out.append(_figure(figures, "reachset"))
+    return "".join(out) + "</section>"
+
+
 def _default_run(data: "ReportData", figures) -> str:
     tr = data.default_run
     out = ['<section id="default-run"><h2>Default run</h2>',
@@ -643,12 +694,15 @@ def render(data: "ReportData", document: Mapping[str, Any],
     name = H.name + (f":{H.variant}" if H.variant else "")
     nav = "".join(f'<a href="#{i}">{esc(t)}</a>' for i, t in (
         ("summary", "Summary"), ("model", "Model"), ("findings", "Findings"),
-        ("reach", "Sequences"), ("default-run", "Default run"), ("analyses", "Analyses"),
-        ("crosscheck", "Cross-check & coverage")))
+        ("reach", "Sequences"))
+        + ((("reachsets", "Reachable set"),) if document.get("reachsets") else ())
+        + (("default-run", "Default run"), ("analyses", "Analyses"),
+           ("crosscheck", "Cross-check & coverage")))
     body = [f"<header><h1>{esc(name)}: verification report</h1>"
             f'<p class="lead">{esc(H.description)}</p><nav>{nav}</nav></header>',
             _summary(document), _model(data, figures), _findings(data),
-            _reach(data, document), _default_run(data, figures), _analyses(data, figures),
+            _reach(data, document), _reachsets(data, document, figures),
+            _default_run(data, figures), _analyses(data, figures),
             _crosscheck(data, document, figures), _footer(data)]
     return ("<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\">"
             '<meta name="viewport" content="width=device-width, initial-scale=1">'

@@ -99,7 +99,7 @@ def _analyses_sweep(H: HybridAutomaton, points: list[dict], options: ReportOptio
 
 
 def _side_work(H: HybridAutomaton, trace: Trace, rows: list[dict], analyses: list,
-               options: ReportOptions) -> dict[str, Any]:
+               options: ReportOptions, safety=None) -> dict[str, Any]:
     """What does not depend on the cross-check: the checks, the coverage and every figure
     (in this process). Returns them with their times."""
     start = time.perf_counter()
@@ -110,7 +110,7 @@ def _side_work(H: HybridAutomaton, trace: Trace, rows: list[dict], analyses: lis
     sources = {"default run": [trace.to_json()]}
     sources.update({it.analysis.name: [rows[i] for i in it.indices] for it in items})
     partial = ReportData(H, options, checks, None, None, trace, tuple(rows), items,
-                         coverage_counts(H, sources), {}, {})
+                         coverage_counts(H, sources), {}, {}, safety=safety)
     figures = report_figures(partial)
     return {"checks": checks, "rows": rows, "cases": [it.case for it in items],
             "coverage": partial.coverage,
@@ -230,7 +230,9 @@ def collect(model: HybridAutomaton | str, *, options: ReportOptions | None = Non
     H = worker_model(model) if isinstance(model, str) else model
     check_options(H, options, workers)
     enabled = sys.stderr.isatty() if progress is None else bool(progress)
-    steps = _Steps(["default run", "analyses", "cross-check", "checks"], enabled)
+    names = ["default run", "analyses"] + (["reachable set"] if H.specification else []) \
+        + ["cross-check", "checks"]
+    steps = _Steps(names, enabled)
     unavailable: dict[str, str] = {}
     with steps.step("default run"):  # compiles the model before any process forks
         trace = simulate(H, engine=options.engine, t_end=options.t_end,
@@ -239,8 +241,12 @@ def collect(model: HybridAutomaton | str, *, options: ReportOptions | None = Non
     start = time.perf_counter()
     rows = _analyses_sweep(H, points, options, workers)
     steps.done("analyses", time.perf_counter() - start, _statuses(rows))
+    safety, failed_sets = None, ()
+    if H.specification:
+        with steps.step("reachable set", " (flowpipes from the initial set: hybrid verify)"):
+            safety, failed_sets = _reachable_set(H, options, unavailable)
     fork = _can_fork(workers)
-    side = _Side((H, trace, rows, analyses, options), fork)
+    side = _Side((H, trace, rows, analyses, options, safety), fork)
     if fork:
         steps.say("checks", " ... and the figures, in a second process")
     with steps.step("cross-check", " (reachability, witness replays, engines; the "
@@ -253,7 +259,20 @@ def collect(model: HybridAutomaton | str, *, options: ReportOptions | None = Non
     items = tuple(AnalysisRuns(a, idx, case) for (a, idx), case in zip(analyses, got["cases"]))
     return ReportData(H, options, got["checks"], reach, cross, trace, tuple(got["rows"]),
                       items, got["coverage"], unavailable, dict(steps.timings), got["figures"],
-                      failed)
+                      failed + failed_sets, safety)
+
+
+def _reachable_set(H: HybridAutomaton, options: ReportOptions, unavailable: dict):
+    """``(SafetyResult or None, failed parts)``: the specification decided as ``hybrid
+    verify`` does; an error is the report's finding, not the end of the report."""
+    from verify.reachsets import verify_safety
+    try:
+        return verify_safety(H), ()
+    except Exception as exc:  # noqa: BLE001 - reported (verdict fail, text, log), not hidden
+        text = f"{type(exc).__name__}: {exc}"
+        log.warning("the reachable set of model '%s' failed: %s", H.name, text)
+        unavailable["reachsets"] = f"the reachable-set analysis failed: {text}"
+        return None, ("reachable-set analysis",)
 
 
 def _statuses(rows: Sequence[Mapping[str, Any]]) -> str:

@@ -21,18 +21,21 @@ from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
+import sympy as sp
 from matplotlib.collections import PatchCollection
 from matplotlib.figure import Figure
 from matplotlib.patches import Rectangle
 
 from hybrid.automaton import HybridAutomaton
 from hybrid.io import write_atomic
+from hybrid.printing import pretty
+from hybrid.sets import region_box
 from hybrid.simulation import simulate
 from verify.reachsets.falsify import candidates
 
 from .figures import figure_bytes, format_of
 
-__all__ = ["plot_flowpipe", "flowpipe_figure", "DEFAULT_RUNS"]
+__all__ = ["plot_flowpipe", "flowpipe_figure", "plot_variables", "DEFAULT_RUNS"]
 
 DEFAULT_RUNS = 20
 """Simulated runs drawn over the flowpipe."""
@@ -79,12 +82,58 @@ def plot_flowpipe(H: HybridAutomaton, result, variables: Sequence[str], *,
                  for v in variables]
         ax.plot(*point, "o", color="#d62728", markersize=5)
     ax.autoscale_view()
+    _forbidden(ax, H, result, variables)
     ax.set_xlabel(_label(variables[0], units))
     ax.set_ylabel(_label(variables[1], units))
     ax.set_title(f"{result.model}: {result.verdict} ({pipe.pieces} sets)", fontsize=10)
     ax.grid(True, linewidth=0.3)
     ax.legend(fontsize=8, loc="best")
     return fig
+
+
+def plot_variables(H: HybridAutomaton, result) -> tuple[str, str]:
+    """The plane a report draws: two variables the forbidden set names (``t`` first when
+    it names one only), else the first two state variables."""
+    names = [v.name for v in H.variables]
+    used = [n for n in names if any(n in {s.name for s in r.condition.free_symbols}
+                                    for r in result.regions)]
+    used = [n for n in used if n != "t"]
+    if len(used) >= 2:
+        return used[0], used[1]
+    if used:
+        return "t", used[0]
+    return (names[0], names[1]) if len(names) > 1 else ("t", names[0])
+
+
+def _forbidden(ax, H: HybridAutomaton, result, variables) -> None:
+    """Shade the forbidden set where it is a bound on one of the plotted variables (its
+    other conjuncts are not drawn), widening the view to show it beside the flowpipe."""
+    symbols = {v.name: v.symbol for v in H.variables}
+    t = symbols.get("t", sp.Symbol("t", real=True))
+    values = H.parameter_substitution()
+    x0, x1 = ax.get_xlim()
+    y0, y1 = ax.get_ylim()
+    limits = [[x0, x1], [y0, y1]]
+    for region in result.regions:
+        names = {s.name for s in region.condition.free_symbols}
+        for axis, name in enumerate(variables):
+            if names != {name}:
+                continue
+            sym = symbols.get(name, t)
+            lo, hi = region_box(region, (sym,), values)[sym]
+            lim = (x0, x1) if axis == 0 else (y0, y1)
+            span = lim[1] - lim[0]
+            a = max(lo, lim[0] - 0.5 * span)
+            b = min(hi, lim[1] + 0.5 * span)
+            if a >= b:
+                continue
+            shade = ax.axvspan if axis == 0 else ax.axhspan
+            where = f" (in {region.mode})" if region.mode else ""
+            shade(a, b, color="#d62728", alpha=0.12, linewidth=0,
+                  label=f"forbidden: {pretty(region.condition)}{where}")
+            limits[axis] = [min(limits[axis][0], a), max(limits[axis][1], b)]
+    ax.set_xlim(*limits[0])
+    ax.set_ylim(*limits[1])
 
 
 def _label(name: str, units) -> str:

@@ -23,7 +23,8 @@ def report_figures(data: "ReportData") -> dict[str, tuple[str, str]]:
     """The report's figures: name -> (caption, SVG text), in the order the pages show them.
 
     ``mode_graph`` (arrows no run took dashed), ``trajectory`` (the default run, Fig. 12),
-    ``analysis-NAME`` for each declared analysis (Figs. 14 and 15) and ``coverage``.
+    ``analysis-NAME`` for each declared analysis (Figs. 14 and 15), ``coverage`` and, for
+    a model with a specification, ``reachset`` (the flowpipe).
     """
     from .analysis_figures import plot_analysis, plot_coverage
     from .figures import figure_bytes, plot_trace
@@ -52,4 +53,10 @@ def report_figures(data: "ReportData") -> dict[str, tuple[str, str]]:
                                      else a.title, svg(fig))
     out["coverage"] = ("Coverage: runs of each source that entered each mode and took each "
                        "edge", svg(plot_coverage(data.coverage)))
+    if data.safety is not None and len(data.safety.pipe):
+        from .reachset_figures import plot_flowpipe, plot_variables
+        pair = plot_variables(H, data.safety)
+        out["reachset"] = (f"Reachable set ({data.safety.verdict}): the flowpipe's boxes in "
+                           f"the plane ({pair[0]}, {pair[1]}), simulated runs from the initial "
+                           "set over them", svg(plot_flowpipe(H, data.safety, pair)))
     return out

@@ -119,7 +119,14 @@ def _cross_counts(cross: Mapping[str, Any] | None) -> dict[str, int] | None:
                                                "confirmed_witnesses", "feasible_not_simulated")}
 
 
-def _verdict(checks, reach, cross, trace, failed=()) -> tuple[str, list[str]]:
+def _safety_summary(safety) -> dict[str, Any] | None:
+    if safety is None:
+        return None
+    return {"verdict": safety.verdict, "sets": safety.pipe.pieces, "up_to": list(safety.up_to),
+            "horizon": safety.horizon, "methods": list(safety.methods)}
+
+
+def _verdict(checks, reach, cross, trace, failed=(), safety=None) -> tuple[str, list[str]]:
     reasons, level = [], 0
     for part in failed:
         reasons.append(f"the {part} failed with an error (see its section)")
@@ -144,6 +151,13 @@ def _verdict(checks, reach, cross, trace, failed=()) -> tuple[str, list[str]]:
     if reach and reach.get("unknown"):
         reasons.append(f"{reach['unknown']} sequence(s) of unknown feasibility")
         level = max(level, 1)
+    if safety and safety["verdict"] == "unsafe":
+        reasons.append("the forbidden set is reachable: a run from the initial set enters it "
+                       "(replayed by both engines)")
+        level = 2
+    elif safety and safety["verdict"] == "unknown":
+        reasons.append("whether the forbidden set is reachable is unknown")
+        level = max(level, 1)
     return ("pass", "warn", "fail")[level], reasons
 
 
@@ -151,7 +165,9 @@ def summary(data: "ReportData") -> dict[str, Any]:
     """The verdict and the headline numbers of each section."""
     counts = data.checks.get("counts") or {}
     reach, cross = _reach_counts(data.reach), _cross_counts(data.crosscheck)
-    verdict, reasons = _verdict(data.checks, reach, cross, data.default_run, data.failed)
+    safety = _safety_summary(data.safety)
+    verdict, reasons = _verdict(data.checks, reach, cross, data.default_run, data.failed,
+                                safety)
     tr = data.default_run
     return {
         "verdict": verdict, "reasons": reasons,
@@ -159,7 +175,7 @@ def summary(data: "ReportData") -> dict[str, Any]:
                                                          ("error", "warning", "info")},
                    "checks": len(data.checks.get("checks") or ()),
                    "queries": data.checks.get("queries", 0)},
-        "reach": reach, "crosscheck": cross,
+        "reach": reach, "crosscheck": cross, "reachsets": safety,
         "default_run": {"status": tr.status, "message": tr.message, "t_end": tr.t_end,
                         "events": len(tr.events), "metrics": dict(tr.metrics)},
         "analyses": [{"name": it.analysis.name, "title": it.analysis.title,
@@ -212,6 +228,16 @@ def split_sequences(doc: Mapping[str, Any]) -> tuple[dict[str, Any], list[Any]]:
     return out, every
 
 
+def _safety_document(safety) -> dict[str, Any] | None:
+    """``hybrid verify``'s JSON, without its time (the report's files do not depend on
+    the machine's speed)."""
+    if safety is None:
+        return None
+    out = safety.to_json()
+    out.pop("seconds")
+    return out
+
+
 def document(data: "ReportData") -> dict[str, Any]:
     """The whole ``report.json`` document (before :func:`canonical`)."""
     reach = None if data.reach is None else dict(data.reach)
@@ -229,6 +255,7 @@ def document(data: "ReportData") -> dict[str, Any]:
             {"index": r["index"], "point": r["point"], "status": r["status"],
              "t_end": r.get("t_end"), "metrics": r.get("metrics")} for r in data.runs]},
         "crosscheck": data.crosscheck,
+        "reachsets": _safety_document(data.safety),
         "coverage": data.coverage,
         "unavailable": dict(data.unavailable),
     }

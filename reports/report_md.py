@@ -1,7 +1,7 @@
 """``report.md``: the report in GitHub-flavoured Markdown, figures as SVG files beside it.
 
-The sections follow ``index.html`` (summary, model, findings, sequences, default run,
-analyses, cross-check and coverage); figures are written to ``figures/NAME.svg`` and
+The sections follow ``index.html`` (summary, model, findings, sequences, the reachable
+set of a model with a specification, default run, analyses, cross-check and coverage); figures are written to ``figures/NAME.svg`` and
 referenced relatively, so the report renders on a code-hosting site. The model tables
 come from :mod:`reports.markdown`.
 
@@ -57,6 +57,9 @@ def _summary(doc) -> list[str]:
                  f'runs rerun by the other engine); {x["confirmed_witnesses"]} witnesses '
                  f'confirmed in the simulator, {x["feasible_not_simulated"]} not'])
     metrics = ", ".join(f"{k} = {_fmt(v)}" for k, v in d["metrics"].items())
+    if s.get("reachsets"):
+        v = s["reachsets"]
+        rows.append(["reachable set", f'{v["verdict"]} ({v["sets"]} sets)'])
     rows.append(["default run", f'{d["status"]} at t = {_fmt(d["t_end"])}, {d["events"]} '
                  f"events" + (f"; {metrics}" if metrics else "")])
     rows.append(["analyses", "; ".join(f'{a["name"]}: {a["runs"]} runs' for a in s["analyses"])
@@ -113,6 +116,44 @@ def _reach(data: "ReportData", doc) -> list[str]:
     return out + ["Feasible or simulated sequences (all of them in report.json):", "",
                   table(["modes", "edges", "status", *[f"runs: {s}" for s in sources]], rows),
                   ""]
+
+
+def _reachsets(data: "ReportData", doc, figures) -> list[str]:
+    """The specification's verdict (``hybrid verify``), for a model that has one."""
+    r = doc.get("reachsets")
+    if r is None:
+        reason = data.unavailable.get("reachsets")
+        return ["## Reachable set", "", f"*{escape(reason)}*", ""] if reason else []
+    forbidden = " or ".join(
+        f"{code(f['condition'])}" + (f" in {code(f['mode'])}" if f["mode"] else "")
+        for f in r["forbidden"])
+    limit = (f"up to the {' and '.join(r['up_to'])} limit (horizon {_fmt(r['horizon'])})"
+             if r["up_to"] else "for all time (every run ends in a terminal mode)")
+    out = ["## Reachable set", "",
+           f"**{r['verdict'].upper()}**: can a run from the initial set reach {forbidden}? "
+           f"Flowpipes of {r['boxes']} box(es) of the initial set, {r['sets']} sets, "
+           f"{limit}; methods: {', '.join(r['methods']) or 'none'} (docs/reachsets.md).", ""]
+    names = list(data.safety.pipe.variables)
+    names += [] if "t" in names else ["t"]
+    rows = [[code(mode)] + [f"[{_fmt(lo)}, {_fmt(hi)}]" for lo, hi in
+                            (info["bounds"].get(v, (None, None)) for v in names)]
+            for mode, info in r["modes"].items()]
+    out += ["Bounds of the reachable set in each mode:", "",
+            table(["mode", *names], rows), ""]
+    ce = r["counterexample"]
+    if ce:
+        start = ", ".join(f"{k} = {_fmt(v)}" for k, v in ce["initial"].items())
+        out += [f"Counterexample, from {code(ce['mode'])} with {start}: it enters the "
+                f"forbidden set at t = {_fmt(ce['hit']['t'])} in {code(ce['hit']['mode'])} "
+                "(both engines).", ""]
+        out += [table(["t", "edge", "from", "to"],
+                      [[_fmt(e["t"]), code(e["edge"]), code(e["source"]), code(e["target"])]
+                       for e in ce["events"]]), ""]
+    elif r["verdict"] == "unknown":
+        out += [f"- meets {code(m['region']['condition'])} in {code(m['mode'])} at t in "
+                f"[{_fmt(m['t'][0])}, {_fmt(m['t'][1])}]" for m in r["meets"][:5]]
+        out += [f"- undecided: {escape(u)}" for u in r["undecided"][:5]] + [""]
+    return out + _figure(figures, "reachset")
 
 
 def _default_run(data: "ReportData", figures) -> list[str]:
@@ -193,6 +234,7 @@ def render(data: "ReportData", document: Mapping[str, Any],
     name = H.name + (f":{H.variant}" if H.variant else "")
     lines = [f"# {escape(name)}: verification report", ""] + _summary(document) + [""]
     lines += _model(data, figures) + _findings(data) + _reach(data, document)
+    lines += _reachsets(data, document, figures)
     lines += _default_run(data, figures) + _analyses(data, figures)
     lines += _crosscheck(data, document, figures)
     lines += ["---", "", "Written by `hybrid report`; every number is in report.json, the raw "

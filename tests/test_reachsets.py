@@ -12,6 +12,7 @@ import json
 import numpy as np
 import pytest
 
+from hybrid.builder import ModelBuilder
 from hybrid.engines.base import Tolerances
 from hybrid.registry import load_model
 from hybrid.simulation import simulate
@@ -90,6 +91,38 @@ def test_bouncing_ball_box_runs_stay_inside_over_eight_bounces():
     assert lo >= 0.0 and hi < 10.5       # the invariant h >= 0 cuts the boxes
 
 
+def test_thermostat_affine_flowpipe_runs_stay_inside():
+    H = load_model("thermostat")
+    forbidden = parse_forbidden("x <= 18.5 | x >= 21.5", H.names, ["off", "on"])
+    result = verify_safety(H, init={"x": (19.5, 20.5)}, forbidden=forbidden, horizon=20.0)
+    assert result.verdict == "safe" and result.methods == ("affine",)
+    lo, hi = result.bounds()["x"]
+    assert 18.9 < lo < 19.0 and 21.0 < hi < 21.1      # the hysteresis band, nearly exact
+    traces = simulate_from(H, result.starts[0], RUNS, 20.0)
+    assert min(len(tr.events) for tr in traces) >= 8
+    assert_inside(result.pipe, traces)
+
+
+def test_two_mode_oscillator_affine_flowpipe_runs_stay_inside():
+    """A damped, driven oscillator switching to a stiffer spring and back: rotations (the
+    zonotope's correlations matter), a reset, 8 jumps."""
+    b = ModelBuilder("oscillator")
+    x, v = b.variable("x"), b.variable("v")
+    b.mode("soft", flow={x: v, v: -x - v / 10 + 1})
+    b.mode("stiff", flow={x: v, v: -2 * x})
+    b.edge("stiffen", "soft", "stiff", guard=x >= 1.5, reset={v: -v / 2})
+    b.edge("soften", "stiff", "soft", guard=x <= -0.5)
+    b.initial("soft", {x: 0, v: 0})
+    H = b.build()
+    forbidden = parse_forbidden("x >= 2", H.names, ["soft", "stiff"])
+    result = verify_safety(H, init={"x": (-0.1, 0.1), "v": (-0.1, 0.1)},
+                           forbidden=forbidden, horizon=15.0)
+    assert result.verdict == "safe" and result.methods == ("affine",)
+    traces = simulate_from(H, result.starts[0], RUNS, 15.0)
+    assert min(len(tr.events) for tr in traces) >= 8
+    assert_inside(result.pipe, traces)
+
+
 def test_water_tank_box_runs_stay_inside():
     H = load_model("water_tank")
     init = {"x1": (0.9, 1.1), "x2": (0.9, 1.1)}
@@ -149,12 +182,18 @@ def test_a_flowpipe_that_meets_the_set_without_a_counterexample_is_unknown():
     assert result.meets[0]["box"]["I"][1] >= 16.965
 
 
-def test_flows_without_a_polynomial_closed_form_are_never_proved():
-    H = load_model("thermostat")
-    forbidden = parse_forbidden("x >= 1000", H.names, [m.id for m in H.modes])
-    result = verify_safety(H, forbidden=forbidden, horizon=5.0, falsify=2)
+def test_flows_neither_polynomial_nor_affine_are_never_proved():
+    b = ModelBuilder("cubic")
+    x = b.variable("x")
+    b.mode("m", flow={x: -x**3})
+    b.initial("m", {x: 1})
+    H = b.build()
+    forbidden = parse_forbidden("x >= 1000", H.names, ["m"])
+    result = verify_safety(H, init={"x": (0.9, 1.1)}, forbidden=forbidden, horizon=1.0,
+                           falsify=2)
     assert result.verdict == "unknown"
     assert any("not nilpotent" in r for r in result.undecided)
+    assert any("not affine" in r for r in result.undecided)
 
 
 # -- the command line ------------------------------------------------------------------------

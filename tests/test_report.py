@@ -259,6 +259,34 @@ def test_a_model_without_analyses_says_so(tmp_path):
     assert json.loads((tmp_path / "b" / "report.json").read_text())["analyses"] == []
 
 
+def test_a_model_with_a_specification_gets_its_reachable_set(tmp_path):
+    _render("gearbox", tmp_path / "g")
+    doc = json.loads((tmp_path / "g" / "report.json").read_text())
+    assert doc["summary"]["reachsets"]["verdict"] == "safe"
+    sets = doc["reachsets"]
+    assert sets["verdict"] == "safe" and "seconds" not in sets
+    assert sets["modes"]["meshed"]["bounds"]["I"][1] < 20
+    page = (tmp_path / "g" / "index.html").read_text()
+    assert 'id="reachsets"' in page and 'id="fig-reachset"' in page
+    assert "## Reachable set" in (tmp_path / "g" / "report.md").read_text()
+    assert (tmp_path / "g" / "figures" / "reachset.svg").exists()
+
+
+def test_a_reachable_forbidden_set_fails_the_report(tmp_path):
+    _render("gearbox:GRBX01-I16", tmp_path / "u")
+    summary = json.loads((tmp_path / "u" / "report.json").read_text())["summary"]
+    assert summary["verdict"] == "fail"
+    assert any("forbidden set is reachable" in r for r in summary["reasons"])
+    assert "Counterexample" in (tmp_path / "u" / "report.md").read_text()
+
+
+def test_a_model_without_a_specification_has_no_reachable_set_section(tmp_path):
+    _render("bouncing_ball", tmp_path / "b")
+    doc = json.loads((tmp_path / "b" / "report.json").read_text())
+    assert doc["reachsets"] is None and doc["summary"]["reachsets"] is None
+    assert 'id="reachsets"' not in (tmp_path / "b" / "index.html").read_text()
+
+
 # -- atomic writing -----------------------------------------------------------------------
 def test_a_failed_run_leaves_nothing_and_keeps_the_earlier_report(tmp_path, monkeypatch):
     out = tmp_path / "r"

@@ -44,6 +44,7 @@ from hybrid.sets import Region
 
 from .falsify import candidates, region_tests, replay
 from .flowpipe import Flowpipe, Segment
+from .linear import linear_flowpipe
 from .polynomial import DEFAULT_PIECES, flowpipe
 from .start import Start, starts
 
@@ -85,6 +86,7 @@ class SafetyResult:
     undecided: list[str] = field(default_factory=list)
     tried: list[str] = field(default_factory=list)
     counterexample: dict | None = None
+    methods: tuple[str, ...] = ()
 
     def bounds(self) -> dict[str, list[float]]:
         return self.pipe.bounds() if len(self.pipe) else {}
@@ -97,7 +99,7 @@ class SafetyResult:
                              for r in self.regions],
                "initial": [s.to_json() for s in self.starts],
                "horizon": self.horizon, "max_jumps": self.max_jumps,
-               "up_to": list(self.up_to),
+               "up_to": list(self.up_to), "methods": list(self.methods),
                "bounds": self.bounds(), "modes": self.pipe.mode_bounds() if len(self.pipe)
                else {},
                "counterexample": self.counterexample, "sets": self.pipe.pieces,
@@ -117,6 +119,7 @@ class _Box:
     reasons: tuple[str, ...] = ()
     meets: list = field(default_factory=list)
     limits: frozenset = frozenset()
+    method: str = ""
 
 
 def verify_safety(H: HybridAutomaton, *, init: Mapping[str, tuple[float, float]] | None = None,
@@ -223,11 +226,19 @@ def verify_safety(H: HybridAutomaton, *, init: Mapping[str, tuple[float, float]]
 def _run(H, box: _Box, tests, horizon: float, max_jumps: int, pieces: int) -> None:
     """The flowpipe of one box, and where it meets the forbidden set."""
     pipe, runs = flowpipe(H, box.start, horizon=horizon, max_jumps=max_jumps, pieces=pieces)
-    box.pipe, box.complete = pipe, runs.complete
+    box.pipe, box.complete, box.method = pipe, runs.complete, "polynomial"
     box.reasons = tuple(b.reason for b in runs.undecided)
-    box.limits = frozenset("horizon" if s.end == "horizon" else "max_jumps"
-                           for s in pipe.segments if s.end == "horizon") | frozenset(
-        "max_jumps" for b in runs.undecided if "transitions" in b.reason)
+    box.limits = frozenset("horizon" for s in pipe.segments if s.end == "horizon")
+    if any(r.startswith("unsupported:") for r in box.reasons):
+        try:   # a flow with no polynomial closed form: affine flows have Taylor steps
+            pipe, linear = linear_flowpipe(H, box.start, horizon=horizon,
+                                           max_jumps=max_jumps)
+        except ModelError as exc:
+            box.reasons += (f"affine method: {exc}",)
+        else:
+            box.pipe, box.complete, box.method = pipe, linear.complete, "affine"
+            box.reasons = tuple(linear.reasons)
+            box.limits = frozenset(linear.limits)
     test_list, t_extra = tests
     for seg in pipe.segments:
         for k in range(len(seg.times)):
@@ -257,6 +268,7 @@ def _finish(result: SafetyResult, verdict: str, boxes: list[_Box], began, *,
     result.meets = [m for b in done for m in b.meets]
     result.undecided = [r for b in done for r in b.reasons]
     result.up_to = tuple(sorted(set().union(*(b.limits for b in done)))) if done else ()
+    result.methods = tuple(sorted({b.method for b in done if b.method}))
     proved = sum(1 for b in done if b.complete and not b.meets)
     result.tried = [f"flowpipes of {result.boxes} box(es) of the initial set, {proved} "
                     f"proved to miss the forbidden set",

@@ -31,7 +31,6 @@ from concurrent.futures import Executor
 from hybrid.automaton import HybridAutomaton
 from hybrid.errors import OptionError
 
-from .cells import DEFAULT_CELLS, run_cells
 from .explore import explore_all
 from .options import ProofOptions
 from .results import ValidatedRuns
@@ -104,6 +103,7 @@ def validated_runs(H: HybridAutomaton, *, free: Mapping[str, tuple[float, float]
 def _by_cells(H: HybridAutomaton, bounds: dict, cells: int | None, options: ProofOptions,
               settings: dict, **how) -> ValidatedRuns:
     """The runs cell by cell (:func:`verify.validated.cells.run_cells`)."""
+    from .cells import DEFAULT_CELLS, run_cells   # journals and pools: only when asked
     done, count, progress_of_cells = run_cells(
         H, bounds, DEFAULT_CELLS if cells is None else cells, options, **how)
     settings.update(progress_of_cells.settings(), boxes_run=count)

@@ -120,7 +120,7 @@ class Facts:
             with mpmath.workdps(40):
                 out = {}
                 for mono, c in terms.items():
-                    v = mpmath.mpf(str(sp.N(c, 45)))
+                    v = _mp(c)
                     if v != 0:
                         out[mono] = v
             self._coefficients[key] = out
@@ -184,6 +184,16 @@ class Facts:
         return {x: self.numeric(self.H.expand(edge.reset[x])) for x in edge.reset}
 
 
+def _mp(c: sp.Expr):
+    """A coefficient in the current mpmath precision: a Float's binary value exactly, a
+    Rational's quotient rounded once, anything else through 45 digits."""
+    if c.is_Float:
+        return mpmath.mpf(c._mpf_)
+    if c.is_Rational:
+        return mpmath.mpf(int(c.p)) / int(c.q)
+    return mpmath.mpf(str(sp.N(c, 45)))
+
+
 def _monomials(expr: sp.Expr, state) -> dict | None:
     """``{exponents: coefficient}`` of an expanded polynomial in ``state`` whose
     coefficients are numbers, read off its terms (much faster than ``sp.Poly``); None
@@ -196,9 +206,12 @@ def _monomials(expr: sp.Expr, state) -> dict | None:
         exps = [0] * len(state)
         if term != 1:
             for base, e in term.as_powers_dict().items():
-                if base not in index or not (e.is_Integer and e >= 0):
+                if base in index and e.is_Integer and e >= 0:
+                    exps[index[base]] += int(e)
+                elif not (base.free_symbols or e.free_symbols):
+                    c = c * base ** e    # a constant factor such as sin(pi/5)
+                else:
                     return None
-                exps[index[base]] += int(e)
         mono = tuple(exps)
         out[mono] = out.get(mono, sp.Integer(0)) + c
     return out

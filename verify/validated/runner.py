@@ -226,9 +226,9 @@ class BoxRunner:
             degree, flat = frame.mode.state_coefficients(frame.state)
             boxes = piece_boxes([lift(c, self.symbols) for c in flat], degree, edges)
         else:
-            boxes = np.array([[v.interval() for v in frame.state]])
+            boxes = np.array([[_interval(v) for v in frame.state]])
         out = None if exit_state is None else \
-            np.array([lift(v, self.symbols).interval() for v in exit_state])
+            np.array([_interval(lift(v, self.symbols)) for v in exit_state])
         self.visits.append(Visit(frame.mode.id, frame.edges, end, (min(lo, hi), hi), times,
                                  boxes, out))
 
@@ -260,6 +260,11 @@ class BoxRunner:
         if len(best) > 1:
             return Nondeterministic(", ".join(e.id for e in best))
         return Fire(best[0], tau, state, trigger, frozenset())
+
+
+def _interval(v: Affine) -> tuple[float, float]:
+    """An affine form's enclosure; an exact constant (no radius) as itself."""
+    return (v.c, v.c) if v.radius == 0 else v.interval()
 
 
 def piece_boxes(coefficients: list[Affine], degree: int, edges: np.ndarray) -> np.ndarray:

@@ -1,0 +1,336 @@
+"""Flowpipes of affine flows ``x' = A x + b``: Taylor steps with a proved remainder.
+
+For a mode whose flow is affine in the state (the thermostat's ``x' = -K x``, any
+linear ARCH benchmark), the state after a time ``s`` is ``x(s) = sum_k s**k/k! d_k + R(s)``
+with ``d_0 = x0``, ``d_1 = A x0 + b``, ``d_(k+1) = A d_k`` and, by Taylor's theorem and
+Gronwall's inequality (infinity norms),
+
+    |R(s)| <= s**(K+1)/(K+1)! * (|A|**(K+1) X + |A|**K |b|),
+    X = exp(|A| s) * (|x0| + s |b|) >= sup |x| over the step.
+
+The set is a zonotope (:mod:`.zonotope`): the step map ``x0 -> sum_k d_k s**k/k!`` is
+linear, exact on the generators, so the initial set's correlations are kept; the
+remainder, the floating-point error of the matrices and of every product go into the
+zonotope's interval remainder. Each step of length ``step`` gives one box: the set at the
+step's midpoint, plus the largest slope over the step (``sum_k s**(k-1)/(k-1)! |d_k|``
+and the remainder's) times the half step, plus the remainder. Boxes are cut to the bounds
+of the mode's invariant.
+
+Jumps (urgent semantics): a step whose box may meet an edge's guard adds the box, cut to
+the guard's one-variable bounds, to that edge's jump set (the box hull over the visit's
+steps: one set per edge and visit); the visit ends at the first step whose *initial* set
+lies wholly inside some guard (every run has left by then) or wholly outside the invariant,
+or past the horizon. A jump set is reset in affine arithmetic, cut to the target's
+invariant bounds and put on the waiting list, unless a box already visited in that mode
+contains it (its runs are among those already followed). A visit beyond ``max_jumps``
+transitions, or more than ``max_visits`` visits, leaves the flowpipe incomplete (never a
+proof).
+
+Example
+-------
+>>> from hybrid.registry import load_model
+>>> from verify.reachsets.start import starts
+>>> H = load_model("thermostat")
+>>> pipe, done = linear_flowpipe(H, starts(H, {"x": (19.5, 20.5)})[0], horizon=20.0)
+>>> done.complete, pipe.modes()
+(True, ['off', 'on'])
+>>> lo, hi = pipe.bounds()["x"]
+>>> 18.0 <= lo < 19.0 and 21.0 < hi <= 22.0
+True
+"""
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+
+import numpy as np
+import sympy as sp
+
+from hybrid.automaton import HybridAutomaton
+from hybrid.errors import ModelError
+from hybrid.sets import Region, region_box
+
+from ..affine import ULP, Affine
+from ..validated.forms import compile_affine
+from .flowpipe import Flowpipe, Segment
+from .regions import RegionTest
+from .start import Start
+from .zonotope import DEFAULT_ORDER, Zonotope
+
+__all__ = ["linear_flowpipe", "affine_flow", "LinearRuns", "DEFAULT_STEPS", "TAYLOR_ORDER",
+           "MAX_VISITS"]
+
+DEFAULT_STEPS = 1000
+"""Steps over the horizon when no step is given."""
+TAYLOR_ORDER = 6
+"""Terms of the Taylor expansion of a step."""
+MAX_VISITS = 2000
+"""Mode visits (entries of the waiting list) before the flowpipe is left incomplete."""
+
+
+@dataclass
+class LinearRuns:
+    """How a linear flowpipe ended: ``complete`` when every visit was followed to its end
+    (``reasons`` says why not), ``limits`` the limits reached (``horizon``)."""
+
+    complete: bool = True
+    reasons: list[str] = field(default_factory=list)
+    limits: set[str] = field(default_factory=set)
+    visits: int = 0
+
+
+def affine_flow(H: HybridAutomaton, mode_id: str, columns, values: Mapping
+                ) -> tuple[np.ndarray, np.ndarray]:
+    """``A, b`` of the mode's flow over ``columns`` (symbols; those without a flow in the
+    mode have rate 0, a clock rate 1 is given by the caller's ``values``).
+
+    Raises
+    ------
+    ModelError
+        When the flow is not affine in the state with numeric coefficients.
+    """
+    mode = H.mode(mode_id)
+    n = len(columns)
+    A, b = np.zeros((n, n)), np.zeros(n)
+    zero = {x: sp.Integer(0) for x in columns}
+    for i, x in enumerate(columns):
+        f = mode.flow.get(x)
+        if f is None:
+            continue
+        f = sp.expand(H.expand(f).xreplace(values))
+        for j, y in enumerate(columns):
+            a = sp.diff(f, y)
+            if not a.is_number:
+                raise ModelError(f"mode '{mode_id}': the flow of '{x}' is not affine in the "
+                                 f"state ({f})")
+            A[i, j] = float(a)
+        c = f.xreplace(zero) if isinstance(f, sp.Basic) else sp.Integer(f)
+        if not c.is_number:
+            raise ModelError(f"mode '{mode_id}': the flow of '{x}' has a term that is "
+                             f"neither constant nor linear ({f})")
+        b[i] = float(c)
+    return A, b
+
+
+class _Mode:
+    """One mode's step matrices, invariant, guards and resets over the columns."""
+
+    def __init__(self, H, mode_id, columns, values, step, clock):
+        self.id = mode_id
+        self.terminal = H.mode(mode_id).terminal
+        A, b = affine_flow(H, mode_id, columns, values)
+        A[clock, :] = 0.0
+        b[clock] = 0.0 if self.terminal else 1.0
+        self.A, self.b, self.step = A, b, step
+        n, K = len(columns), TAYLOR_ORDER
+        self.norm_A, self.norm_b = float(np.abs(A).sum(axis=1).max()), float(np.abs(b).max())
+        self.phi, self.v = _taylor(A, b, step, K)
+        self.phi_mid, self.v_mid = _taylor(A, b, 0.5 * step, K)
+        growth = math.exp(self.norm_A * step)
+        self.growth = growth
+        self.fact = step ** (K + 1) / math.factorial(K + 1)
+        self.matrix_error = 8 * (K + n) * ULP * growth
+        values = dict(values)
+        self.invariant = _bounds(H, H.mode(mode_id).invariant, columns, values)
+        self.invariant[clock] = (0.0, math.inf)   # the global time is never negative
+        self.edges = []
+        self.stay = self.invariant.copy()   # where a run still in the mode may be
+        for e in H.out_edges(mode_id):
+            guard = H.expand(e.guard)
+            if _one_bound(guard.xreplace(values), columns):
+                # a run in the mode has this guard false: it lies in the closure of the
+                # complement (x <= c fires: the runs that stay have x >= c)
+                self.stay = _cut(self.stay, _bounds(H, sp.Not(guard), columns, values)) \
+                    if self.stay is not None else None
+            test = RegionTest(Region(None, guard), columns, values)
+            reset = compile_affine(columns, [H.expand(e.reset[x]).xreplace(values)
+                                             if x in e.reset else x for x in columns])
+            self.edges.append((e, test, _bounds(H, guard, columns, values), reset))
+
+    def remainder(self, size: float) -> float:
+        """The Taylor remainder's bound over a step from a set of infinity norm ``size``."""
+        X = self.growth * (size + self.step * self.norm_b)
+        K = TAYLOR_ORDER
+        return self.fact * (self.norm_A ** (K + 1) * X + self.norm_A ** K * self.norm_b)
+
+
+def _taylor(A: np.ndarray, b: np.ndarray, s: float, K: int) -> tuple[np.ndarray, np.ndarray]:
+    """``sum_k (A s)**k / k!`` and ``sum_(k>=1) s**k A**(k-1) b / k!``."""
+    n = len(b)
+    phi, term = np.eye(n), np.eye(n)
+    v, vterm = np.zeros(n), b * s
+    for k in range(1, K + 1):
+        term = term @ A * (s / k)
+        phi = phi + term
+        v = v + vterm
+        vterm = A @ vterm * (s / (k + 1))
+    return phi, v
+
+
+def _one_bound(guard, columns) -> bool:
+    """A guard that is one inequality on one state variable (its complement is a bound)."""
+    return isinstance(guard, (sp.LessThan, sp.StrictLessThan, sp.GreaterThan,
+                              sp.StrictGreaterThan)) \
+        and len(guard.free_symbols & set(columns)) == 1 \
+        and len(guard.free_symbols - set(columns)) == 0
+
+
+def _bounds(H, condition, columns, values) -> np.ndarray:
+    box = region_box(Region(None, H.expand(condition)), columns, values)
+    return np.array([box[x] for x in columns], dtype=float)
+
+
+def _cut(box: np.ndarray, bounds: np.ndarray) -> np.ndarray | None:
+    out = np.stack([np.maximum(box[:, 0], bounds[:, 0]), np.minimum(box[:, 1], bounds[:, 1])],
+                   axis=1)
+    return out if (out[:, 0] <= out[:, 1]).all() else None
+
+
+def _step_box(m: _Mode, Z: Zonotope, rho: float) -> np.ndarray:
+    """The box of every state over one step from ``Z`` (see the module docstring)."""
+    mid = Z.map(m.phi_mid, m.v_mid, m.matrix_error * float(Z.magnitude().max()) + rho).box()
+    d = Z.map(m.A, m.b)
+    slope = d.magnitude()
+    scale = 1.0
+    for k in range(2, TAYLOR_ORDER + 1):
+        d = d.map(m.A)
+        scale *= m.step / (k - 1)
+        slope = slope + scale * d.magnitude()
+    slope = slope + rho * (TAYLOR_ORDER + 1) / m.step    # the remainder's own slope
+    spread = 0.5 * m.step * slope * (1 + 8 * ULP)
+    return np.stack([mid[:, 0] - spread, mid[:, 1] + spread], axis=1)
+
+
+def linear_flowpipe(H: HybridAutomaton, start: Start, *, horizon: float,
+                    max_jumps: int = 400, steps: int = DEFAULT_STEPS,
+                    order: int = DEFAULT_ORDER, max_visits: int = MAX_VISITS
+                    ) -> tuple[Flowpipe, LinearRuns]:
+    """The flowpipe of the runs of ``H`` (every mode reached with an affine flow) from
+    ``start`` up to ``horizon``, in steps of ``horizon / steps``.
+
+    Raises
+    ------
+    ModelError
+        A mode reached whose flow is not affine.
+    """
+    names = [v.name for v in H.variables]
+    free = [n for n in start.parameters]
+    clock_symbol = sp.Dummy("global_time")
+    columns = list(H.state_symbols) + [clock_symbol] + [H.parameter(n).symbol for n in free]
+    clock = len(names)
+    values = {p.symbol: sp.Float(p.value) for p in H.parameters if p.name not in free}
+    step = horizon / steps
+    modes: dict[str, _Mode] = {}
+    box = np.array([start.state[n] for n in names] + [(0.0, 0.0)]
+                   + [start.parameters[n] for n in free], dtype=float)
+    waiting = [(start.mode, box, ())]
+    seen: dict[str, list[np.ndarray]] = {}
+    segments: list[Segment] = []
+    runs = LinearRuns()
+    while waiting:
+        mode_id, box, edges = waiting.pop(0)
+        if any((old[:, 0] <= box[:, 0]).all() and (box[:, 1] <= old[:, 1]).all()
+               for old in seen.get(mode_id, [])):
+            continue
+        seen.setdefault(mode_id, []).append(box)
+        runs.visits += 1
+        if runs.visits > max_visits:
+            runs.complete = False
+            runs.reasons.append(f"more than {max_visits} mode visits")
+            break
+        if mode_id not in modes:
+            modes[mode_id] = _Mode(H, mode_id, columns, values, step, clock)
+        m = modes[mode_id]
+        seg, jumps, end = _visit(m, box, edges, horizon, order, clock, len(names))
+        if seg is not None:
+            segments.append(seg)
+        if end == "horizon":
+            runs.limits.add("horizon")
+        for e, jump in jumps:
+            if len(edges) + 1 > max_jumps:
+                runs.complete = False
+                runs.reasons.append(f"more than {max_jumps} transitions (--max-jumps)")
+                continue
+            target = _reset(modes, H, e, jump, m, columns, values, step, clock)
+            if target is not None:
+                waiting.append((e.target, target, edges + (e.id,)))
+    return Flowpipe(tuple(names), tuple(segments)), runs
+
+
+def _visit(m: _Mode, box, edges, horizon, order, clock, n):
+    """Follow one visit: its segment, the jump set of each edge, how it ended."""
+    Z = Zonotope.from_box(box)
+    times, boxes, end = [], [], "terminal"
+    jumps: dict[str, tuple] = {}
+
+    def add(e, bounds, piece) -> None:
+        if piece is None:
+            return
+        cut = _cut(piece, bounds)
+        if cut is not None:
+            old = jumps.get(e.id)
+            jumps[e.id] = (e, cut if old is None else np.stack(
+                [np.minimum(old[1][:, 0], cut[:, 0]), np.maximum(old[1][:, 1], cut[:, 1])],
+                axis=1))
+    if m.terminal:
+        times.append(box[clock])
+        boxes.append(box)
+    else:
+        end = "horizon"
+        for e, test, bounds, _ in m.edges:   # runs that enter inside a guard leave at once
+            if test.on_box("", box) is not False:
+                add(e, bounds, box)
+        for _ in range(int(math.ceil(horizon / m.step)) + 2):
+            start_box = Z.box()
+            if start_box[clock, 0] >= horizon:
+                break
+            if any(test.on_box("", start_box) is True for _, test, _, _ in m.edges):
+                end = "guard"
+                break
+            if m.stay is None:
+                end = "guard"
+                break
+            cut = _cut(start_box, m.stay)
+            if cut is None:
+                end = "guard"
+                break
+            if (cut != start_box).any():   # runs that left are not followed further
+                Z = Zonotope.from_box(cut)
+            rho = m.remainder(float(Z.magnitude().max()))
+            piece = _cut(_step_box(m, Z, rho), m.invariant)
+            if piece is None:
+                end = "invariant"
+                break
+            for e, test, bounds, _ in m.edges:
+                if test.on_box("", piece) is not False:
+                    add(e, bounds, _cut(piece, m.stay))
+            piece = _cut(piece, m.stay)
+            if piece is None:
+                end = "guard"
+                break
+            times.append((piece[clock, 0], min(piece[clock, 1], horizon)))
+            boxes.append(piece)
+            Z = Z.map(m.phi, m.v, m.matrix_error * float(Z.magnitude().max()) + rho
+                      ).reduce(order)
+    if not boxes:
+        return None, [], end
+    b = np.array(boxes)
+    t = np.array(times)
+    seg = Segment(m.id, edges, end, (0.0, float(t[-1, 1] - t[0, 0])), t, b[:, :n, :])
+    return seg, list(jumps.values()), end
+
+
+def _reset(modes, H, edge, box, m: _Mode, columns, values, step, clock):
+    """The box after ``edge``'s reset from ``box``, cut to the target's invariant (None
+    when nothing is left)."""
+    k = len(columns)
+    args = [Affine.symbol(0.5 * (lo + hi), 0.5 * (hi - lo), i, k) for i, (lo, hi) in
+            enumerate(box)]
+    reset = next(r for e, _, _, r in m.edges if e.id == edge.id)
+    out = np.array([v.interval() if isinstance(v, Affine) else (float(v), float(v))
+                    for v in reset(*args)])
+    out[clock] = box[clock]
+    if edge.target not in modes:
+        modes[edge.target] = _Mode(H, edge.target, columns, values, step, clock)
+    return _cut(out, modes[edge.target].invariant)

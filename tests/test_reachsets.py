@@ -123,6 +123,22 @@ def test_two_mode_oscillator_affine_flowpipe_runs_stay_inside():
     assert_inside(result.pipe, traces)
 
 
+def test_may_semantics_covers_every_switch_the_invariants_allow():
+    """SpaceEx's reading: the thermostat may switch anywhere in its hysteresis band, so
+    the reach set fills the invariants [18, 22]; the urgent runs lie inside it."""
+    H = load_model("thermostat")
+    forbidden = parse_forbidden("x <= 17.9 | x >= 22.1", H.names, ["off", "on"])
+    result = verify_safety(H, init={"x": (19.5, 20.5)}, forbidden=forbidden, horizon=10.0,
+                           semantics="may")
+    assert result.verdict == "safe" and result.methods == ("affine",)
+    lo, hi = result.bounds()["x"]
+    assert 17.9 < lo <= 18.0 + 1e-3 and 22.0 - 1e-3 <= hi < 22.1
+    assert_inside(result.pipe, simulate_from(H, result.starts[0], 200, 10.0))
+    urgent = parse_forbidden("x >= 21.5", H.names, ["off", "on"])
+    assert verify_safety(H, init={"x": (19.5, 20.5)}, forbidden=urgent, horizon=10.0,
+                         semantics="may", falsify=4).verdict == "unknown"
+
+
 def test_water_tank_box_runs_stay_inside():
     H = load_model("water_tank")
     init = {"x1": (0.9, 1.1), "x2": (0.9, 1.1)}
@@ -235,7 +251,7 @@ def test_verify_output_is_deterministic(capsys):
     (["gearbox", "--forbidden", "Q >= 1"], "Q"),
     (["gearbox", "--init", "px=1:0"], "low bound is above"),
     (["gearbox", "--init", "zz=1:2"], "no variable or parameter 'zz'"),
-    (["gearbox", "--semantics", "may"], "may-transitions are not supported"),
+    (["gearbox", "--max-jumps", "0"], "at least 1"),
     (["gearbox", "--horizon", "-1"], "--horizon"),
     (["bouncing_ball"], "no forbidden set"),
     (["gearbox", "--plot", "x.pdf"], ".png or .svg"),

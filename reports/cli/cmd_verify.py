@@ -46,7 +46,8 @@ def add_arguments(parser) -> None:
                         help="most transitions of a run (default 400)")
     parser.add_argument("--semantics", choices=("urgent", "may"), default="urgent",
                         help="urgent: an edge fires as soon as its guard holds (the "
-                             "simulator's reading; the only one supported so far)")
+                             "simulator's reading); may: whenever its guard holds (SpaceEx's "
+                             "reading; affine flows only; a proof holds for urgent too)")
     parser.add_argument("--max-sets", type=int, default=DEFAULT_MAX_SETS, metavar="N",
                         help="boxes of the initial set that may get a flowpipe of their own "
                              f"when refining (default {DEFAULT_MAX_SETS})")

@@ -59,7 +59,7 @@ from .start import Start
 from .zonotope import DEFAULT_ORDER, Zonotope
 
 __all__ = ["linear_flowpipe", "affine_flow", "LinearRuns", "DEFAULT_STEPS", "TAYLOR_ORDER",
-           "MAX_VISITS"]
+           "MAX_VISITS", "MAX_STEPS"]
 
 DEFAULT_STEPS = 1000
 """Steps over the horizon when no step is given."""
@@ -67,6 +67,8 @@ TAYLOR_ORDER = 6
 """Terms of the Taylor expansion of a step."""
 MAX_VISITS = 2000
 """Mode visits (entries of the waiting list) before the flowpipe is left incomplete."""
+MAX_STEPS = 20_000
+"""Time steps over all visits before the flowpipe is left incomplete (some seconds)."""
 
 
 @dataclass
@@ -78,6 +80,7 @@ class LinearRuns:
     reasons: list[str] = field(default_factory=list)
     limits: set[str] = field(default_factory=set)
     visits: int = 0
+    steps: int = 0
 
 
 def affine_flow(H: HybridAutomaton, mode_id: str, columns, values: Mapping
@@ -116,7 +119,8 @@ def affine_flow(H: HybridAutomaton, mode_id: str, columns, values: Mapping
 class _Mode:
     """One mode's step matrices, invariant, guards and resets over the columns."""
 
-    def __init__(self, H, mode_id, columns, values, step, clock):
+    def __init__(self, H, mode_id, columns, values, step, clock, may=False):
+        self.may = may
         self.id = mode_id
         self.terminal = H.mode(mode_id).terminal
         A, b = affine_flow(H, mode_id, columns, values)
@@ -138,7 +142,7 @@ class _Mode:
         self.stay = self.invariant.copy()   # where a run still in the mode may be
         for e in H.out_edges(mode_id):
             guard = H.expand(e.guard)
-            if _one_bound(guard.xreplace(values), columns):
+            if not may and _one_bound(guard.xreplace(values), columns):
                 # a run in the mode has this guard false: it lies in the closure of the
                 # complement (x <= c fires: the runs that stay have x >= c)
                 self.stay = _cut(self.stay, _bounds(H, sp.Not(guard), columns, values)) \
@@ -147,6 +151,11 @@ class _Mode:
             reset = compile_affine(columns, [H.expand(e.reset[x]).xreplace(values)
                                              if x in e.reset else x for x in columns])
             self.edges.append((e, test, _bounds(H, guard, columns, values), reset))
+
+    def error(self, Z: Zonotope) -> float:
+        """The floating-point error of the step matrices applied to ``Z``: that of ``phi``
+        times the set's size, that of ``v`` times the step and ``|b|``."""
+        return self.matrix_error * (float(Z.magnitude().max()) + self.step * self.norm_b)
 
     def remainder(self, size: float) -> float:
         """The Taylor remainder's bound over a step from a set of infinity norm ``size``."""
@@ -189,7 +198,7 @@ def _cut(box: np.ndarray, bounds: np.ndarray) -> np.ndarray | None:
 
 def _step_box(m: _Mode, Z: Zonotope, rho: float) -> np.ndarray:
     """The box of every state over one step from ``Z`` (see the module docstring)."""
-    mid = Z.map(m.phi_mid, m.v_mid, m.matrix_error * float(Z.magnitude().max()) + rho).box()
+    mid = Z.map(m.phi_mid, m.v_mid, m.error(Z) + rho).box()
     d = Z.map(m.A, m.b)
     slope = d.magnitude()
     scale = 1.0
@@ -199,15 +208,19 @@ def _step_box(m: _Mode, Z: Zonotope, rho: float) -> np.ndarray:
         slope = slope + scale * d.magnitude()
     slope = slope + rho * (TAYLOR_ORDER + 1) / m.step    # the remainder's own slope
     spread = 0.5 * m.step * slope * (1 + 8 * ULP)
-    return np.stack([mid[:, 0] - spread, mid[:, 1] + spread], axis=1)
+    return np.stack([np.nextafter(mid[:, 0] - spread, -np.inf),
+                     np.nextafter(mid[:, 1] + spread, np.inf)], axis=1)
 
 
 def linear_flowpipe(H: HybridAutomaton, start: Start, *, horizon: float,
                     max_jumps: int = 400, steps: int = DEFAULT_STEPS,
-                    order: int = DEFAULT_ORDER, max_visits: int = MAX_VISITS
-                    ) -> tuple[Flowpipe, LinearRuns]:
+                    order: int = DEFAULT_ORDER, max_visits: int = MAX_VISITS,
+                    semantics: str = "urgent") -> tuple[Flowpipe, LinearRuns]:
     """The flowpipe of the runs of ``H`` (every mode reached with an affine flow) from
-    ``start`` up to ``horizon``, in steps of ``horizon / steps``.
+    ``start`` up to ``horizon``, in steps of ``horizon / steps``. With ``semantics="may"``
+    (SpaceEx's reading) an edge may fire whenever its guard holds and a run may stay while
+    the invariant holds: no guard cuts the boxes and no guard ends a visit; those runs
+    include the urgent ones, so a proof for them holds for the urgent reading too.
 
     Raises
     ------
@@ -219,6 +232,7 @@ def linear_flowpipe(H: HybridAutomaton, start: Start, *, horizon: float,
     clock_symbol = sp.Dummy("global_time")
     columns = list(H.state_symbols) + [clock_symbol] + [H.parameter(n).symbol for n in free]
     clock = len(names)
+    may = semantics == "may"
     values = {p.symbol: sp.Float(p.value) for p in H.parameters if p.name not in free}
     step = horizon / steps
     modes: dict[str, _Mode] = {}
@@ -235,16 +249,18 @@ def linear_flowpipe(H: HybridAutomaton, start: Start, *, horizon: float,
             continue
         seen.setdefault(mode_id, []).append(box)
         runs.visits += 1
-        if runs.visits > max_visits:
+        if runs.visits > max_visits or runs.steps > MAX_STEPS:
             runs.complete = False
-            runs.reasons.append(f"more than {max_visits} mode visits")
+            runs.reasons.append(f"more than {max_visits} mode visits" if runs.visits >
+                                max_visits else f"more than {MAX_STEPS} time steps")
             break
         if mode_id not in modes:
-            modes[mode_id] = _Mode(H, mode_id, columns, values, step, clock)
+            modes[mode_id] = _Mode(H, mode_id, columns, values, step, clock, may)
         m = modes[mode_id]
         seg, jumps, end = _visit(m, box, edges, horizon, order, clock, len(names))
         if seg is not None:
             segments.append(seg)
+            runs.steps += len(seg.times)
         if end == "horizon":
             runs.limits.add("horizon")
         for e, jump in jumps:
@@ -268,24 +284,29 @@ def _visit(m: _Mode, box, edges, horizon, order, clock, n):
         if piece is None:
             return
         cut = _cut(piece, bounds)
+        if cut is not None:   # a jump after the horizon is not followed
+            cut[clock, 1] = min(cut[clock, 1], horizon)
+            cut = cut if cut[clock, 0] <= cut[clock, 1] else None
         if cut is not None:
             old = jumps.get(e.id)
             jumps[e.id] = (e, cut if old is None else np.stack(
                 [np.minimum(old[1][:, 0], cut[:, 0]), np.maximum(old[1][:, 1], cut[:, 1])],
                 axis=1))
     if m.terminal:
-        times.append(box[clock])
-        boxes.append(box)
+        if box[clock, 0] <= horizon:
+            times.append((box[clock, 0], min(box[clock, 1], horizon)))
+            boxes.append(box)
     else:
         end = "horizon"
-        for e, test, bounds, _ in m.edges:   # runs that enter inside a guard leave at once
+        for e, test, bounds, _ in m.edges:   # runs that enter inside a guard may leave at once
             if test.on_box("", box) is not False:
                 add(e, bounds, box)
         for _ in range(int(math.ceil(horizon / m.step)) + 2):
             start_box = Z.box()
             if start_box[clock, 0] >= horizon:
                 break
-            if any(test.on_box("", start_box) is True for _, test, _, _ in m.edges):
+            if not m.may and any(test.on_box("", start_box) is True
+                                 for _, test, _, _ in m.edges):
                 end = "guard"
                 break
             if m.stay is None:
@@ -311,8 +332,7 @@ def _visit(m: _Mode, box, edges, horizon, order, clock, n):
                 break
             times.append((piece[clock, 0], min(piece[clock, 1], horizon)))
             boxes.append(piece)
-            Z = Z.map(m.phi, m.v, m.matrix_error * float(Z.magnitude().max()) + rho
-                      ).reduce(order)
+            Z = Z.map(m.phi, m.v, m.error(Z) + rho).reduce(order)
     if not boxes:
         return None, [], end
     b = np.array(boxes)
@@ -332,5 +352,5 @@ def _reset(modes, H, edge, box, m: _Mode, columns, values, step, clock):
                     for v in reset(*args)])
     out[clock] = box[clock]
     if edge.target not in modes:
-        modes[edge.target] = _Mode(H, edge.target, columns, values, step, clock)
+        modes[edge.target] = _Mode(H, edge.target, columns, values, step, clock, m.may)
     return _cut(out, modes[edge.target].invariant)

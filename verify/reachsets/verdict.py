@@ -141,9 +141,11 @@ def verify_safety(H: HybridAutomaton, *, init: Mapping[str, tuple[float, float]]
     horizon, max_jumps : float, int
         How far the flowpipes go (time, transitions); ``horizon`` defaults to the
         specification's (a SpaceEx .cfg's ``time-horizon``), else :data:`DEFAULT_HORIZON`.
-    semantics : {"urgent"}
-        The simulator's reading (an edge fires as soon as its guard holds); SpaceEx's
-        ``may`` reading is refused.
+    semantics : {"urgent", "may"}
+        ``urgent``: the simulator's reading, an edge fires as soon as its guard holds;
+        ``may``: SpaceEx's, an edge may fire whenever its guard holds (the affine method
+        only; its runs include the urgent ones, and a counterexample is an urgent run,
+        which is a may run too).
     max_sets, falsify, pieces : int
         The refinement budget (boxes), the simulated points, time pieces per stretch.
     constant_inputs : bool
@@ -157,10 +159,8 @@ def verify_safety(H: HybridAutomaton, *, init: Mapping[str, tuple[float, float]]
         No forbidden set, bad limits, an unsupported semantics, unknown names.
     """
     began = time.process_time(), time.perf_counter()
-    if semantics != "urgent":
-        raise OptionError(f"--semantics {semantics}: flowpipes follow the urgent semantics "
-                          "only (an edge fires as soon as its guard holds); SpaceEx's "
-                          "may-transitions are not supported yet")
+    if semantics not in ("urgent", "may"):
+        raise OptionError(f"--semantics {semantics}: expected urgent or may")
     regions = tuple(forbidden if forbidden is not None else H.specification.forbidden)
     if not regions:
         raise OptionError(f"model '{H.name}' has no forbidden set: give one (--forbidden)")
@@ -187,7 +187,7 @@ def verify_safety(H: HybridAutomaton, *, init: Mapping[str, tuple[float, float]]
     simulated = 0
     while waiting:
         box = waiting.pop(0)
-        _run(H, box, tests, horizon, max_jumps, pieces)
+        _run(H, box, tests, horizon, max_jumps, pieces, semantics)
         result.boxes += 1
         if progress:
             progress(result.boxes, len(waiting))
@@ -223,16 +223,22 @@ def verify_safety(H: HybridAutomaton, *, init: Mapping[str, tuple[float, float]]
     return _finish(result, verdict, kept, began, simulated=simulated)
 
 
-def _run(H, box: _Box, tests, horizon: float, max_jumps: int, pieces: int) -> None:
+def _run(H, box: _Box, tests, horizon: float, max_jumps: int, pieces: int,
+         semantics: str = "urgent") -> None:
     """The flowpipe of one box, and where it meets the forbidden set."""
-    pipe, runs = flowpipe(H, box.start, horizon=horizon, max_jumps=max_jumps, pieces=pieces)
-    box.pipe, box.complete, box.method = pipe, runs.complete, "polynomial"
-    box.reasons = tuple(b.reason for b in runs.undecided)
-    box.limits = frozenset("horizon" for s in pipe.segments if s.end == "horizon")
+    if semantics == "urgent":
+        pipe, runs = flowpipe(H, box.start, horizon=horizon, max_jumps=max_jumps,
+                              pieces=pieces)
+        box.pipe, box.complete, box.method = pipe, runs.complete, "polynomial"
+        box.reasons = tuple(b.reason for b in runs.undecided)
+        box.limits = frozenset("horizon" for s in pipe.segments if s.end == "horizon")
+    else:   # validated runs follow urgent runs only
+        box.pipe, box.complete, box.reasons = Flowpipe(tuple(v.name for v in H.variables),
+                                                       ()), False, ("unsupported: may",)
     if any(r.startswith("unsupported:") for r in box.reasons):
         try:   # a flow with no polynomial closed form: affine flows have Taylor steps
             pipe, linear = linear_flowpipe(H, box.start, horizon=horizon,
-                                           max_jumps=max_jumps)
+                                           max_jumps=max_jumps, semantics=semantics)
         except ModelError as exc:
             box.reasons += (f"affine method: {exc}",)
         else:

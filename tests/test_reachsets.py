@@ -87,8 +87,10 @@ def test_bouncing_ball_box_runs_stay_inside_over_eight_bounces():
                            tolerances=Tolerances(zeno_cycles=1000))
     assert min(len(tr.events) for tr in traces) >= 8
     assert_inside(result.pipe, traces)
-    lo, hi = result.bounds()["h"]
-    assert lo >= 0.0 and hi < 10.5       # the invariant h >= 0 cuts the boxes
+    # the invariant h >= 0 cuts every box but the entry instant's (a run entering outside
+    # the invariant and inside a guard would jump from there at once)
+    assert all((s.boxes[1:, 0, 0] >= 0.0).all() for s in result.pipe.segments)
+    assert result.bounds()["h"][1] < 10.5
 
 
 def test_thermostat_affine_flowpipe_runs_stay_inside():
@@ -210,6 +212,71 @@ def test_flows_neither_polynomial_nor_affine_are_never_proved():
     assert result.verdict == "unknown"
     assert any("not nilpotent" in r for r in result.undecided)
     assert any("not affine" in r for r in result.undecided)
+
+
+# -- regressions: wrong `safe` verdicts a review found (2026-12-23) ----------------------------
+def _never_safe(H, init, text, horizon, **kw):
+    """The verdict on a forbidden set that simulated runs from the box do reach: it must
+    not be `safe`; an `unsafe` one's run enters the set when simulated again."""
+    forbidden = parse_forbidden(text, H.names, [m.id for m in H.modes])
+    result = verify_safety(H, init=init, forbidden=forbidden, horizon=horizon, falsify=16,
+                           **kw)
+    assert result.verdict != "safe"
+    if result.verdict == "unsafe":
+        ce = result.counterexample
+        trace = simulate(H, initial=ce["initial"], parameters=ce["parameters"],
+                         mode=ce["mode"], t_end=horizon)
+        assert first_hit(trace, *region_tests(H, forbidden)) is not None
+    return result
+
+
+def _chain(flow_a, invariant_b=True):
+    """A -> B (x := 5, inside B's guard) -> C: B is left at the instant it is entered."""
+    b = ModelBuilder("chain")
+    x = b.variable("x")
+    b.mode("A", flow={x: flow_a(x)})
+    b.mode("B", flow={x: 1}, invariant=invariant_b if invariant_b is True else x <= 2)
+    b.mode("C", flow={x: -x})
+    b.edge("ab", "A", "B", guard=x >= 1, reset={x: 5})
+    b.edge("bc", "B", "C", guard=x >= 3)
+    b.initial("A", {x: 0})
+    return b.build()
+
+
+def test_initial_values_follow_a_free_parameter():
+    H = load_model("bouncing_ball")
+    result = _never_safe(H, {"h0": (9.0, 11.0)}, "h >= 10.5", 3.0)
+    assert result.starts[0].state["h"][1] >= 11.0 and result.verdict == "unsafe"
+
+
+def test_invariant_bounds_that_depend_on_a_free_parameter_are_not_cut():
+    b = ModelBuilder("free_invariant")
+    x, L = b.variable("x"), b.parameter("L", 1.0)
+    b.mode("A", flow={x: 1}, invariant=x <= L)
+    b.mode("B", flow={x: 0})
+    b.edge("go", "A", "B", guard=x >= L)
+    b.initial("A", {x: 0})
+    _never_safe(b.build(), {"x": (0.0, 0.1), "L": (1.0, 2.0)}, "loc() == A & x >= 1.5", 3.0)
+
+
+@pytest.mark.parametrize("flow", [lambda x: -x + 2, lambda x: 1 + 0 * x],
+                         ids=["affine", "polynomial"])
+@pytest.mark.parametrize("invariant", [True, False], ids=["no-invariant", "outside-it"])
+def test_a_mode_left_at_the_instant_it_is_entered_keeps_its_successors(flow, invariant):
+    result = _never_safe(_chain(flow, invariant), {"x": (0.0, 0.5)}, "loc() == C", 5.0)
+    assert {"B", "C"} <= set(result.pipe.modes())
+
+
+def test_an_enclosure_that_overflows_is_never_a_proof():
+    b = ModelBuilder("stiff")
+    x, y = b.variable("x"), b.variable("y")
+    b.mode("A", flow={x: -1000 * x + 1000, y: 1 - y})
+    b.mode("B", flow={x: -1000 * x, y: -y})
+    b.edge("go", "A", "B", guard=y >= 0.5)
+    b.edge("back", "B", "A", guard=y <= 0.2)
+    b.initial("A", {x: 0, y: 0})
+    result = _never_safe(b.build(), {"x": (0.0, 0.5), "y": (0.0, 0.1)}, "loc() == B", 5.0)
+    assert any("no longer finite" in r for r in result.undecided)
 
 
 # -- the command line ------------------------------------------------------------------------

@@ -99,8 +99,9 @@ def _volume(s: Start) -> float:
 
 
 def _point(s: Start, free_values: dict[str, float]) -> Point:
-    state = {n: free_values.get(n, lo) for n, (lo, _) in s.state.items()}
     params = {n: free_values.get(n, lo) for n, (lo, _) in s.parameters.items()}
+    state = {n: free_values.get(n, lo) for n, (lo, _) in s.state.items()}
+    state.update(s.values_at(params))   # initial values the model computes from them
     return s.mode, state, params
 
 

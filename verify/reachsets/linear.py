@@ -20,9 +20,12 @@ Jumps (urgent semantics): a step whose box may meet an edge's guard adds the box
 the guard's one-variable bounds, to that edge's jump set (the box hull over the visit's
 steps: one set per edge and visit); the visit ends at the first step whose *initial* set
 lies wholly inside some guard (every run has left by then) or wholly outside the invariant,
-or past the horizon. A jump set is reset in affine arithmetic, cut to the target's
-invariant bounds and put on the waiting list, unless a box already visited in that mode
-contains it (its runs are among those already followed). A visit beyond ``max_jumps``
+or past the horizon. A jump set is reset in affine arithmetic and put on the waiting list,
+unless a box already visited in that mode contains it (its runs are among those already
+followed); the visit records its entry box as an instant (runs that enter inside a guard
+leave at once, even outside the invariant: the simulator tests guards first), then cuts it
+to the invariant's bounds before it flows. An enclosure that is no longer finite ends the
+visit and leaves the flowpipe incomplete. A visit beyond ``max_jumps``
 transitions, or more than ``max_visits`` visits, leaves the flowpipe incomplete (never a
 proof).
 
@@ -134,7 +137,8 @@ class _Mode:
         growth = math.exp(self.norm_A * step)
         self.growth = growth
         self.fact = step ** (K + 1) / math.factorial(K + 1)
-        self.matrix_error = 8 * (K + n) * ULP * growth
+        # entry-wise error of phi and v, times n for a row sum (the infinity norm)
+        self.matrix_error = 8 * (K + n) * n * ULP * growth
         values = dict(values)
         self.invariant = _bounds(H, H.mode(mode_id).invariant, columns, values)
         self.invariant[clock] = (0.0, math.inf)   # the global time is never negative
@@ -263,20 +267,28 @@ def linear_flowpipe(H: HybridAutomaton, start: Start, *, horizon: float,
             runs.steps += len(seg.times)
         if end == "horizon":
             runs.limits.add("horizon")
+        if end == "overflow":
+            runs.complete = False
+            runs.reasons.append(f"mode '{mode_id}': the enclosure is no longer finite (a "
+                                "stiff or fast-growing flow for the step; a smaller horizon "
+                                "or step may help)")
         for e, jump in jumps:
             if len(edges) + 1 > max_jumps:
                 runs.complete = False
                 runs.reasons.append(f"more than {max_jumps} transitions (--max-jumps)")
                 continue
             target = _reset(modes, H, e, jump, m, columns, values, step, clock)
-            if target is not None:
+            if target is None:
+                runs.complete = False
+                runs.reasons.append(f"edge '{e.id}': the reset's enclosure is not finite")
+            else:
                 waiting.append((e.target, target, edges + (e.id,)))
     return Flowpipe(tuple(names), tuple(segments)), runs
 
 
 def _visit(m: _Mode, box, edges, horizon, order, clock, n):
-    """Follow one visit: its segment, the jump set of each edge, how it ended."""
-    Z = Zonotope.from_box(box)
+    """Follow one visit: its segment, the jump set of each edge, how it ended (``overflow``:
+    an enclosure that is no longer finite, which leaves the flowpipe incomplete)."""
     times, boxes, end = [], [], "terminal"
     jumps: dict[str, tuple] = {}
 
@@ -298,11 +310,23 @@ def _visit(m: _Mode, box, edges, horizon, order, clock, n):
             boxes.append(box)
     else:
         end = "horizon"
-        for e, test, bounds, _ in m.edges:   # runs that enter inside a guard may leave at once
+        # the entry instant: runs that enter inside a guard leave at once, even outside the
+        # invariant (the simulator fires the guard before it tests the invariant)
+        if box[clock, 0] <= horizon:
+            times.append((box[clock, 0], min(box[clock, 1], horizon)))
+            boxes.append(box)
+        for e, test, bounds, _ in m.edges:
             if test.on_box("", box) is not False:
                 add(e, bounds, box)
-        for _ in range(int(math.ceil(horizon / m.step)) + 2):
+        inside = _cut(box, m.invariant)
+        if inside is None:
+            end = "invariant"
+        Z = Zonotope.from_box(inside if inside is not None else box)
+        for _ in range(int(math.ceil(horizon / m.step)) + 2 if inside is not None else 0):
             start_box = Z.box()
+            if not np.isfinite(start_box).all():
+                end = "overflow"
+                break
             if start_box[clock, 0] >= horizon:
                 break
             if not m.may and any(test.on_box("", start_box) is True
@@ -319,7 +343,11 @@ def _visit(m: _Mode, box, edges, horizon, order, clock, n):
             if (cut != start_box).any():   # runs that left are not followed further
                 Z = Zonotope.from_box(cut)
             rho = m.remainder(float(Z.magnitude().max()))
-            piece = _cut(_step_box(m, Z, rho), m.invariant)
+            piece = _step_box(m, Z, rho)
+            if not (np.isfinite(piece).all() and math.isfinite(rho)):
+                end = "overflow"
+                break
+            piece = _cut(piece, m.invariant)
             if piece is None:
                 end = "invariant"
                 break
@@ -334,7 +362,7 @@ def _visit(m: _Mode, box, edges, horizon, order, clock, n):
             boxes.append(piece)
             Z = Z.map(m.phi, m.v, m.error(Z) + rho).reduce(order)
     if not boxes:
-        return None, [], end
+        return None, list(jumps.values()), end
     b = np.array(boxes)
     t = np.array(times)
     seg = Segment(m.id, edges, end, (0.0, float(t[-1, 1] - t[0, 0])), t, b[:, :n, :])
@@ -342,8 +370,9 @@ def _visit(m: _Mode, box, edges, horizon, order, clock, n):
 
 
 def _reset(modes, H, edge, box, m: _Mode, columns, values, step, clock):
-    """The box after ``edge``'s reset from ``box``, cut to the target's invariant (None
-    when nothing is left)."""
+    """The box after ``edge``'s reset from ``box`` (the target's visit tests its guards
+    at the entry instant before it cuts the box to its invariant); None when it is not
+    finite."""
     k = len(columns)
     args = [Affine.symbol(0.5 * (lo + hi), 0.5 * (hi - lo), i, k) for i, (lo, hi) in
             enumerate(box)]
@@ -353,4 +382,4 @@ def _reset(modes, H, edge, box, m: _Mode, columns, values, step, clock):
     out[clock] = box[clock]
     if edge.target not in modes:
         modes[edge.target] = _Mode(H, edge.target, columns, values, step, clock, m.may)
-    return _cut(out, modes[edge.target].invariant)
+    return out if np.isfinite(out).all() else None

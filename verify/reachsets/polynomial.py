@@ -40,11 +40,14 @@ from .start import Start, start_model
 __all__ = ["flowpipe", "DEFAULT_PIECES"]
 
 
-def _invariant_box(H: HybridAutomaton, mode) -> np.ndarray:
+def _invariant_box(H: HybridAutomaton, mode, free) -> np.ndarray:
     """The bounds (variables x (low, high)) the one-variable conjuncts of ``mode``'s
-    invariant give: every run satisfies the invariant while it is in the mode."""
+    invariant give: every run satisfies the invariant while it is in the mode. A conjunct
+    that depends on a free parameter (``free``: names) gives none."""
     region = Region(mode.id, H.expand(mode.invariant))
-    box = region_box(region, H.state_symbols, H.parameter_substitution())
+    values = {s: v for s, v in H.parameter_substitution().items()
+              if s.name not in free}
+    box = region_box(region, H.state_symbols, values)
     return np.array([box[x] for x in H.state_symbols], dtype=float)
 
 
@@ -52,9 +55,9 @@ def _segment(v, n: int, invariant: np.ndarray, horizon: float) -> Segment | None
     """The segment of a recorded visit (``n`` variables, then the clock). Each piece's
     time is the intersection of the runner's window (sums of intervals) and the clock's
     enclosure, cut at the latest time the stretch ends (every run leaves by then, so the
-    pieces that begin later hold no run and are dropped); each box is cut to the bounds of
-    the mode's invariant (runs satisfy it; a piece cut to nothing holds no run). None when
-    no piece is left. Times stop at the horizon: the flowpipe is the reach set up to it."""
+    pieces that begin later hold no run and are dropped); each box but the first (which
+    holds the entry instant) is cut to the bounds of the mode's invariant (runs satisfy it
+    while they flow; a piece cut to nothing holds no run). None when no piece is left. Times stop at the horizon: the flowpipe is the reach set up to it."""
     times = np.stack([np.maximum(v.times[:, 0], v.boxes[:, n, 0]),
                       np.minimum(v.times[:, 1], v.boxes[:, n, 1])], axis=1)
     boxes = v.boxes[:, :n, :]
@@ -65,8 +68,12 @@ def _segment(v, n: int, invariant: np.ndarray, horizon: float) -> Segment | None
         times, boxes = times[keep], boxes[keep]
         times[:, 1] = np.minimum(times[:, 1], latest)
     times[:, 1] = np.minimum(times[:, 1], horizon)
-    boxes = np.stack([np.maximum(boxes[:, :, 0], invariant[None, :, 0]),
-                      np.minimum(boxes[:, :, 1], invariant[None, :, 1])], axis=2)
+    cut = np.stack([np.maximum(boxes[:, :, 0], invariant[None, :, 0]),
+                    np.minimum(boxes[:, :, 1], invariant[None, :, 1])], axis=2)
+    # the first piece holds the entry instant: a run that enters inside a guard leaves at
+    # once, even outside the invariant (the simulator tests guards first): not cut
+    cut[0] = boxes[0]
+    boxes = cut
     keep = (boxes[:, :, 0] <= boxes[:, :, 1]).all(axis=1) & (times[:, 0] <= times[:, 1])
     if not keep.any():
         return None
@@ -102,7 +109,7 @@ def flowpipe(H: HybridAutomaton, start: Start, *, horizon: float, max_jumps: int
         # an event straddles the horizon: follow the runs a little further and cut there
         t_end *= 1.25
     n = len(H.variables)   # then the clock, then the free parameters
-    limits = {m.id: _invariant_box(H, m) for m in H.modes}
+    limits = {m.id: _invariant_box(H, m, start.parameters) for m in H.modes}
     segments = tuple(s for s in (_segment(v, n, limits[v.mode], horizon)
                                  for box in runs.boxes for v in box.visits) if s is not None)
     return Flowpipe(tuple(v.name for v in H.variables), segments), runs

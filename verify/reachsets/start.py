@@ -54,7 +54,14 @@ class Start:
     parameters: Mapping[str, Interval] = field(default_factory=dict)
     region: Region | None = field(default=None, compare=False)
     values: Mapping = field(default_factory=dict, compare=False, repr=False)
+    derived: Mapping[str, sp.Expr] = field(default_factory=dict, compare=False, repr=False)
+    """State variables whose initial value is the model's expression of free parameters
+    (``state`` holds its enclosure over their box): name -> the expression."""
 
+    def values_at(self, parameters: Mapping[str, float]) -> dict[str, float]:
+        """The derived initial values at the free parameters' values (name -> number)."""
+        subs = {sp.Symbol(n, real=True): v for n, v in parameters.items()}
+        return {n: float(e.xreplace(subs)) for n, e in self.derived.items()}
     def holds(self, state: Mapping[str, float]) -> bool:
         """Whether the state (name -> number) is an initial state of this start."""
         if self.region is None:
@@ -63,9 +70,10 @@ class Start:
         return contains(self.region, self.mode, symbols, self.values, tol=0.0)
     @property
     def free(self) -> dict[str, Interval]:
-        """The intervals of positive width, by name."""
+        """The intervals of positive width, by name (not the derived initial values: they
+        follow the parameters)."""
         return {n: iv for n, iv in {**self.state, **self.parameters}.items()
-                if iv[1] > iv[0]}
+                if iv[1] > iv[0] and n not in self.derived}
 
     def to_json(self) -> dict:
         out = {"mode": self.mode, "state": {k: list(v) for k, v in self.state.items()},
@@ -92,40 +100,75 @@ def starts(H: HybridAutomaton, init: Mapping[str, Interval] | None = None,
         Unknown names, empty or unbounded intervals, inputs without ``constant_inputs``.
     """
     values = H.parameter_substitution()
-    point = {v.name: float(H.expand(H.initial[v.symbol]).xreplace(values))
-             for v in H.variables}
     inputs = {p.name: tuple(map(float, p.input_range)) for p in H.parameters if p.is_input}
     if inputs and not constant_inputs:
         raise OptionError(f"model '{H.name}' has inputs ({', '.join(inputs)}): flowpipes "
                           "cover inputs held constant along a run only; say so with "
                           "--constant-inputs")
     params = dict(inputs)
+    given: set[str] = set()
+    for name, (lo, hi) in (init or {}).items():
+        _interval(name, lo, hi)
+        if name in H.names and name not in {v.name for v in H.variables}:
+            H.parameter(name)   # raises for an auxiliary
+            params[name] = (float(lo), float(hi))
+        elif name in {v.name for v in H.variables}:
+            given.add(name)
+        else:
+            H.parameter(name)   # raises, naming the known parameters
+    point, derived = _initial_values(H, params, values)
     if init:
-        state = {n: (x, x) for n, x in point.items()}
-        for name, (lo, hi) in init.items():
-            _interval(name, lo, hi)
-            if name in state:
-                state[name] = (float(lo), float(hi))
-            else:
-                H.parameter(name)   # raises, naming the known parameters
-                params[name] = (float(lo), float(hi))
-        return [Start(H.initial_mode, state, params)]
+        state = {n: ((float(init[n][0]), float(init[n][1])) if n in given else point[n])
+                 for n in point}
+        return [Start(H.initial_mode, state, params, None, values,
+                      {n: e for n, e in derived.items() if n not in given})]
     if not H.initial_set:
-        return [Start(H.initial_mode, {n: (x, x) for n, x in point.items()}, params)]
+        return [Start(H.initial_mode, point, params, None, values, derived)]
+    free_symbols = {H.parameter(n).symbol for n in params}
     out = []
     for region in H.initial_set:
+        if region.condition.free_symbols & free_symbols:
+            raise ModelError(f"the initial set of mode '{region.mode}' depends on a free "
+                             "input; flowpipes need it over the state only")
         box = bounding_box(region, H.state_symbols, values)
-        state = {}
+        state, from_model = {}, {}
         for v in H.variables:
             lo, hi = box[v.symbol]
             if lo == -math.inf and hi == math.inf:
-                lo = hi = point[v.name]
+                (lo, hi) = point[v.name]
+                if v.name in derived:
+                    from_model[v.name] = derived[v.name]
             _interval(v.name, lo, hi, where=f"the initial set of mode '{region.mode}'")
             state[v.name] = (float(lo), float(hi))
         exact = all(_one_variable(atom) for atom in conjuncts(region.condition))
         out.append(Start(region.mode or H.initial_mode, state, params,
-                         None if exact else region, values))
+                         None if exact else region, values, from_model))
     return out
+
+
+def _initial_values(H: HybridAutomaton, params: Mapping[str, Interval], values
+                    ) -> tuple[dict[str, Interval], dict[str, sp.Expr]]:
+    """Each variable's initial value as an interval (an enclosure over the free
+    parameters' box, in affine arithmetic, where it depends on them) and the expressions
+    of those that depend on a free parameter."""
+    from ..affine import Affine
+    from ..validated.forms import compile_affine
+    free = [H.parameter(n).symbol for n in params]
+    fixed = {s: v for s, v in values.items() if s not in free}
+    out, derived = {}, {}
+    for v in H.variables:
+        expr = H.expand(H.initial[v.symbol]).xreplace(fixed)
+        if not expr.free_symbols & set(free):
+            x = float(expr)
+            out[v.name] = (x, x)
+            continue
+        derived[v.name] = expr
+        m = len(free)
+        args = [Affine.symbol(0.5 * (lo + hi), 0.5 * (hi - lo), k, m)
+                for k, (lo, hi) in enumerate(params.values())]
+        (value,) = compile_affine(free, [expr])(*args)
+        out[v.name] = value.interval() if isinstance(value, Affine) else (value, value)
+    return out, derived
 
 
 def _one_variable(atom) -> bool:
@@ -163,7 +206,9 @@ def start_model(H: HybridAutomaton, start: Start, *, clock: bool = False
     initial, added, free = {}, [], {}
     for v in H.variables:
         lo, hi = start.state[v.name]
-        if hi > lo:
+        if v.name in start.derived:   # the model's expression of free parameters
+            initial[v.symbol] = H.initial[v.symbol]
+        elif hi > lo:
             name = _fresh(f"{v.name}_init", taken)
             symbol = sp.Symbol(name, real=True)
             added.append(Parameter(name, symbol, 0.5 * (lo + hi), v.unit,

@@ -277,7 +277,7 @@ def piece_boxes(coefficients: list[Affine], degree: int, edges: np.ndarray) -> n
 
     >>> x = [Affine.constant(1.0, 1), Affine.constant(2.0, 1)]      # 1 + 2 tau
     >>> b = piece_boxes(x, 2, np.array([0.0, 0.5, 1.0]))
-    >>> [[round(v, 9) for v in row] for row in b[:, 0, :]]
+    >>> [[round(float(v), 9) for v in row] for row in b[:, 0, :]]
     [[1.0, 2.0], [2.0, 3.0]]
     """
     m = max(c.g.shape[0] for c in coefficients)
@@ -300,7 +300,9 @@ def piece_boxes(coefficients: list[Affine], degree: int, edges: np.ndarray) -> n
         else np.zeros_like(c_mid)
     spread = np.abs(g_mid).sum(axis=2) + r_mid + slope * half[:, None]
     magnitude = np.abs(powers) @ (np.abs(centre) + rad).T + slope * half[:, None]
-    spread = spread + 8 * degree * ULP * magnitude
+    # the rounding of the sums above, of the midpoint and of the half-width (an ulp of the
+    # piece's end times the slope), generously
+    spread = spread + 32 * (degree + 1) * ULP * (magnitude + slope * b[:, None])
     exact = spread == 0   # exact zeros stay exact (no rounding happened)
     lo = np.where(exact, c_mid, np.nextafter(c_mid - spread, -np.inf))
     hi = np.where(exact, c_mid, np.nextafter(c_mid + spread, np.inf))

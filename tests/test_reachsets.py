@@ -18,7 +18,8 @@ from hybrid.registry import load_model
 from hybrid.simulation import simulate
 from reports.cli import main
 from verify.reachsets import parse_forbidden, starts, verify_safety
-from verify.reachsets.falsify import first_hit, region_tests
+from hybrid.errors import ModelError
+from verify.reachsets.falsify import first_hit, region_tests, time_symbol
 
 RUNS = 1000
 TOL = 1e-9   # the simulator's floating-point roots against the proved enclosures
@@ -277,6 +278,31 @@ def test_an_enclosure_that_overflows_is_never_a_proof():
     b.initial("A", {x: 0, y: 0})
     result = _never_safe(b.build(), {"x": (0.0, 0.5), "y": (0.0, 0.1)}, "loc() == B", 5.0)
     assert any("no longer finite" in r for r in result.undecided)
+
+
+@pytest.mark.parametrize("region", ["disk", "union"])
+def test_an_initial_set_no_finite_box_contains_is_refused(region):
+    import sympy as sp
+    b = ModelBuilder("m")
+    x, y = b.variable("x"), b.variable("y")
+    b.mode("a", flow={x: 0, y: 1})
+    b.initial("a", {x: 0, y: 0})
+    b.initial_set("a", x**2 + y**2 <= 1 if region == "disk" else
+                  ((x >= 0) & (x <= 1) & sp.Eq(y, 0)) | ((x >= 2) & (x <= 3) & sp.Eq(y, 0)))
+    H = b.build()
+    with pytest.raises(ModelError, match="no finite bounds"):
+        verify_safety(H, forbidden=parse_forbidden("x >= 0.9", H.names, ["a"]), horizon=1.0)
+
+
+def test_a_zeno_run_is_not_a_counterexample_after_its_last_event():
+    """The simulator stops this ball as Zeno after five bounces (t_end is the estimated
+    accumulation time, 9 s); its state after the last bounce is not a state at t_end."""
+    H = load_model("bouncing_ball")
+    names = {**H.names, "t": time_symbol(H)}
+    forbidden = parse_forbidden("t >= 6 & v >= 3", names, ["fall"])
+    result = verify_safety(H, init={"h": (4.905, 4.905), "v": (0.0, 0.0)},
+                           forbidden=forbidden, horizon=20.0)
+    assert result.verdict != "unsafe"
 
 
 # -- the command line ------------------------------------------------------------------------

@@ -128,7 +128,10 @@ def first_hit(trace: Trace, tests: Sequence[RegionTest], t_extra: bool) -> dict 
         found = check(ev.target, ev.t, [ev.post[n] for n in names])
         if found:
             return found
-    return check(trace.final_mode, trace.t_end, [trace.final[n] for n in names])
+    # the final state is at t_end, except for a Zeno run: there t_end is the estimated
+    # accumulation time and the final state the one after the last event
+    t_final = trace.events[-1].t if trace.status == "zeno" and trace.events else trace.t_end
+    return check(trace.final_mode, t_final, [trace.final[n] for n in names])
 
 
 def replay(H: HybridAutomaton, point: Point, tests: tuple[list[RegionTest], bool], *,

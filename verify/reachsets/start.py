@@ -131,18 +131,23 @@ def starts(H: HybridAutomaton, init: Mapping[str, Interval] | None = None,
             raise ModelError(f"the initial set of mode '{region.mode}' depends on a free "
                              "input; flowpipes need it over the state only")
         box = bounding_box(region, H.state_symbols, values)
-        state, from_model = {}, {}
+        state = {}
         for v in H.variables:
             lo, hi = box[v.symbol]
-            if lo == -math.inf and hi == math.inf:
-                (lo, hi) = point[v.name]
-                if v.name in derived:
-                    from_model[v.name] = derived[v.name]
+            if lo == -math.inf or hi == math.inf:
+                # a variable the region leaves free may take any value (SpaceEx's reading);
+                # a condition that is not linear (x**2 + y**2 <= 1, a disjunction) gives
+                # the box no bound: either way no finite box contains the region
+                raise ModelError(
+                    f"the initial set of mode '{region.mode}' gives '{v.name}' no finite "
+                    "bounds (a variable it leaves free, or a condition that is not a "
+                    f"conjunction of linear ones: {region.condition}); give the box with "
+                    f"--init {v.name}=LO:HI ...")
             _interval(v.name, lo, hi, where=f"the initial set of mode '{region.mode}'")
             state[v.name] = (float(lo), float(hi))
         exact = all(_one_variable(atom) for atom in conjuncts(region.condition))
         out.append(Start(region.mode or H.initial_mode, state, params,
-                         None if exact else region, values, from_model))
+                         None if exact else region, values))
     return out
 
 

@@ -206,3 +206,26 @@ def test_cfg_section_headings_are_skipped():
     cfg = parse_cfg('system = "m"\n[nonlinear]\n#a comment\nset-aggregation = chull\n',
                     source="s.cfg")
     assert cfg.system == "m" and cfg.get("set-aggregation") == "chull"
+
+
+def test_the_specification_horizon_survives_json_and_spaceex_and_a_bad_one_is_refused():
+    from hybrid.spaceex import loads as spaceex_loads
+    from hybrid.spaceex.errors import SpaceExError
+    from hybrid.spaceex.writer import to_spaceex_files
+    b = ModelBuilder("clocked")
+    x = b.variable("x")
+    b.mode("m", flow={x: 1})
+    b.initial("m", {x: 0})
+    b.forbidden("m", x >= 3)
+    b.horizon(2.5)
+    H = b.build()
+    assert H.specification.horizon == 2.5
+    assert json_loads(dumps(H)) == H
+    files = to_spaceex_files(H)
+    assert "time-horizon = 2.5" in files.cfg
+    G = spaceex_loads(files.xml, cfg=files.cfg, source="c.xml", cfg_source="c.cfg")
+    assert G.specification.horizon == 2.5
+    with pytest.raises(SpaceExError, match="time-horizon 'soon' is not a positive number"):
+        spaceex_loads(files.xml, cfg=files.cfg.replace("time-horizon = 2.5",
+                                                       "time-horizon = soon"),
+                      source="c.xml", cfg_source="c.cfg")

@@ -1,8 +1,8 @@
 """``report.md``: the report in GitHub-flavoured Markdown, figures as SVG files beside it.
 
 The sections follow ``index.html`` (summary, model, findings, sequences, the reachable
-set of a model with a specification, default run, analyses, cross-check and coverage); figures are written to ``figures/NAME.svg`` and
-referenced relatively, so the report renders on a code-hosting site. The model tables
+set of a model with a specification, default run, analyses, cross-check and coverage);
+figures are written to ``figures/NAME.svg`` and referenced relatively, so the report renders on a code-hosting site. The model tables
 come from :mod:`reports.markdown`.
 
 Example

@@ -57,7 +57,8 @@ def _segment(v, n: int, invariant: np.ndarray, horizon: float) -> Segment | None
     enclosure, cut at the latest time the stretch ends (every run leaves by then, so the
     pieces that begin later hold no run and are dropped); each box but the first (which
     holds the entry instant) is cut to the bounds of the mode's invariant (runs satisfy it
-    while they flow; a piece cut to nothing holds no run). None when no piece is left. Times stop at the horizon: the flowpipe is the reach set up to it."""
+    while they flow; a piece cut to nothing holds no run). None when no piece is left.
+    Times stop at the horizon: the flowpipe is the reach set up to it."""
     times = np.stack([np.maximum(v.times[:, 0], v.boxes[:, n, 0]),
                       np.minimum(v.times[:, 1], v.boxes[:, n, 1])], axis=1)
     boxes = v.boxes[:, :n, :]

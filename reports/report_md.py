@@ -2,8 +2,8 @@
 
 The sections follow ``index.html`` (summary, model, findings, sequences, the reachable
 set of a model with a specification, default run, analyses, cross-check and coverage);
-figures are written to ``figures/NAME.svg`` and referenced relatively, so the report renders on a code-hosting site. The model tables
-come from :mod:`reports.markdown`.
+figures are written to ``figures/NAME.svg`` and referenced relatively, so the report
+renders on a code-hosting site. The model tables come from :mod:`reports.markdown`.
 
 Example
 -------

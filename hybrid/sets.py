@@ -26,12 +26,13 @@ import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 
+import numpy as np
 import sympy as sp
 
 from .errors import ModelError
 
-__all__ = ["Region", "Specification", "region_box", "bounding_box", "region_point",
-           "contains", "conjuncts", "midpoint"]
+__all__ = ["Region", "Specification", "region_box", "linear_conjuncts", "bounding_box",
+           "region_point", "contains", "conjuncts", "midpoint"]
 
 Interval = tuple[float, float]
 
@@ -94,6 +95,30 @@ def _linear_atom(atom: sp.Basic, variables: Sequence[sp.Symbol], values: Mapping
     if not constant.is_number or not coeffs:
         return None
     return coeffs, op, 0.0 - float(constant)  # (0.0 - 0.0 is 0.0, -0.0 would print)
+
+
+def linear_conjuncts(condition: sp.Basic, variables: Sequence[sp.Symbol], values: Mapping
+                     ) -> list[tuple[np.ndarray, float]]:
+    """The linear top-level conjuncts of ``condition`` as rows ``a . x <= b`` over
+    ``variables`` (an equality gives two rows; strict relations read as non-strict; the
+    conjuncts that are not linear are left out, so the rows hold wherever it holds).
+
+    >>> x, v = sp.symbols("x v", real=True)
+    >>> [(a.tolist(), b) for a, b in linear_conjuncts((x - v >= 2) & (x**2 <= 3), [x, v], {})]
+    [([-1.0, 1.0], -2.0)]
+    """
+    rows = []
+    for atom in conjuncts(condition):
+        found = _linear_atom(atom, variables, values)
+        if found is None:
+            continue
+        coeffs, op, b = found
+        a = np.array([coeffs.get(x, 0.0) for x in variables])
+        if op in ("<=", "=="):
+            rows.append((a, b))
+        if op in (">=", "=="):
+            rows.append((-a, 0.0 - b))
+    return rows
 
 
 def region_box(region: Region, variables: Sequence[sp.Symbol], values: Mapping

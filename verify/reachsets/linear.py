@@ -85,6 +85,19 @@ class LinearRuns:
     visits: int = 0
     steps: int = 0
 
+    def account(self, segments: list, seg, end: str, mode_id: str) -> None:
+        """Keep a visit's segment and what its end says about the flowpipe."""
+        if seg is not None:
+            segments.append(seg)
+            self.steps += len(seg.times)
+        if end == "horizon":
+            self.limits.add("horizon")
+        if end == "overflow":
+            self.complete = False
+            self.reasons.append(f"mode '{mode_id}': the enclosure is no longer finite (a "
+                                "stiff or fast-growing flow for the step; a smaller horizon "
+                                "or step may help)")
+
 
 def affine_flow(H: HybridAutomaton, mode_id: str, columns, values: Mapping
                 ) -> tuple[np.ndarray, np.ndarray]:
@@ -203,17 +216,23 @@ def _cut(box: np.ndarray, bounds: np.ndarray) -> np.ndarray | None:
 def _step_box(m: _Mode, Z: Zonotope, rho: float) -> np.ndarray:
     """The box of every state over one step from ``Z`` (see the module docstring)."""
     mid = Z.map(m.phi_mid, m.v_mid, m.error(Z) + rho).box()
+    slope = _slope(m, Z, rho, m.step)
+    spread = 0.5 * m.step * slope * (1 + 8 * ULP)
+    return np.stack([np.nextafter(mid[:, 0] - spread, -np.inf),
+                     np.nextafter(mid[:, 1] + spread, np.inf)], axis=1)
+
+
+def _slope(m: _Mode, Z: Zonotope, rho: float, length: float) -> np.ndarray:
+    """Per coordinate, the largest rate of a run from ``Z`` over ``length``: the Taylor
+    terms' ``sum_k s**(k-1)/(k-1)! |d_k|`` and the remainder's own slope."""
     d = Z.map(m.A, m.b)
     slope = d.magnitude()
     scale = 1.0
     for k in range(2, TAYLOR_ORDER + 1):
         d = d.map(m.A)
-        scale *= m.step / (k - 1)
+        scale *= length / (k - 1)
         slope = slope + scale * d.magnitude()
-    slope = slope + rho * (TAYLOR_ORDER + 1) / m.step    # the remainder's own slope
-    spread = 0.5 * m.step * slope * (1 + 8 * ULP)
-    return np.stack([np.nextafter(mid[:, 0] - spread, -np.inf),
-                     np.nextafter(mid[:, 1] + spread, np.inf)], axis=1)
+    return slope + rho * (TAYLOR_ORDER + 1) / length
 
 
 def linear_flowpipe(H: HybridAutomaton, start: Start, *, horizon: float,
@@ -262,16 +281,7 @@ def linear_flowpipe(H: HybridAutomaton, start: Start, *, horizon: float,
             modes[mode_id] = _Mode(H, mode_id, columns, values, step, clock, may)
         m = modes[mode_id]
         seg, jumps, end = _visit(m, box, edges, horizon, order, clock, len(names))
-        if seg is not None:
-            segments.append(seg)
-            runs.steps += len(seg.times)
-        if end == "horizon":
-            runs.limits.add("horizon")
-        if end == "overflow":
-            runs.complete = False
-            runs.reasons.append(f"mode '{mode_id}': the enclosure is no longer finite (a "
-                                "stiff or fast-growing flow for the step; a smaller horizon "
-                                "or step may help)")
+        runs.account(segments, seg, end, mode_id)
         for e, jump in jumps:
             if len(edges) + 1 > max_jumps:
                 runs.complete = False

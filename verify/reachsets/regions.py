@@ -131,8 +131,17 @@ class RegionTest:
         if not self.relations:
             return bool(self.condition)
         n = len(self.variables)
-        args = [Affine.symbol(0.5 * (lo + hi), 0.5 * (hi - lo), k, n)
-                for k, (lo, hi) in enumerate(box)]
+        return self.on_forms(mode, [Affine.symbol(0.5 * (lo + hi), 0.5 * (hi - lo), k, n)
+                                    for k, (lo, hi) in enumerate(box)])
+
+    def on_forms(self, mode: str, args) -> bool | None:
+        """As :meth:`on_box` for the set of states that affine forms (one per variable,
+        :class:`verify.affine.Affine`) enclose: their correlations are kept
+        (``x - y`` of two forms with the same symbols is narrow)."""
+        if not self.applies(mode):
+            return False
+        if not self.relations:
+            return bool(self.condition)
         values = {}
         for rel, gap in zip(self.relations, self._gaps(*args)):
             lo, hi = gap.interval() if isinstance(gap, Affine) else (gap, gap)

@@ -46,6 +46,7 @@ from .falsify import candidates, region_tests, replay
 from .flowpipe import Flowpipe, Segment
 from .linear import linear_flowpipe
 from .polynomial import DEFAULT_PIECES, flowpipe
+from .relational import relational_flowpipe
 from .start import Start, starts
 
 __all__ = ["verify_safety", "SafetyResult", "VERDICTS", "DEFAULT_HORIZON",
@@ -245,6 +246,27 @@ def _run(H, box: _Box, tests, horizon: float, max_jumps: int, pieces: int,
             box.pipe, box.complete, box.method = pipe, linear.complete, "affine"
             box.reasons = tuple(linear.reasons)
             box.limits = frozenset(linear.limits)
+            box.meets = _meets(pipe, tests)
+            if box.meets or not box.complete:   # jump sets that keep the correlations
+                _relational(H, box, tests, horizon, max_jumps, semantics)
+            return
+    box.meets = _meets(box.pipe, tests)
+
+
+def _relational(H, box: _Box, tests, horizon: float, max_jumps: int, semantics: str) -> None:
+    """Try the affine method with zonotope jump sets (:mod:`.relational`); keep it when it
+    is complete and meets the forbidden set in fewer places."""
+    pipe, runs, _ = relational_flowpipe(H, box.start, horizon=horizon, max_jumps=max_jumps,
+                                        semantics=semantics)
+    meets = _meets(pipe, tests)
+    if runs.complete and (not box.complete or len(meets) < len(box.meets)):
+        box.pipe, box.complete, box.method = pipe, True, "affine (zonotope jumps)"
+        box.reasons, box.limits, box.meets = (), frozenset(runs.limits), meets
+
+
+def _meets(pipe: Flowpipe, tests) -> list[dict]:
+    """The pieces of ``pipe`` that may meet a forbidden region (one entry per piece)."""
+    meets = []
     test_list, t_extra = tests
     for seg in pipe.segments:
         for k in range(len(seg.times)):
@@ -254,14 +276,15 @@ def _run(H, box: _Box, tests, horizon: float, max_jumps: int, pieces: int,
             for test in test_list:
                 truth = test.on_box(seg.mode, cols)
                 if truth is not False:
-                    box.meets.append({"mode": seg.mode, "edges": list(seg.edges),
-                                      "t": [float(v) for v in seg.times[k]],
-                                      "box": {n: [float(a), float(b)] for n, (a, b) in
-                                              zip(pipe.variables, seg.boxes[k])},
-                                      "region": {"mode": test.region.mode,
-                                                 "condition": to_text(test.region.condition)},
-                                      "certain": truth is True})
+                    meets.append({"mode": seg.mode, "edges": list(seg.edges),
+                                  "t": [float(v) for v in seg.times[k]],
+                                  "box": {n: [float(a), float(b)] for n, (a, b) in
+                                          zip(pipe.variables, seg.boxes[k])},
+                                  "region": {"mode": test.region.mode,
+                                             "condition": to_text(test.region.condition)},
+                                  "certain": truth is True})
                     break
+    return meets
 
 
 def _finish(result: SafetyResult, verdict: str, boxes: list[_Box], began, *,

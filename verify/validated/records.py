@@ -59,7 +59,9 @@ class Visit(NamedTuple):
     the enclosure of its duration. ``times[k]`` and ``boxes[k]`` (a ``(variables, 2)``
     array of lows and highs) enclose, for time piece ``k`` of the dwell, the global time
     and the state of every run of the box that is in the mode then; ``exit`` the box of the
-    state where the stretch ends (None at the horizon and at an instant).
+    state where the stretch ends (None at the horizon and at an instant); ``forms`` the
+    affine forms of the state (over the box's noise symbols) where a run stops at a
+    ``stop_at`` mode, for a flowpipe that goes on from there.
     """
 
     mode: str
@@ -69,6 +71,7 @@ class Visit(NamedTuple):
     times: np.ndarray
     boxes: np.ndarray
     exit: np.ndarray | None = None
+    forms: tuple | None = None
 
 
 class Fire(NamedTuple):

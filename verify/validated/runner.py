@@ -229,8 +229,10 @@ class BoxRunner:
             boxes = np.array([[_interval(v) for v in frame.state]])
         out = None if exit_state is None else \
             np.array([_interval(lift(v, self.symbols)) for v in exit_state])
+        forms = tuple(lift(v, self.symbols) for v in frame.state) if end == "stopped" \
+            else None
         self.visits.append(Visit(frame.mode.id, frame.edges, end, (min(lo, hi), hi), times,
-                                 boxes, out))
+                                 boxes, out, forms))
 
     def later(self, window: tuple, tau: Affine, edges: tuple, leaves: list) -> tuple:
         """The time window after an event ``tau`` past ``window`` (lowest, highest over

@@ -362,3 +362,19 @@ def test_starts_read_the_model_initial_set():
     (s,) = starts(H)
     assert s.state["px"] == (-0.01675, -0.01665) and s.state["py"] == (0.00285, 0.00315)
     assert s.free.keys() == {"px", "py"}
+
+
+@pytest.mark.parametrize("init, text, verdict", [
+    ({"h0": (9.0, 11.0)}, "h >= 10.5", "unsafe"),      # found at a corner, not the centre
+    ({"h0": (9.0, 10.0)}, "h >= 10.01", "unknown"),    # no run reaches it: all points tried
+])
+def test_falsification_on_two_workers_gives_the_answer_of_one(init, text, verdict):
+    H = load_model("bouncing_ball")
+    forbidden = parse_forbidden(text, H.names, ["fall"])
+    one, two = (verify_safety(H, init=init, forbidden=forbidden, horizon=3.0, falsify=12,
+                              max_sets=1, workers=w) for w in (1, 2))
+    assert one.verdict == two.verdict == verdict
+    a, b = one.to_json(segments=False), two.to_json(segments=False)
+    assert a["counterexample"] == b["counterexample"] and a["tried"] == b["tried"]
+    if verdict == "unsafe":
+        assert a["counterexample"]["initial"]["h"] == 11.0

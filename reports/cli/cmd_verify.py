@@ -54,6 +54,9 @@ def add_arguments(parser) -> None:
     parser.add_argument("--falsify", type=int, default=DEFAULT_FALSIFY, metavar="N",
                         help="initial points simulated when safety is not proved (default "
                              f"{DEFAULT_FALSIFY})")
+    parser.add_argument("--workers", type=int, default=1, metavar="N",
+                        help="processes that simulate the falsification's initial points "
+                             "(default 1; the answer does not depend on it)")
     parser.add_argument("--constant-inputs", action="store_true",
                         help="accept a model's inputs, each held constant along a run")
     parser.add_argument("--json", action="store_true", help="print JSON (key verdict)")
@@ -159,7 +162,7 @@ def run(args) -> int:
     result = verify_safety(H, init=init, forbidden=forbidden, horizon=args.horizon,
                            max_jumps=args.max_jumps, semantics=args.semantics,
                            max_sets=args.max_sets, falsify=args.falsify,
-                           constant_inputs=args.constant_inputs)
+                           constant_inputs=args.constant_inputs, workers=args.workers)
     if args.plot:
         from reports.reachset_figures import flowpipe_figure
         flowpipe_figure(H, result, plot_vars, args.plot)

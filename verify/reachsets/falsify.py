@@ -22,21 +22,23 @@ Example
 """
 from __future__ import annotations
 
+import functools
 import itertools
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 
 import numpy as np
 import sympy as sp
 
 from hybrid.automaton import HybridAutomaton
+from hybrid.jobs import model_reference, run_unordered, worker_model
 from hybrid.simulation import simulate
 from hybrid.trace import Trace
 
 from .regions import RegionTest
 from .start import Start
 
-__all__ = ["Point", "candidates", "first_hit", "replay", "region_tests", "time_symbol",
-           "SAMPLES_PER_SEGMENT", "SEED"]
+__all__ = ["Point", "candidates", "first_hit", "replay", "replay_first", "region_tests",
+           "time_symbol", "SAMPLES_PER_SEGMENT", "SEED"]
 
 SAMPLES_PER_SEGMENT = 64
 """States sampled along each segment of a simulated run."""
@@ -153,3 +155,56 @@ def replay(H: HybridAutomaton, point: Point, tests: tuple[list[RegionTest], bool
             found, events = hit, [e.to_json() for e in trace.events if e.t <= hit["t"]]
     return {"initial": dict(state), "mode": mode, "parameters": dict(params),
             "events": events, "hit": found, "replays": replays}
+
+
+def replay_first(H: HybridAutomaton, points: Sequence[Point], regions, *, horizon: float,
+                 max_jumps: int, workers: int = 1) -> tuple[dict | None, int]:
+    """The counterexample of the first of ``points`` (in their order) that has one
+    (:func:`replay`), and how many points were tried up to it. With ``workers > 1`` the
+    points are replayed in batches of ``4 * workers`` on a process pool, and the first
+    counterexample of the first batch that has one is taken: the same answer as one
+    process gives.
+
+    >>> from hybrid.registry import load_model
+    >>> from verify.reachsets.start import starts
+    >>> from verify.reachsets.regions import parse_forbidden
+    >>> H = load_model("gearbox")
+    >>> (s,) = starts(H)
+    >>> regions = parse_forbidden("I >= 16", H.names, ["free", "meshed"])
+    >>> found, tried = replay_first(H, candidates([s], [s], 3), regions, horizon=0.3,
+    ...                             max_jumps=50)
+    >>> tried, found["hit"]["mode"]
+    (1, 'meshed')
+    """
+    ref = model_reference(H) if workers > 1 and len(points) > 1 else None
+    if ref is None:
+        tests = region_tests(H, regions)
+        for k, point in enumerate(points):
+            found = replay(H, point, tests, horizon=horizon, max_jumps=max_jumps)
+            if found:
+                return found, k + 1
+        return None, len(points)
+    values = dict(H.parameter_values)
+    batch = 4 * workers
+    for first in range(0, len(points), batch):
+        chunk = points[first:first + batch]
+        results: dict[int, dict | None] = {}
+        run_unordered(((k, _replay_job, (ref, values, tuple(regions), p, horizon, max_jumps))
+                       for k, p in enumerate(chunk)), results.__setitem__, workers=workers)
+        for k in range(len(chunk)):
+            if results[k]:
+                return results[k], first + k + 1
+    return None, len(points)
+
+
+@functools.lru_cache(maxsize=4)
+def _worker_setup(ref: str, values: tuple, regions: tuple):
+    H = worker_model(ref).with_parameters(dict(values))
+    return H, region_tests(H, regions)
+
+
+def _replay_job(ref: str, values: Mapping, regions: tuple, point: Point, horizon: float,
+                max_jumps: int) -> dict | None:
+    """One point's replay in a worker process (the model loaded once per process)."""
+    H, tests = _worker_setup(ref, tuple(sorted(values.items())), regions)
+    return replay(H, point, tests, horizon=horizon, max_jumps=max_jumps)

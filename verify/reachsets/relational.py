@@ -74,6 +74,10 @@ class Entry(NamedTuple):
     mode: str
     Z: Zonotope
     edges: tuple[str, ...] = ()
+    facts: tuple = ()
+    """Rows ``(a, b)`` with ``a . x <= b`` exactly for every run that enters (an equality
+    is two rows): a boundary an enclosure holds only up to rounding, such as where a
+    validated run's trigger crossed."""
 
 
 def forms(Z: Zonotope) -> list[Affine]:
@@ -235,22 +239,40 @@ def _step_set(m: _Mode, Z: Zonotope, rho: float, length: float | None = None) ->
                     Zm.rad + spread * (1 + 8 * ULP) + rounding)
 
 
-def _moving_away(m: _Mode, rows, Z: Zonotope, S: Zonotope) -> bool:
+def _rate(m: _Mode, a: np.ndarray, values: Sequence) -> Affine | float:
+    """``a . (A x + b)`` over the affine forms ``values`` of the state."""
+    rate = 0.0
+    for i in np.flatnonzero(a):
+        rate = rate + float(a[i]) * (sum((float(m.A[i, j]) * values[j]
+                                          for j in np.flatnonzero(m.A[i])), 0.0)
+                                     + float(m.b[i]))
+    return rate if isinstance(rate, Affine) else Affine(rate, np.zeros(1), 0.0)
+
+
+def _moving_away(m: _Mode, rows, Z: Zonotope, flow: Sequence, facts=()) -> bool:
     """Whether some inequality row ``a . x <= b`` of a guard is false on the start set
-    ``Z`` of a step (``a . x >= b``) and strictly growing over the step's set ``S``: then
-    it is false just after every instant of the step, and the guard cannot fire in it."""
-    flow = forms(S)
+    ``Z`` of a step (``a . x >= b`` there, or one of the ``facts`` says so) and strictly
+    growing over the step (``flow``: the affine forms of its set): then it is false just
+    after every instant of the step, and the guard cannot fire in it."""
+    start = forms(Z)
     for a, b in rows:
-        lo = sum(float(a[i]) * f for i, f in enumerate(forms(Z)) if a[i] != 0.0)
-        if isinstance(lo, Affine) and lo.interval()[0] >= b:
-            rate = sum(float(a[i]) * (sum(float(m.A[i, j]) * flow[j]
-                                          for j in np.flatnonzero(m.A[i])) + float(m.b[i]))
-                       for i in np.flatnonzero(a))
-            if isinstance(rate, Affine) and rate.interval()[0] > 0.0:
-                return True
-            if not isinstance(rate, Affine) and rate > 0.0:
-                return True
+        known = any(_same_row(-a, -b, f) for f in facts)
+        if not known:
+            lo = sum((float(a[i]) * start[i] for i in np.flatnonzero(a)), 0.0)
+            known = isinstance(lo, Affine) and lo.interval()[0] >= b
+        if known and _rate(m, a, flow).interval()[0] > 0.0:
+            return True
     return False
+
+
+def _same_row(a: np.ndarray, b: float, fact: tuple[np.ndarray, float]) -> bool:
+    """Whether the row ``a . x <= b`` is ``fact`` (up to a positive scale)."""
+    k = np.flatnonzero(a)
+    if len(k) == 0 or not fact[0][k[0]] * a[k[0]] > 0:
+        return False
+    scale = fact[0][k[0]] / a[k[0]]
+    return bool(np.allclose(fact[0], scale * a, rtol=1e-12, atol=0.0)
+                and math.isclose(fact[1], scale * b, rel_tol=1e-12, abs_tol=1e-15))
 
 
 def _remainder(m: _Mode, size: float, length: float) -> float:
@@ -266,7 +288,7 @@ def relational_flowpipe(H: HybridAutomaton, start: Start | Sequence[Entry] | Non
                         horizon: float, max_jumps: int = 400, steps: int = DEFAULT_STEPS,
                         order: int = DEFAULT_ORDER, max_visits: int = MAX_VISITS,
                         semantics: str = "urgent", columns: Sequence[sp.Symbol] | None = None,
-                        values: Mapping | None = None
+                        values: Mapping | None = None, max_steps: int = MAX_STEPS
                         ) -> tuple[Flowpipe, LinearRuns, dict[str, int]]:
     """The flowpipe of the runs of ``H`` (affine flows) from ``start`` (a box of the
     initial set, or entry zonotopes over ``columns``: the state symbols, then the global
@@ -306,16 +328,16 @@ def relational_flowpipe(H: HybridAutomaton, start: Start | Sequence[Entry] | Non
     while waiting:
         entry = waiting.pop(0)
         runs.visits += 1
-        if runs.visits > max_visits or runs.steps > MAX_STEPS:
+        if runs.visits > max_visits or runs.steps > max_steps:
             runs.complete = False
             runs.reasons.append(f"more than {max_visits} mode visits" if runs.visits >
-                                max_visits else f"more than {MAX_STEPS} time steps")
+                                max_visits else f"more than {max_steps} time steps")
             break
         m, rows = mode(entry.mode)
         with np.errstate(invalid="ignore", over="ignore"):   # overflow is tested for
             seg, jumps, end = _visit(m, rows, entry, horizon, order, clock, len(names))
         runs.account(segments, seg, end, m.id)
-        for e, J in jumps:
+        for e, J, known in jumps:
             fired[e.id] = fired.get(e.id, 0) + 1
             if len(entry.edges) + 1 > max_jumps:
                 runs.complete = False
@@ -329,37 +351,45 @@ def relational_flowpipe(H: HybridAutomaton, start: Start | Sequence[Entry] | Non
                 runs.complete = False
                 runs.reasons.append(f"edge '{e.id}': the reset's enclosure is not finite")
                 continue
-            waiting.append(Entry(e.target, post.reduce(order), entry.edges + (e.id,)))
+            changed = [i for i, x in enumerate(columns) if x in e.reset]
+            kept = tuple(f for f in known if not f[0][changed].any())
+            waiting.append(Entry(e.target, post.reduce(order), entry.edges + (e.id,), kept))
     return Flowpipe(tuple(names), tuple(segments)), runs, fired
 
 
 def _visit(m: _Mode, rows: _Rows, entry: Entry, horizon: float, order: int, clock: int,
            n: int):
-    """One visit: its segment, each edge's jump set, how it ended."""
+    """One visit: its segment, each edge's jump set with the facts that hold there (rows
+    of the entry's facts along which no run has moved back), how it ended."""
     times, boxes = [], []
     jumps: dict[str, tuple] = {}
-    windows: dict[str, list] = {}   # edge -> [edge, start set of its first step, steps]
+    windows: dict[str, list] = {}   # edge -> [edge, first step's start set, steps, facts]
+    facts = list(entry.facts)
 
-    def add(e, S: Zonotope) -> None:
-        J = tighten(S, rows.guards[e.id])
+    def add(e, S: Zonotope, known) -> None:
+        J = tighten(S, rows.guards[e.id] + list(known))
         if J is None or J.box()[clock, 0] > horizon:
             return
         old = jumps.get(e.id)
-        jumps[e.id] = (e, J if old is None else hull(old[1], J).reduce(order))
+        if old is not None:
+            J, known = hull(old[1], J).reduce(order), [f for f in old[2] if f in known]
+        jumps[e.id] = (e, J, tuple(known))
 
     def record(S: Zonotope) -> None:
         b = S.box()
         times.append((b[clock, 0], min(b[clock, 1], horizon)))
         boxes.append(b)
 
-    Z = entry.Z
+    Z = entry.Z if not facts else tighten(entry.Z, facts)
+    if Z is None:
+        return None, [], "invariant"
     if Z.box()[clock, 0] <= horizon:
         record(Z)
     here = forms(Z)
     if any(rows.strict[e.id].on_forms("", here) is True for e, _, _, _ in m.edges):
         for e, test, _, _ in m.edges:   # every run leaves at the entry instant
             if test.on_forms("", here) is not False:
-                add(e, Z)
+                add(e, Z, facts)
         return None, list(jumps.values()), "guard"
     end = "terminal" if m.terminal else "horizon"
     Z = None if m.terminal else tighten(Z, rows.invariant)
@@ -395,19 +425,21 @@ def _visit(m: _Mode, rows: _Rows, entry: Entry, horizon: float, order: int, cloc
             end = "guard"
             break
         step_forms = forms(S)
+        facts = [f for f in facts if _rate(m, f[0], step_forms).interval()[1] <= 0.0]
         for e, test, _, _ in m.edges:
-            if test.on_forms("", step_forms) is not False and \
-                    not _moving_away(m, rows.inequalities[e.id], Z, S):
-                windows.setdefault(e.id, [e, Z, len(boxes), 0])[3] = len(boxes)
+            if test.on_forms("", step_forms) is not False and not _moving_away(
+                    m, rows.inequalities[e.id], Z, step_forms, facts):
+                w = windows.setdefault(e.id, [e, Z, len(boxes), 0, facts])
+                w[3], w[4] = len(boxes), facts
         record(S)
         Z = Z.map(m.phi, m.v, m.error(Z) + rho).reduce(order)
-    for e, Z0, first, last in windows.values():
+    for e, Z0, first, last, known in windows.values():
         # every state over the window's steps: one span from its first start set
         length = (last - first + 1) * m.step
         rho = _remainder(m, float(Z0.magnitude().max()), length)
         S = tighten(_step_set(m, Z0, rho, length), rows.invariant + rows.stay)
         if S is not None:
-            add(e, S)
+            add(e, S, known)
     if not boxes:
         return None, list(jumps.values()), end
     b, t = np.array(boxes), np.array(times)

@@ -42,7 +42,7 @@ from hybrid.errors import ModelError, OptionError
 from hybrid.expressions import to_text
 from hybrid.sets import Region
 
-from .falsify import candidates, region_tests, replay
+from .falsify import candidates, region_tests, replay_first
 from .flowpipe import Flowpipe, Segment
 from .linear import linear_flowpipe
 from .polynomial import DEFAULT_PIECES, flowpipe
@@ -128,7 +128,7 @@ def verify_safety(H: HybridAutomaton, *, init: Mapping[str, tuple[float, float]]
                   max_jumps: int = 400, semantics: str = "urgent",
                   max_sets: int = DEFAULT_MAX_SETS, falsify: int = DEFAULT_FALSIFY,
                   pieces: int = DEFAULT_PIECES, constant_inputs: bool = False,
-                  progress=None) -> SafetyResult:
+                  progress=None, workers: int = 1) -> SafetyResult:
     """Decide whether a run of ``H`` from its initial set can reach the forbidden set.
 
     Parameters
@@ -153,6 +153,9 @@ def verify_safety(H: HybridAutomaton, *, init: Mapping[str, tuple[float, float]]
         Accept inputs, held constant along each run.
     progress : callable, optional
         Called with ``(boxes done, boxes waiting)``.
+    workers : int
+        Processes that replay the initial points of the falsification (the same answer
+        as one process: :func:`.falsify.replay_first`).
 
     Raises
     ------
@@ -169,9 +172,9 @@ def verify_safety(H: HybridAutomaton, *, init: Mapping[str, tuple[float, float]]
         horizon = H.specification.horizon or DEFAULT_HORIZON
     if not (math.isfinite(horizon) and horizon > 0):
         raise OptionError(f"--horizon must be a positive number, got {horizon}")
-    if max_jumps < 1 or max_sets < 1 or falsify < 0 or pieces < 1:
-        raise OptionError("--max-jumps, --max-sets and --pieces must be at least 1, "
-                          "--falsify at least 0")
+    if max_jumps < 1 or max_sets < 1 or falsify < 0 or pieces < 1 or workers < 1:
+        raise OptionError("--max-jumps, --max-sets, --pieces and --workers must be at least "
+                          "1, --falsify at least 0")
     for r in regions:
         if r.mode is not None:
             H.mode(r.mode)
@@ -198,13 +201,13 @@ def verify_safety(H: HybridAutomaton, *, init: Mapping[str, tuple[float, float]]
         # a counterexample first: the centre and the corners of this box
         points = [p for p in candidates(all_starts, [box.start], 1 + 2 ** min(10, len(
             box.start.free))) if _key(p) not in tried_points][:max(0, falsify - simulated)]
-        for p in points:
-            tried_points.add(_key(p))
-            simulated += 1
-            found = replay(H, p, tests, horizon=horizon, max_jumps=max_jumps)
-            if found:
-                return _finish(result, "unsafe", kept + [box] + waiting, began,
-                               counterexample=found, simulated=simulated)
+        tried_points.update(_key(p) for p in points)
+        found, tried = replay_first(H, points, regions, horizon=horizon, max_jumps=max_jumps,
+                                    workers=workers)
+        simulated += tried
+        if found:
+            return _finish(result, "unsafe", kept + [box] + waiting, began,
+                           counterexample=found, simulated=simulated)
         split = _halves(box.start, widths) if box.reasons == () or box.complete else None
         if split and result.boxes + len(waiting) + 2 <= max_sets:
             waiting += [_Box(s) for s in split]
@@ -212,15 +215,14 @@ def verify_safety(H: HybridAutomaton, *, init: Mapping[str, tuple[float, float]]
             kept.append(box)
     verdict = "safe" if all(b.complete and not b.meets for b in kept) else "unknown"
     if verdict == "unknown":   # random points of the whole set, as many as are left
-        for p in candidates(all_starts, [], max(0, falsify - simulated)):
-            if _key(p) in tried_points:
-                continue
-            tried_points.add(_key(p))
-            simulated += 1
-            found = replay(H, p, tests, horizon=horizon, max_jumps=max_jumps)
-            if found:
-                return _finish(result, "unsafe", kept, began, counterexample=found,
-                               simulated=simulated)
+        points = [p for p in candidates(all_starts, [], max(0, falsify - simulated))
+                  if _key(p) not in tried_points]
+        found, tried = replay_first(H, points, regions, horizon=horizon, max_jumps=max_jumps,
+                                    workers=workers)
+        simulated += tried
+        if found:
+            return _finish(result, "unsafe", kept, began, counterexample=found,
+                           simulated=simulated)
     return _finish(result, verdict, kept, began, simulated=simulated)
 
 
@@ -247,19 +249,20 @@ def _run(H, box: _Box, tests, horizon: float, max_jumps: int, pieces: int,
             box.reasons = tuple(linear.reasons)
             box.limits = frozenset(linear.limits)
             box.meets = _meets(pipe, tests)
-            if box.meets or not box.complete:   # jump sets that keep the correlations
+            if box.meets and box.complete:   # jump sets that keep the correlations
                 _relational(H, box, tests, horizon, max_jumps, semantics)
             return
     box.meets = _meets(box.pipe, tests)
 
 
 def _relational(H, box: _Box, tests, horizon: float, max_jumps: int, semantics: str) -> None:
-    """Try the affine method with zonotope jump sets (:mod:`.relational`); keep it when it
-    is complete and meets the forbidden set in fewer places."""
+    """Try the affine method with zonotope jump sets (:mod:`.relational`) on a box whose
+    complete box-hull flowpipe meets the forbidden set; keep it when it is complete and
+    meets the forbidden set in fewer places."""
     pipe, runs, _ = relational_flowpipe(H, box.start, horizon=horizon, max_jumps=max_jumps,
                                         semantics=semantics)
     meets = _meets(pipe, tests)
-    if runs.complete and (not box.complete or len(meets) < len(box.meets)):
+    if runs.complete and len(meets) < len(box.meets):
         box.pipe, box.complete, box.method = pipe, True, "affine (zonotope jumps)"
         box.reasons, box.limits, box.meets = (), frozenset(runs.limits), meets
 

@@ -61,7 +61,8 @@ class Visit(NamedTuple):
     and the state of every run of the box that is in the mode then; ``exit`` the box of the
     state where the stretch ends (None at the horizon and at an instant); ``forms`` the
     affine forms of the state (over the box's noise symbols) where a run stops at a
-    ``stop_at`` mode, for a flowpipe that goes on from there.
+    ``stop_at`` mode, for a flowpipe that goes on from there, and ``facts`` the functions
+    of the state (sympy expressions, the fixed parameters' values in) exactly zero there.
     """
 
     mode: str
@@ -72,6 +73,7 @@ class Visit(NamedTuple):
     boxes: np.ndarray
     exit: np.ndarray | None = None
     forms: tuple | None = None
+    facts: tuple = ()
 
 
 class Fire(NamedTuple):

@@ -229,10 +229,13 @@ class BoxRunner:
             boxes = np.array([[_interval(v) for v in frame.state]])
         out = None if exit_state is None else \
             np.array([_interval(lift(v, self.symbols)) for v in exit_state])
-        forms = tuple(lift(v, self.symbols) for v in frame.state) if end == "stopped" \
-            else None
+        forms, zeros = None, ()
+        if end == "stopped":
+            forms = tuple(lift(v, self.symbols) for v in frame.state)
+            zeros = tuple(sorted((self.facts.universe[i] for i in frame.facts),
+                                 key=sp.default_sort_key))
         self.visits.append(Visit(frame.mode.id, frame.edges, end, (min(lo, hi), hi), times,
-                                 boxes, out, forms))
+                                 boxes, out, forms, zeros))
 
     def later(self, window: tuple, tau: Affine, edges: tuple, leaves: list) -> tuple:
         """The time window after an event ``tau`` past ``window`` (lowest, highest over

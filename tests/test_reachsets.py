@@ -11,6 +11,7 @@ import json
 
 import numpy as np
 import pytest
+import sympy as sp
 
 from hybrid.builder import ModelBuilder
 from hybrid.engines.base import Tolerances
@@ -142,6 +143,41 @@ def test_may_semantics_covers_every_switch_the_invariants_allow():
                          semantics="may", falsify=4).verdict == "unknown"
 
 
+def test_van_der_pol_linearised_flowpipe_runs_stay_inside():
+    """A polynomial flow that is not affine: conservative linearisation step by step, the
+    initial box halved where the remainder grows too fast."""
+    b = ModelBuilder("van_der_pol")
+    x, y = b.variable("x"), b.variable("y")
+    b.mode("m", flow={x: y, y: (1 - x**2) * y - x})
+    b.initial("m", {x: 1.4, y: 2.3})
+    H = b.build()
+    forbidden = parse_forbidden("y >= 2.75", H.names, ["m"])
+    result = verify_safety(H, init={"x": (1.25, 1.55), "y": (2.25, 2.35)},
+                           forbidden=forbidden, horizon=2.0)
+    assert result.verdict == "safe" and result.methods == ("affine (linearised)",)
+    assert result.boxes > 1                   # one box's remainder overflows: halves
+    traces = simulate_from(H, result.starts[0], RUNS, 2.0)
+    assert_inside(result.pipe, traces)
+    lo, hi = result.bounds()["y"]
+    reached = [float(X[:, 1].max()) for _, X in points_of(traces).values()]
+    assert hi - max(reached) < 0.1            # within 0.1 of the highest simulated y
+
+
+def test_cubic_decay_enclosure_brackets_the_closed_form():
+    b = ModelBuilder("cubic")
+    x = b.variable("x")
+    b.mode("m", flow={x: -x**3})
+    b.initial("m", {x: 1})
+    H = b.build()
+    result = verify_safety(H, init={"x": (0.9, 1.1)},
+                           forbidden=parse_forbidden("x <= 0.5", H.names, ["m"]), horizon=1.0)
+    assert result.verdict == "safe" and result.methods == ("affine (linearised)",)
+    last = result.pipe.segments[-1].boxes[-1, 0]    # x(1) = x0 / sqrt(1 + 2 x0**2)
+    exact = (0.9 / np.sqrt(1 + 2 * 0.81), 1.1 / np.sqrt(1 + 2 * 1.21))
+    assert last[0] <= exact[0] and last[1] >= exact[1]
+    assert exact[0] - last[0] < 0.01 and last[1] - exact[1] < 0.01
+
+
 def test_water_tank_box_runs_stay_inside():
     H = load_model("water_tank")
     init = {"x1": (0.9, 1.1), "x2": (0.9, 1.1)}
@@ -202,9 +238,9 @@ def test_a_flowpipe_that_meets_the_set_without_a_counterexample_is_unknown():
 
 
 def test_flows_neither_polynomial_nor_affine_are_never_proved():
-    b = ModelBuilder("cubic")
+    b = ModelBuilder("sine")
     x = b.variable("x")
-    b.mode("m", flow={x: -x**3})
+    b.mode("m", flow={x: -sp.sin(x)})
     b.initial("m", {x: 1})
     H = b.build()
     forbidden = parse_forbidden("x >= 1000", H.names, ["m"])

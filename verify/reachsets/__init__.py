@@ -7,9 +7,12 @@ answers ``safe`` (a proof), ``unsafe`` (a run replayed by both simulation engine
 
 The modules, one topic each: :mod:`.start` (the initial set as boxes, and the automaton
 that starts there), :mod:`.flowpipe` (the set types: segments of boxes over time pieces),
-:mod:`.polynomial` (flowpipes of piecewise-polynomial flows, exact in time), :mod:`.regions`
-(forbidden sets against boxes), :mod:`.falsify` (counterexamples), :mod:`.verdict` (the
-public function). docs/reachsets.md gives the method and its soundness argument.
+:mod:`.polynomial` (flowpipes of piecewise-polynomial flows, exact in time),
+:mod:`.linear` and :mod:`.zonotope` (affine flows: Taylor steps on zonotopes), :mod:`.linearised`
+(polynomial flows linearised step by step), :mod:`.relational` (zonotope jump sets),
+:mod:`.regions` (forbidden sets against boxes), :mod:`.falsify` (counterexamples),
+:mod:`.verdict` (the public function). docs/reachsets.md gives the method and its
+soundness argument.
 
 Example
 -------

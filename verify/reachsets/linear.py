@@ -57,6 +57,7 @@ from hybrid.sets import Region, region_box
 from ..affine import ULP, Affine
 from ..validated.forms import compile_affine
 from .flowpipe import Flowpipe, Segment
+from .linearised import Linearisation, a_priori, polynomial_flow
 from .regions import RegionTest
 from .start import Start
 from .zonotope import DEFAULT_ORDER, Zonotope
@@ -84,6 +85,8 @@ class LinearRuns:
     limits: set[str] = field(default_factory=set)
     visits: int = 0
     steps: int = 0
+    linearised: bool = False
+    """Some mode's polynomial flow was linearised (:mod:`.linearised`)."""
 
     def account(self, segments: list, seg, end: str, mode_id: str) -> None:
         """Keep a visit's segment and what its end says about the flowpipe."""
@@ -136,22 +139,15 @@ class _Mode:
     """One mode's step matrices, invariant, guards and resets over the columns."""
 
     def __init__(self, H, mode_id, columns, values, step, clock, may=False):
-        self.may = may
-        self.id = mode_id
+        self.may, self.id, self.step, self.clock = may, mode_id, step, clock
         self.terminal = H.mode(mode_id).terminal
-        A, b = affine_flow(H, mode_id, columns, values)
-        A[clock, :] = 0.0
-        b[clock] = 0.0 if self.terminal else 1.0
-        self.A, self.b, self.step = A, b, step
-        n, K = len(columns), TAYLOR_ORDER
-        self.norm_A, self.norm_b = float(np.abs(A).sum(axis=1).max()), float(np.abs(b).max())
-        self.phi, self.v = _taylor(A, b, step, K)
-        self.phi_mid, self.v_mid = _taylor(A, b, 0.5 * step, K)
-        growth = math.exp(self.norm_A * step)
-        self.growth = growth
-        self.fact = step ** (K + 1) / math.factorial(K + 1)
-        # entry-wise error of phi and v, times n for a row sum (the infinity norm)
-        self.matrix_error = 8 * (K + n) * n * ULP * growth
+        self.lin = None
+        try:
+            A, b = affine_flow(H, mode_id, columns, values)
+        except ModelError:   # a polynomial flow: linearised step by step
+            self.lin = Linearisation(polynomial_flow(H, mode_id, columns, values), columns)
+            A, b = self.lin.at(np.zeros(len(columns)))
+        self._set(A, b)
         values = dict(values)
         self.invariant = _bounds(H, H.mode(mode_id).invariant, columns, values)
         self.invariant[clock] = (0.0, math.inf)   # the global time is never negative
@@ -168,6 +164,37 @@ class _Mode:
             reset = compile_affine(columns, [H.expand(e.reset[x]).xreplace(values)
                                              if x in e.reset else x for x in columns])
             self.edges.append((e, test, _bounds(H, guard, columns, values), reset))
+
+    def _set(self, A: np.ndarray, b: np.ndarray) -> None:
+        """The step matrices of the flow ``A x + b`` (the clock's rate put in)."""
+        self.raw = (A.copy(), b.copy())
+        A[self.clock, :] = 0.0
+        b[self.clock] = 0.0 if self.terminal else 1.0
+        self.A, self.b = A, b
+        n, K, step = len(b), TAYLOR_ORDER, self.step
+        self.norm_A, self.norm_b = float(np.abs(A).sum(axis=1).max()), float(np.abs(b).max())
+        self.phi, self.v = _taylor(A, b, step, K)
+        self.phi_mid, self.v_mid = _taylor(A, b, 0.5 * step, K)
+        self.growth = math.exp(self.norm_A * step)
+        self.fact = step ** (K + 1) / math.factorial(K + 1)
+        # entry-wise error of phi and v, times n for a row sum (the infinity norm)
+        self.matrix_error = 8 * (K + n) * n * ULP * self.growth
+
+    def linearised_remainder(self, Z: Zonotope, step_box) -> float | None:
+        """For a polynomial flow: linearise at ``Z``'s centre and return the step's whole
+        remainder (Taylor's and the input's, :mod:`.linearised`), None when no a-priori
+        box is found; for an affine flow, Taylor's remainder."""
+        rho = self.remainder(float(Z.magnitude().max()))
+        if self.lin is None:
+            return rho
+        c = Z.c.copy()
+        self._set(*self.lin.at(c))
+        rho = self.remainder(float(Z.magnitude().max()))
+        A, b = self.raw
+        reach = self.step * math.exp(self.norm_A * self.step)
+        found = a_priori(lambda extra: step_box(self, Z, rho + extra), Z,
+                         lambda B: reach * self.lin.input_bound(A, b, B))
+        return None if found is None else rho + found[0]
 
     def error(self, Z: Zonotope) -> float:
         """The floating-point error of the step matrices applied to ``Z``: that of ``phi``
@@ -280,6 +307,7 @@ def linear_flowpipe(H: HybridAutomaton, start: Start, *, horizon: float,
         if mode_id not in modes:
             modes[mode_id] = _Mode(H, mode_id, columns, values, step, clock, may)
         m = modes[mode_id]
+        runs.linearised = runs.linearised or m.lin is not None
         seg, jumps, end = _visit(m, box, edges, horizon, order, clock, len(names))
         runs.account(segments, seg, end, mode_id)
         for e, jump in jumps:
@@ -352,7 +380,10 @@ def _visit(m: _Mode, box, edges, horizon, order, clock, n):
                 break
             if (cut != start_box).any():   # runs that left are not followed further
                 Z = Zonotope.from_box(cut)
-            rho = m.remainder(float(Z.magnitude().max()))
+            rho = m.linearised_remainder(Z, _step_box)
+            if rho is None:
+                end = "overflow"
+                break
             piece = _step_box(m, Z, rho)
             if not (np.isfinite(piece).all() and math.isfinite(rho)):
                 end = "overflow"

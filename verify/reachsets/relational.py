@@ -51,6 +51,7 @@ import numpy as np
 import sympy as sp
 
 from hybrid.automaton import HybridAutomaton
+from hybrid.errors import ModelError
 from hybrid.sets import Region, conjuncts, linear_conjuncts
 
 from ..affine import ULP, Affine
@@ -319,6 +320,9 @@ def relational_flowpipe(H: HybridAutomaton, start: Start | Sequence[Entry] | Non
     def mode(mode_id: str) -> tuple[_Mode, _Rows]:
         if mode_id not in modes:
             m = _Mode(H, mode_id, columns, values, step, clock, may)
+            if m.lin is not None:
+                raise ModelError(f"mode '{mode_id}': zonotope jump sets need affine flows "
+                                 "(this one is polynomial)")
             modes[mode_id] = (m, _Rows(H, m, columns, values, may))
         return modes[mode_id]
 

@@ -208,7 +208,9 @@ def verify_safety(H: HybridAutomaton, *, init: Mapping[str, tuple[float, float]]
         if found:
             return _finish(result, "unsafe", kept + [box] + waiting, began,
                            counterexample=found, simulated=simulated)
-        split = _halves(box.start, widths) if box.reasons == () or box.complete else None
+        # a linearised flow's remainder grows with the square of the box: halves help
+        split = _halves(box.start, widths) if box.reasons == () or box.complete or \
+            box.method == "affine (linearised)" else None
         if split and result.boxes + len(waiting) + 2 <= max_sets:
             waiting += [_Box(s) for s in split]
         else:
@@ -245,7 +247,8 @@ def _run(H, box: _Box, tests, horizon: float, max_jumps: int, pieces: int,
         except ModelError as exc:
             box.reasons += (f"affine method: {exc}",)
         else:
-            box.pipe, box.complete, box.method = pipe, linear.complete, "affine"
+            box.pipe, box.complete = pipe, linear.complete
+            box.method = "affine (linearised)" if linear.linearised else "affine"
             box.reasons = tuple(linear.reasons)
             box.limits = frozenset(linear.limits)
             box.meets = _meets(pipe, tests)
@@ -259,8 +262,11 @@ def _relational(H, box: _Box, tests, horizon: float, max_jumps: int, semantics: 
     """Try the affine method with zonotope jump sets (:mod:`.relational`) on a box whose
     complete box-hull flowpipe meets the forbidden set; keep it when it is complete and
     meets the forbidden set in fewer places."""
-    pipe, runs, _ = relational_flowpipe(H, box.start, horizon=horizon, max_jumps=max_jumps,
-                                        semantics=semantics)
+    try:
+        pipe, runs, _ = relational_flowpipe(H, box.start, horizon=horizon,
+                                            max_jumps=max_jumps, semantics=semantics)
+    except ModelError:   # a linearised flow
+        return
     meets = _meets(pipe, tests)
     if runs.complete and len(meets) < len(box.meets):
         box.pipe, box.complete, box.method = pipe, True, "affine (zonotope jumps)"

@@ -145,10 +145,11 @@ def _narrow(c, G, rad, w, room, spread):
     lo, hi = np.full(len(w), -1.0), np.full(len(w), 1.0)
     for j in np.flatnonzero(np.abs(w) > 1e-300):
         bound = (room + spread - abs(w[j])) / w[j]
+        widen = SLACK * (abs(bound) + 1.0)
         if w[j] > 0:
-            hi[j] = min(1.0, bound * (1 + SLACK) + SLACK)
+            hi[j] = min(1.0, bound + widen)
         else:
-            lo[j] = max(-1.0, bound * (1 + SLACK) - SLACK)
+            lo[j] = max(-1.0, bound - widen)
     mid, half = 0.5 * (lo + hi), 0.5 * (hi - lo)
     c = c + G @ mid
     rad = rad + 4 * ULP * (np.abs(c) + np.abs(G).sum(axis=1))

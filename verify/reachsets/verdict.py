@@ -252,7 +252,8 @@ def _run(H, box: _Box, tests, horizon: float, max_jumps: int, pieces: int,
             box.reasons = tuple(linear.reasons)
             box.limits = frozenset(linear.limits)
             box.meets = _meets(pipe, tests)
-            if box.meets and box.complete:   # jump sets that keep the correlations
+            jumped = any(seg.edges for seg in pipe.segments)
+            if box.meets and box.complete and jumped and semantics == "urgent":
                 _relational(H, box, tests, horizon, max_jumps, semantics)
             return
     box.meets = _meets(box.pipe, tests)
@@ -260,8 +261,9 @@ def _run(H, box: _Box, tests, horizon: float, max_jumps: int, pieces: int,
 
 def _relational(H, box: _Box, tests, horizon: float, max_jumps: int, semantics: str) -> None:
     """Try the affine method with zonotope jump sets (:mod:`.relational`) on a box whose
-    complete box-hull flowpipe meets the forbidden set; keep it when it is complete and
-    meets the forbidden set in fewer places."""
+    complete box-hull flowpipe has jumps and meets the forbidden set (urgent semantics:
+    under ``may`` the jump sets are whole guard regions, where boxes lose little); keep it
+    when it is complete and meets the forbidden set in fewer places."""
     try:
         pipe, runs, _ = relational_flowpipe(H, box.start, horizon=horizon,
                                             max_jumps=max_jumps, semantics=semantics)

@@ -14,18 +14,27 @@ from the entry set to the last jump:
   (:func:`.linear._step_box`'s bound);
 * a guard, an invariant or a stay condition (the complement of a one-variable guard) is
   tested in affine arithmetic over the zonotope (:meth:`.regions.RegionTest.on_forms`),
-  and its linear conjuncts ``a . x <= b`` **tighten** it (:func:`tighten`): each noise
-  symbol ``e_j`` must satisfy ``w_j e_j <= b - a . c + |a| . rad + sum of the other
-  |w_i|`` (``w = a G``) for some state of the set to satisfy the row, so its interval
-  shrinks and the generator is rescaled; every state of the set that satisfies the rows
-  is kept (a necessary condition, with a relative slack of 1e-9 for rounding);
-* the **jump set** of an edge in a visit is the convex-hull enclosure (:func:`hull`,
-  Girard's ``(c1 + c2)/2, [(G1 + G2)/2, (c1 - c2)/2, (G1 - G2)/2]``) of the step sets that
-  may meet its guard, each tightened by the guard; the reset is applied in affine
-  arithmetic (exact on the generators for an affine reset, a remainder for the rest);
-* urgent semantics: a visit ends at the first step whose start set lies wholly inside some
-  guard (every run has left), wholly outside the invariant or past the horizon; runs that
-  stay satisfy the complement of each one-variable guard, which tightens the set.
+  and its linear conjuncts ``a . x <= b`` **tighten** it (:func:`tighten`), by the
+  smaller of two enclosures: each noise symbol ``e_j`` narrowed to where ``w_j e_j <=
+  b - a . c + |a| . rad + sum of the other |w_i|`` (``w = a G``) can hold, or the symbol
+  most aligned with ``a`` solved for and replaced by ``y = a . x`` over ``[lowest, b]``
+  (a strip; its own bound dropped, a superset); every state that satisfies the rows is
+  kept (a relative slack of 1e-9 covers rounding);
+* the **jump set** of an edge in a visit is the span of its *window* (the steps from the
+  first to the last that may meet its guard) from the window's first start set, cut by
+  the invariant, the stay conditions, the guard and the facts still valid; two jump sets
+  of one edge merge by Girard's convex-hull enclosure (:func:`hull`); the reset is
+  applied in affine arithmetic (exact on the generators for an affine reset);
+* the semantics reads inequalities just after the instant: a step is no window step of
+  an edge when an inequality of its guard is false at the step's start (or a fact says
+  the runs are on its boundary) and strictly growing over the step; a visit ends at the
+  first step whose start set lies wholly inside a guard with its inequalities made
+  strict (every run has left), wholly outside the invariant or past the horizon; runs
+  that stay satisfy the complement of each one-variable guard, which tightens the set;
+* **facts** (:attr:`Entry.facts`): rows known to hold exactly at the entry (where a
+  validated run's trigger crossed, which an enclosure holds only up to rounding); a fact
+  stays valid along the visit while no run moves back across it (its rate is at most 0
+  over each step) and goes with a jump whose reset leaves its variables alone.
 
 Nothing is cut that a run could be in, so the flowpipe encloses every run; the visits are
 followed breadth first up to ``max_jumps`` transitions and ``max_visits`` visits, beyond

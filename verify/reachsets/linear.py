@@ -58,7 +58,7 @@ from ..affine import ULP, Affine
 from ..validated.forms import compile_affine
 from .flowpipe import Flowpipe, Segment
 from .linearised import Linearisation, a_priori, polynomial_flow
-from .regions import RegionTest
+from .regions import RegionTest, strict
 from .start import Start
 from .zonotope import DEFAULT_ORDER, Zonotope
 
@@ -151,7 +151,7 @@ class _Mode:
         values = dict(values)
         self.invariant = _bounds(H, H.mode(mode_id).invariant, columns, values)
         self.invariant[clock] = (0.0, math.inf)   # the global time is never negative
-        self.edges = []
+        self.edges, self.strict = [], []   # strict: the guards with strict inequalities
         self.stay = self.invariant.copy()   # where a run still in the mode may be
         for e in H.out_edges(mode_id):
             guard = H.expand(e.guard)
@@ -161,6 +161,7 @@ class _Mode:
                 self.stay = _cut(self.stay, _bounds(H, sp.Not(guard), columns, values)) \
                     if self.stay is not None else None
             test = RegionTest(Region(None, guard), columns, values)
+            self.strict.append(RegionTest(Region(None, strict(guard)), columns, values))
             reset = compile_affine(columns, [H.expand(e.reset[x]).xreplace(values)
                                              if x in e.reset else x for x in columns])
             self.edges.append((e, test, _bounds(H, guard, columns, values), reset))
@@ -367,9 +368,8 @@ def _visit(m: _Mode, box, edges, horizon, order, clock, n):
                 break
             if start_box[clock, 0] >= horizon:
                 break
-            if not m.may and any(test.on_box("", start_box) is True
-                                 for _, test, _, _ in m.edges):
-                end = "guard"
+            if not m.may and any(test.on_box("", start_box) is True for test in m.strict):
+                end = "guard"   # every run has left (a guard holds just after each state)
                 break
             if m.stay is None:
                 end = "guard"

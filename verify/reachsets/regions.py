@@ -97,6 +97,19 @@ def parse_forbidden(text: str, names: Mapping[str, sp.Basic], modes: Sequence[st
     return tuple(sorted(regions, key=lambda r: (r.mode or "", sp.default_sort_key(r.condition))))
 
 
+def strict(condition: sp.Basic) -> sp.Basic:
+    """``condition`` with its non-strict inequalities strict: where it holds on a whole
+    set, the condition also holds just after every state of it (an open set), which is
+    when the simulator's semantics (inequalities judged just after the instant) fires.
+
+    >>> x = sp.Symbol("x", real=True)
+    >>> strict((x <= 1) & (x > 0))
+    (x > 0) & (x < 1)
+    """
+    return condition.replace(sp.LessThan, sp.StrictLessThan).replace(
+        sp.GreaterThan, sp.StrictGreaterThan)
+
+
 class RegionTest:
     """One region decided on boxes of ``variables`` (see the module docstring).
 

@@ -65,7 +65,7 @@ from hybrid.sets import Region, conjuncts, linear_conjuncts
 
 from ..affine import ULP, Affine
 from .flowpipe import Flowpipe, Segment
-from .regions import RegionTest
+from .regions import RegionTest, strict
 from .linear import (DEFAULT_STEPS, MAX_STEPS, MAX_VISITS, TAYLOR_ORDER, LinearRuns, _Mode,
                      _slope, _taylor)
 from .start import Start
@@ -194,13 +194,6 @@ def hull(A: Zonotope, B: Zonotope) -> Zonotope:
                                                 + np.abs(Ga).sum(axis=1)
                                                 + np.abs(Gb).sum(axis=1))
     return Zonotope(0.5 * (A.c + B.c), G, rad)
-
-
-def strict(condition: sp.Basic) -> sp.Basic:
-    """``condition`` with its non-strict inequalities strict: where it holds on a whole
-    set, the condition also holds just after every state of it (an open set)."""
-    return condition.replace(sp.LessThan, sp.StrictLessThan).replace(
-        sp.GreaterThan, sp.StrictGreaterThan)
 
 
 class _Rows:

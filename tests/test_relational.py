@@ -8,7 +8,9 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy.optimize import linprog
 
+from hybrid.builder import ModelBuilder
 from hybrid.registry import load_model
+from verify.reachsets import parse_forbidden, verify_safety
 from verify.reachsets.relational import hull, relational_flowpipe, tighten
 from verify.reachsets.start import starts
 from verify.reachsets.zonotope import Zonotope
@@ -17,16 +19,18 @@ from test_reachsets import RUNS, assert_inside, simulate_from
 
 
 def member(Z: Zonotope, x: np.ndarray) -> bool:
-    """Whether ``x`` lies in ``Z`` (a feasibility LP over the noise symbols and the
-    remainder, with a relative tolerance for the LP's own rounding)."""
+    """Whether ``x`` lies in ``Z``: the LP distance (infinity norm) from ``x`` to the
+    set, over the noise symbols and the remainder, is within a relative 1e-9 (the LP's own
+    rounding)."""
     n, p = Z.G.shape
-    A = np.hstack([Z.G, np.eye(n)])
-    bounds = [(-1.0, 1.0)] * p + [(-r, r) for r in Z.rad]
-    tol = 1e-9 * (1 + np.abs(x).max())
-    res = linprog(np.zeros(p + n), A_ub=np.vstack([A, -A]),
-                  b_ub=np.concatenate([x - Z.c + tol, Z.c - x + tol]), bounds=bounds,
-                  method="highs")
-    return res.status == 0
+    A = np.hstack([Z.G, np.eye(n), -np.ones((n, 1))])
+    B = np.hstack([-Z.G, -np.eye(n), -np.ones((n, 1))])
+    bounds = [(-1.0, 1.0)] * p + [(-r, r) for r in Z.rad] + [(0.0, None)]
+    cost = np.zeros(p + n + 1)
+    cost[-1] = 1.0
+    res = linprog(cost, A_ub=np.vstack([A, B]), b_ub=np.concatenate([x - Z.c, Z.c - x]),
+                  bounds=bounds, method="highs")
+    return res.status == 0 and res.fun <= 1e-9 * (1 + np.abs(x).max())
 
 
 zonotopes = st.integers(2, 3).flatmap(lambda n: st.integers(1, 4).flatmap(lambda p: st.tuples(
@@ -79,3 +83,58 @@ def test_runs_stay_inside_the_zonotope_jump_flowpipe(model, init, horizon):
     traces = simulate_from(H, start, RUNS, horizon)
     assert sum(len(tr.events) for tr in traces) >= RUNS
     assert_inside(pipe, traces)
+
+
+
+def _two_modes(flow_a, flow_b, reset=None, guard=lambda x: x >= 5):
+    b = ModelBuilder("entry")
+    x = b.variable("x")
+    b.mode("a", flow={x: flow_a(x)})
+    b.mode("b", flow={x: flow_b(x)})
+    b.edge("go", "a", "b", guard=guard(x), reset=reset(x) if reset else {})
+    b.initial("a", {x: 4})
+    return b.build(), x
+
+
+def test_runs_that_enter_inside_a_guard_jump_at_once():
+    """Review finding: the entry instant's jumps were dropped unless every run left."""
+    H, _ = _two_modes(lambda x: 1 - x / 10, lambda x: -x / 100)
+    start = starts(H, {"x": (4.0, 6.0)})[0]
+    pipe, runs, _ = relational_flowpipe(H, start, horizon=3.0)
+    assert runs.complete
+    traces = simulate_from(H, start, RUNS, 3.0)
+    assert any(tr.events and tr.events[0].t == 0.0 for tr in traces)
+    assert_inside(pipe, traces)
+    forbidden = parse_forbidden("loc() == b & x >= 5.3 & x <= 5.7", H.names, ["a", "b"])
+    assert verify_safety(H, init={"x": (4.0, 6.0)}, forbidden=forbidden,
+                         horizon=3.0).verdict == "unsafe"
+
+
+def test_the_entry_instant_is_kept_when_every_run_leaves_at_once():
+    H, x = _two_modes(lambda x: 1 - x / 10, lambda x: -x / 10, reset=lambda x: {x: x - 5})
+    start = starts(H, {"x": (6.0, 7.0)})[0]
+    pipe, _, _ = relational_flowpipe(H, start, horizon=3.0)
+    assert pipe.modes() == ["a", "b"]
+    assert pipe.contains("a", 0.0, [6.25])
+    forbidden = parse_forbidden("loc() == a & x >= 6.2 & x <= 6.3", H.names, ["a", "b"])
+    assert verify_safety(H, init={"x": (6.0, 7.0)}, forbidden=forbidden,
+                         horizon=3.0).verdict == "unsafe"
+
+
+def test_may_runs_inside_a_guard_may_stay():
+    H, _ = _two_modes(lambda x: -x / 2 + 2, lambda x: -x / 10, guard=lambda x: x >= 0)
+    start = starts(H, {"x": (1.0, 3.0)})[0]
+    pipe, _, _ = relational_flowpipe(H, start, horizon=3.0, semantics="may")
+    assert "a" in pipe.modes() and pipe.bounds("a")["x"][1] >= 3.3
+
+
+def test_an_overflowing_linearised_flow_is_unknown_not_a_crash():
+    b = ModelBuilder("fast")
+    x = b.variable("x")
+    b.mode("m", flow={x: -x**3})
+    b.initial("m", {x: 1000})
+    H = b.build()
+    forbidden = parse_forbidden("x >= 2000", H.names, ["m"])
+    result = verify_safety(H, init={"x": (1000.0, 1001.0)}, forbidden=forbidden,
+                           horizon=1.0, max_sets=2, falsify=2)
+    assert result.verdict == "unknown"

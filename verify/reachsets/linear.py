@@ -176,7 +176,7 @@ class _Mode:
         self.norm_A, self.norm_b = float(np.abs(A).sum(axis=1).max()), float(np.abs(b).max())
         self.phi, self.v = _taylor(A, b, step, K)
         self.phi_mid, self.v_mid = _taylor(A, b, 0.5 * step, K)
-        self.growth = math.exp(self.norm_A * step)
+        self.growth = _exp(self.norm_A * step)
         self.fact = step ** (K + 1) / math.factorial(K + 1)
         # entry-wise error of phi and v, times n for a row sum (the infinity norm)
         self.matrix_error = 8 * (K + n) * n * ULP * self.growth
@@ -192,7 +192,7 @@ class _Mode:
         self._set(*self.lin.at(c))
         rho = self.remainder(float(Z.magnitude().max()))
         A, b = self.raw
-        reach = self.step * math.exp(self.norm_A * self.step)
+        reach = self.step * _exp(self.norm_A * self.step)
         found = a_priori(lambda extra: step_box(self, Z, rho + extra), Z,
                          lambda B: reach * self.lin.input_bound(A, b, B))
         return None if found is None else rho + found[0]
@@ -207,6 +207,11 @@ class _Mode:
         X = self.growth * (size + self.step * self.norm_b)
         K = TAYLOR_ORDER
         return self.fact * (self.norm_A ** (K + 1) * X + self.norm_A ** K * self.norm_b)
+
+
+def _exp(x: float) -> float:
+    """``exp(x)``, infinite where it overflows (an enclosure that is no longer finite)."""
+    return math.exp(x) if x < 709.0 else math.inf
 
 
 def _taylor(A: np.ndarray, b: np.ndarray, s: float, K: int) -> tuple[np.ndarray, np.ndarray]:
@@ -309,7 +314,8 @@ def linear_flowpipe(H: HybridAutomaton, start: Start, *, horizon: float,
             modes[mode_id] = _Mode(H, mode_id, columns, values, step, clock, may)
         m = modes[mode_id]
         runs.linearised = runs.linearised or m.lin is not None
-        seg, jumps, end = _visit(m, box, edges, horizon, order, clock, len(names))
+        with np.errstate(invalid="ignore", over="ignore"):   # overflow is tested for
+            seg, jumps, end = _visit(m, box, edges, horizon, order, clock, len(names))
         runs.account(segments, seg, end, mode_id)
         for e, jump in jumps:
             if len(edges) + 1 > max_jumps:

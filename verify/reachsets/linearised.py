@@ -110,7 +110,10 @@ class Linearisation:
             # f_i - (A x + b)_i: the linear parts cancel up to A's mismatch with the form's
             lin = A[i] @ mid + b[i]
             gap = np.abs(v.g - A[i] * rad).sum() + v.r + abs(v.c - lin)
-            worst = max(worst, float(gap) * (1 + 8 * ULP) + 8 * ULP * (abs(v.c) + abs(lin)))
+            bound = float(gap) * (1 + 8 * ULP) + 8 * ULP * (abs(v.c) + abs(lin))
+            if not math.isfinite(bound):
+                return math.inf
+            worst = max(worst, bound)
         return worst
 
 

@@ -67,7 +67,7 @@ from ..affine import ULP, Affine
 from .flowpipe import Flowpipe, Segment
 from .regions import RegionTest, strict
 from .linear import (DEFAULT_STEPS, MAX_STEPS, MAX_VISITS, TAYLOR_ORDER, LinearRuns, _Mode,
-                     _slope, _taylor)
+                     _exp, _slope, _taylor)
 from .start import Start
 from .zonotope import DEFAULT_ORDER, Zonotope
 
@@ -230,7 +230,7 @@ def _step_set(m: _Mode, Z: Zonotope, rho: float, length: float | None = None) ->
         phi_mid, v_mid, error = m.phi_mid, m.v_mid, m.error(Z)
     else:
         phi_mid, v_mid = _taylor(m.A, m.b, half, TAYLOR_ORDER)
-        error = m.matrix_error / m.growth * math.exp(m.norm_A * length) * (
+        error = 8 * (TAYLOR_ORDER + Z.n) * Z.n * ULP * _exp(m.norm_A * length) * (
             float(Z.magnitude().max()) + length * m.norm_b)
     Zm = Z.map(phi_mid, v_mid, error + rho)
     slope = _slope(m, Z, rho, length)
@@ -283,7 +283,7 @@ def _remainder(m: _Mode, size: float, length: float) -> float:
     """The Taylor remainder's bound over ``length`` from a set of infinity norm ``size``
     (:meth:`.linear._Mode.remainder` for any length)."""
     K = TAYLOR_ORDER
-    X = math.exp(m.norm_A * length) * (size + length * m.norm_b)
+    X = _exp(m.norm_A * length) * (size + length * m.norm_b)
     return length ** (K + 1) / math.factorial(K + 1) * (m.norm_A ** (K + 1) * X
                                                        + m.norm_A ** K * m.norm_b)
 
@@ -378,8 +378,9 @@ def _visit(m: _Mode, rows: _Rows, entry: Entry, horizon: float, order: int, cloc
         if J is None or J.box()[clock, 0] > horizon:
             return
         old = jumps.get(e.id)
-        if old is not None:
-            J, known = hull(old[1], J).reduce(order), [f for f in old[2] if f in known]
+        if old is not None:   # facts both sets keep (the same objects)
+            J = hull(old[1], J).reduce(order)
+            known = [f for f in old[2] if any(f is k for k in known)]
         jumps[e.id] = (e, J, tuple(known))
 
     def record(S: Zonotope) -> None:
@@ -387,17 +388,30 @@ def _visit(m: _Mode, rows: _Rows, entry: Entry, horizon: float, order: int, cloc
         times.append((b[clock, 0], min(b[clock, 1], horizon)))
         boxes.append(b)
 
+    def segment(end: str):
+        if not boxes:
+            return None, list(jumps.values()), end
+        b, t = np.array(boxes), np.array(times)
+        return (Segment(m.id, entry.edges, end, (0.0, float(t[-1, 1] - t[0, 0])), t,
+                        b[:, :n, :]), list(jumps.values()), end)
+
     Z = entry.Z if not facts else tighten(entry.Z, facts)
     if Z is None:
         return None, [], "invariant"
     if Z.box()[clock, 0] <= horizon:
         record(Z)
     here = forms(Z)
-    if any(rows.strict[e.id].on_forms("", here) is True for e, _, _, _ in m.edges):
-        for e, test, _, _ in m.edges:   # every run leaves at the entry instant
-            if test.on_forms("", here) is not False:
-                add(e, Z, facts)
-        return None, list(jumps.values()), "guard"
+    # the entry instant, before the invariant: a run that enters inside a guard leaves at
+    # once (unless the guard's inequality is false there and growing: then just after too)
+    first = None if m.terminal else _step_set(m, Z, m.remainder(float(Z.magnitude().max())))
+    for e, test, _, _ in m.edges:
+        if test.on_forms("", here) is not False and not (
+                first is not None and np.isfinite(first.box()).all()
+                and _moving_away(m, rows.inequalities[e.id], Z, forms(first), facts)):
+            add(e, Z, facts)
+    if not m.may and any(rows.strict[e.id].on_forms("", here) is True
+                         for e, _, _, _ in m.edges):
+        return segment("guard")   # every run leaves at the entry instant
     end = "terminal" if m.terminal else "horizon"
     Z = None if m.terminal else tighten(Z, rows.invariant)
     if Z is None and not m.terminal:
@@ -447,8 +461,4 @@ def _visit(m: _Mode, rows: _Rows, entry: Entry, horizon: float, order: int, cloc
         S = tighten(_step_set(m, Z0, rho, length), rows.invariant + rows.stay)
         if S is not None:
             add(e, S, known)
-    if not boxes:
-        return None, list(jumps.values()), end
-    b, t = np.array(boxes), np.array(times)
-    seg = Segment(m.id, entry.edges, end, (0.0, float(t[-1, 1] - t[0, 0])), t, b[:, :n, :])
-    return seg, list(jumps.values()), end
+    return segment(end)

@@ -27,7 +27,9 @@ from the entry set to the last jump:
   applied in affine arithmetic (exact on the generators for an affine reset);
 * the semantics reads inequalities just after the instant: a step is no window step of
   an edge when an inequality of its guard is false at the step's start (or a fact says
-  the runs are on its boundary) and strictly growing over the step; a visit ends at the
+  the runs are on its boundary) and strictly growing over the step; at the entry instant
+  (before the invariant cuts) an edge whose guard may hold gets the entry set as a jump
+  set unless that rule shows the guard false just after; a visit ends at the
   first step whose start set lies wholly inside a guard with its inequalities made
   strict (every run has left), wholly outside the invariant or past the horizon; runs
   that stay satisfy the complement of each one-variable guard, which tightens the set;

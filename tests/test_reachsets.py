@@ -140,7 +140,7 @@ def test_may_semantics_covers_every_switch_the_invariants_allow():
     assert_inside(result.pipe, simulate_from(H, result.starts[0], 200, 10.0))
     urgent = parse_forbidden("x >= 21.5", H.names, ["off", "on"])
     assert verify_safety(H, init={"x": (19.5, 20.5)}, forbidden=urgent, horizon=10.0,
-                         semantics="may", falsify=4).verdict == "unknown"
+                         semantics="may", falsify=4, max_sets=4).verdict == "unknown"
 
 
 def test_van_der_pol_linearised_flowpipe_runs_stay_inside():

@@ -134,6 +134,17 @@ class Edge:
     ``reset`` maps variables to their new values (expressions of the pre-state); variables
     not named keep their value. A lower ``priority`` number wins when two edges are enabled
     at once. ``impulse``, when given, is recorded in the trace for each firing.
+
+    ``urgent`` (the default) means the edge fires at the first instant its guard holds. An
+    edge with ``urgent=False`` is a *may*-transition (SpaceEx's default): a run may take it
+    at any instant its guard holds, and must leave the mode by some edge before the
+    invariant ends; the simulator's ``policy`` chooses the instant
+    (:mod:`hybrid.policies`).
+
+    >>> import sympy as sp
+    >>> t = sp.Symbol("t", real=True)
+    >>> Edge("go", "a", "b", t >= 1, urgent=False).urgent
+    False
     """
 
     id: str
@@ -144,9 +155,13 @@ class Edge:
     priority: int | None = None
     description: str = ""
     impulse: sp.Expr | None = None
+    urgent: bool = True
 
     def __post_init__(self):
         object.__setattr__(self, "reset", _frozen_map(self.reset))
+        if not isinstance(self.urgent, bool):
+            raise ModelError(f"edge {self.id!r}: urgent must be True or False, "
+                             f"got {self.urgent!r}")
 
     def __hash__(self):
         return hash(self.id)
@@ -294,6 +309,11 @@ class HybridAutomaton:
             return self._edges[edge_id]
         except KeyError:
             raise ModelError(f"no edge {edge_id!r} in model '{self.name}'") from None
+
+    @property
+    def may_edges(self) -> tuple[Edge, ...]:
+        """The may-transitions (edges with ``urgent=False``), in declaration order."""
+        return tuple(e for e in self.edges if not e.urgent)
 
     def out_edges(self, mode_id: str) -> tuple[Edge, ...]:
         """Edges leaving ``mode_id``, self-loops included, in declaration order."""
@@ -460,7 +480,8 @@ class HybridAutomaton:
         """Everything that defines the automaton mathematically, for equality tests.
 
         Two automata with equal keys have the same variables (name, unit, bounds),
-        parameters (name, value, unit), auxiliaries, modes, edges, initial condition,
+        parameters (name, value, unit), auxiliaries, modes, edges (with their urgency),
+        initial condition,
         initial set and forbidden set.
         Metrics (Python callables) are not part of it.
         """
@@ -476,7 +497,8 @@ class HybridAutomaton:
             tuple((m.id, emap(m.flow), m.invariant, m.label, m.terminal, m.description)
                   for m in self.modes),
             tuple((e.id, e.source, e.target, e.guard, emap(e.reset), e.priority,
-                   e.description, e.impulse) for e in self.edges),
+                   e.description, e.impulse) + (() if e.urgent else ("may",))
+                  for e in self.edges),
             self.initial_mode, emap(self.initial),
             tuple((a.name, a.title, tuple(sorted(a.grid.items())), a.metrics, a.x, a.group,
                    a.description) for a in self.analyses),

@@ -92,6 +92,7 @@ def _simulate_batch(H, parameters, *, t_end, max_events, initial, tolerances, mi
         p = parameter_vector(C, H, overrides)
         x0, m0 = _initial(C, H, p, initial[k] if initial is not None else None, None)
         run = _Run(C, scalar, tol, p, t_end, max_events)
+        run.policy = "urgent" if H.may_edges else ""  # the batch takes may edges at once
         run.begin(m0, x0)
         runs.append(run)
         starts.append((x0, m0))

@@ -98,12 +98,13 @@ class ModelBuilder:
 
     def edge(self, id: str, source: str, target: str, *, guard: Any = True,
              reset: Mapping[sp.Symbol, Any] | None = None, priority: int | None = None,
-             description: str = "", impulse: Any = None) -> None:
-        """Declare an edge; ``reset`` maps variables to expressions of the pre-state."""
+             description: str = "", impulse: Any = None, urgent: bool = True) -> None:
+        """Declare an edge; ``reset`` maps variables to expressions of the pre-state;
+        ``urgent=False`` makes it a may-transition (see :class:`hybrid.automaton.Edge`)."""
         self._edges.append(Edge(id, source, target, _as_expr(guard),
                                 {x: _as_expr(r) for x, r in (reset or {}).items()},
                                 priority, description,
-                                None if impulse is None else _as_expr(impulse)))
+                                None if impulse is None else _as_expr(impulse), urgent))
 
     def initial(self, mode: str, state: Mapping[sp.Symbol, Any]) -> None:
         """Set the initial mode and the initial value of each variable."""

@@ -144,6 +144,7 @@ class CompiledEdge:
     priority: int | None
     reset: Callable | None
     impulse: Callable | None
+    urgent: bool = True
 
 
 @dataclass(frozen=True)
@@ -257,7 +258,7 @@ class CompiledAutomaton:
             impulse = _Deferred(lambda: self._generated(f"impulse-{i}", lambda: _lambdify(
                 self.state, self.params, [H.expand(e.impulse)])))
         return CompiledEdge(i, e.id, self.mode_index[e.source], self.mode_index[e.target],
-                            e.priority, reset, impulse)
+                            e.priority, reset, impulse, e.urgent)
 
     def _table(self, H: HybridAutomaton, i: int, m):
         """The mode's flow, atom table, guards and invariant (expanded, decomposed)."""

@@ -48,7 +48,7 @@ _PARAMETER_KEYS = {"name", "value", "unit", "description", "source", "input_rang
 _AUX_KEYS = {"name", "expr", "unit", "description"}
 _MODE_KEYS = {"id", "label", "flow", "invariant", "terminal", "description"}
 _EDGE_KEYS = {"id", "source", "target", "guard", "reset", "priority", "impulse",
-              "description"}
+              "description", "urgent"}
 _INITIAL_KEYS = {"mode", "state", "set"}
 _REGION_KEYS = {"mode", "condition"}
 _SPECIFICATION_KEYS = {"forbidden", "horizon"}
@@ -85,7 +85,7 @@ def to_dict(H: HybridAutomaton) -> dict[str, Any]:
                      "guard": to_text(e.guard), "reset": emap(e.reset),
                      "priority": e.priority,
                      "impulse": None if e.impulse is None else to_text(e.impulse),
-                     "description": e.description} for e in H.edges]
+                     "description": e.description, "urgent": e.urgent} for e in H.edges]
     out["initial"] = {"mode": H.initial_mode, "state": emap(H.initial)}
     if H.initial_set:
         out["initial"]["set"] = _regions(H.initial_set)
@@ -394,6 +394,10 @@ class _ModelReader(_Reader):
         if priority is not None and (isinstance(priority, bool) or not isinstance(priority, int)):
             self.fail(f"{where}.priority", "expected an integer or null")
         impulse = e.get("impulse")
+        urgent = e.get("urgent", True)
+        if not isinstance(urgent, bool):
+            self.fail(f"{where}.urgent", "expected true (fires as soon as the guard holds) "
+                                         "or false (a may-transition)")
         return Edge(eid, self.string(e["source"], f"{where}.source"),
                     self.string(e["target"], f"{where}.target"),
                     self.expr(e.get("guard", "true"), f"{where}.guard", self.names,
@@ -401,7 +405,8 @@ class _ModelReader(_Reader):
                     self.emap(e.get("reset", {}), f"{where}.reset"), priority,
                     self.optional(e.get("description"), f"{where}.description"),
                     None if impulse is None else
-                    self.expr(impulse, f"{where}.impulse", self.names, boolean=False))
+                    self.expr(impulse, f"{where}.impulse", self.names, boolean=False),
+                    urgent)
 
     def analysis(self, a: Any, i: int) -> Analysis:
         where = f"analyses[{i}]"

@@ -78,7 +78,8 @@ def format_edge(edge: Edge, *, style: str = "unicode") -> str:
                 rf"{_latex_text(edge.target)};\quad {sp.latex(edge.guard)}"
                 + (rf";\quad {resets}" if resets else ""))
     lines = [f"{edge.id}: {edge.source} → {edge.target}"
-             + (f"  [priority {edge.priority}]" if edge.priority is not None else "")]
+             + (f"  [priority {edge.priority}]" if edge.priority is not None else "")
+             + ("" if edge.urgent else "  [may: taken at any instant its guard holds]")]
     lines.append(f"  guard: {pretty(edge.guard)}")
     if edge.reset:
         lines.append("  reset: " + "; ".join(f"{_sym(x)} := {pretty(r)}"

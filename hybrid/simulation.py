@@ -10,10 +10,16 @@ event and its impulse, and enters the target mode. A run ends
 * ``t_end`` at the horizon; ``max_events`` after that many events;
 * ``zeno`` when events accumulate (:mod:`hybrid.engines.zeno`); ``t_end`` is then the
   estimated accumulation time;
-* ``blocked`` when the flow leaves an inequality invariant with no edge enabled;
+* ``blocked`` when the flow leaves an inequality invariant with no edge enabled (but
+  ``t_end`` when what ends is a time horizon ``t <= Tmax`` on a global clock,
+  :mod:`hybrid.horizons`);
 * ``nondeterministic`` when several edges are enabled at once and no priority separates
   them (the message names the edges and the state);
 * ``error`` on a numerical failure (the message says which).
+
+May-transitions (edges with ``urgent=False``) are taken at the instant the ``policy``
+chooses (:mod:`hybrid.policies`: ``urgent``, ``latest``, ``random:SEED``); the trace
+names the policy and counts the choices.
 
 Example
 -------
@@ -37,6 +43,7 @@ from .engines import Tolerances, accumulation_time, get_engine
 from .engines.base import DomainError, domain_reason
 from .errors import HybridError, ModelError
 from .options import check_integer, check_number
+from .policies import MayChooser, parse_policy
 from .semantics import resolve_priority
 from .trace import Event, Trace, json_value
 
@@ -100,7 +107,7 @@ def _state_text(C: CompiledAutomaton, x) -> str:
 def simulate(H: HybridAutomaton, *, parameters: Mapping[str, Any] | None = None,
              t_end: float = 100.0, engine: str = "exact", max_events: int = 10_000,
              initial: Mapping[str, float] | None = None, mode: str | None = None,
-             tolerances: Tolerances | None = None) -> Trace:
+             tolerances: Tolerances | None = None, policy: str = "urgent") -> Trace:
     """Simulate ``H`` and return its :class:`hybrid.trace.Trace`.
 
     Parameters
@@ -120,6 +127,8 @@ def simulate(H: HybridAutomaton, *, parameters: Mapping[str, Any] | None = None,
         Initial mode overriding the model's.
     tolerances : Tolerances, optional
         Numerical options (:class:`hybrid.engines.base.Tolerances`).
+    policy : {"urgent", "latest", "random:SEED"}
+        When may-transitions are taken (:mod:`hybrid.policies`).
 
     Returns
     -------
@@ -130,7 +139,7 @@ def simulate(H: HybridAutomaton, *, parameters: Mapping[str, Any] | None = None,
     ModelError
         Unknown parameter, variable or mode name (the message names the known ones).
     OptionError
-        Unknown engine, negative horizon or event budget.
+        Unknown engine or policy, negative horizon or event budget.
 
     Example
     -------
@@ -140,12 +149,15 @@ def simulate(H: HybridAutomaton, *, parameters: Mapping[str, Any] | None = None,
     ('zeno', 8.0, ('fill1', 'fill2', 'fill1'))
     """
     check_run_options(t_end=t_end, max_events=max_events, engine=engine)
+    chosen = parse_policy(policy)
     tol = tolerances if tolerances is not None else _DEFAULT_TOLERANCES
     engine_cls = get_engine(engine)
     C = compile_automaton(H, jet_order=tol.jet_order)
     p = parameter_vector(C, H, parameters)
     x0, m0 = _initial(C, H, p, initial, mode)
     run = _Run(C, engine_cls(C, tol), tol, p, float(t_end), max_events)
+    if H.may_edges:
+        run.policy, run.may = str(chosen), MayChooser(C, run.eng, chosen)
     run.loop(m0, x0)
     return _trace(H, C, run, engine, p, x0, m0)
 
@@ -164,6 +176,7 @@ class _Run:
         self.numeric: dict[str, None] = {}
         self.status, self.message = "", ""
         self.t, self.x, self.mode = 0.0, (), None
+        self.policy, self.may, self.choices = "", None, 0
 
     def stop(self, status: str, message: str) -> None:
         self.status, self.message = status, message
@@ -193,7 +206,10 @@ class _Run:
 
     def step(self, mode) -> None:
         try:
-            out = self.eng.segment(mode, self.t, self.x, self.p, self.t_end)
+            if self.may is not None and self.may.applies(mode):
+                out = self.may.segment(mode, self.t, self.x, self.p, self.t_end)
+            else:
+                out = self.eng.segment(mode, self.t, self.x, self.p, self.t_end)
         except HybridError:
             raise
         except DomainError as exc:
@@ -222,13 +238,17 @@ class _Run:
                                  f"({_state_text(self.C, out.x)})")
         elif out.kind == "error":
             self.stop("error", out.message)
-        else:
+        elif out.kind != "pause":  # pause: a policy's chosen instant passed, go on
             self.fire(mode, out, fired)
 
     def fire(self, mode, out, fired: tuple | None = None) -> None:
         C = self.C
+        if self.policy and not any(C.edges[i].urgent for i in out.enabled):
+            self.choices += 1
         best = (C.edges[out.enabled[0]],) if len(out.enabled) == 1 else \
             resolve_priority([C.edges[i] for i in out.enabled])
+        if len(best) > 1 and self.may is not None and not any(e.urgent for e in best):
+            best = (self.may.pick(best),)  # may-transitions: a choice, not a defect
         if len(best) > 1:
             names = ", ".join(f"'{e.id}'" for e in best)
             self.stop("nondeterministic",
@@ -272,7 +292,22 @@ class _Run:
             self.t_zeno = t_z
 
 
+def _horizon(H: HybridAutomaton, C: CompiledAutomaton, run: _Run, p) -> None:
+    """A blocked run that stopped at a time horizon of its invariant, after time passed,
+    ends at ``t_end``."""
+    from .horizons import horizon_reached
+    if run.t <= 0.0:
+        return
+    mode = C.mode_ids[run.mode]
+    hit = horizon_reached(H, mode, dict(zip(C.variables, run.x)), dict(zip(C.param_names, p)))
+    if hit is not None:
+        run.stop("t_end", f"reached the time horizon {hit[0]} <= {hit[1]:g} of the invariant "
+                          f"of mode '{mode}'")
+
+
 def _trace(H, C: CompiledAutomaton, run: _Run, engine: str, p, x0, m0) -> Trace:
+    if run.status == "blocked":
+        _horizon(H, C, run, p)
     names = C.variables
     events = tuple(Event(t, e.id, C.mode_ids[e.source], C.mode_ids[e.target],
                          dict(zip(names, pre)), dict(zip(names, post)), imp)
@@ -284,7 +319,8 @@ def _trace(H, C: CompiledAutomaton, run: _Run, engine: str, p, x0, m0) -> Trace:
         events=events, segments=tuple(run.segments), variables=names, units=C.units,
         labels={m: C.labels[m] for m in run.modes}, initial=dict(zip(names, x0)),
         initial_mode=C.mode_ids[m0], final=dict(zip(names, run.x)),
-        final_mode=C.mode_ids[run.mode], numeric_modes=tuple(run.numeric))
+        final_mode=C.mode_ids[run.mode], numeric_modes=tuple(run.numeric),
+        policy=run.policy, choices=run.choices)
     metrics, errors = _metrics(H, trace)
     object.__setattr__(trace, "metrics", metrics)
     object.__setattr__(trace, "metric_errors", errors)

@@ -5,7 +5,7 @@ A :class:`Trace` is what :func:`hybrid.simulation.simulate` returns for either e
 ``status``, ``t_end``, ``modes``, ``events`` with ``t``, ``edge``, ``source``,
 ``target``, ``impulse``, ``pre``, ``post``, and ``metrics``) plus ``model``, ``engine``,
 ``message``, ``numeric_modes``, ``initial``, ``initial_mode``, ``final`` and
-``final_mode``. The same trace always gives byte-identical :meth:`Trace.dumps` output.
+``final_mode`` (and ``policy`` and ``choices`` for a model with may-transitions). The same trace always gives byte-identical :meth:`Trace.dumps` output.
 
 Example
 -------
@@ -183,6 +183,11 @@ class Trace:
         ``name -> value`` of the model's metrics (a number, a string or ``None``).
     metric_errors : dict
         ``name -> message`` for metrics that raised (their value is ``None``).
+    policy : str
+        When the model has may-transitions: the policy that chose their instants
+        (:mod:`hybrid.policies`); empty otherwise.
+    choices : int
+        Events at which only may-transitions were enabled (the run could have waited).
     """
 
     model: str
@@ -204,6 +209,8 @@ class Trace:
     numeric_modes: tuple[str, ...] = ()
     metrics: dict[str, Any] = field(default_factory=dict)
     metric_errors: dict[str, str] = field(default_factory=dict)
+    policy: str = ""
+    choices: int = 0
 
     # -- dense output ---------------------------------------------------------------------
     def sample(self, points_per_segment: int = 50) -> tuple[np.ndarray, np.ndarray]:
@@ -248,6 +255,7 @@ class Trace:
             "initial_mode": self.initial_mode, "initial": json_value(self.initial),
             "final_mode": self.final_mode, "final": json_value(self.final),
             **({"metric_errors": dict(self.metric_errors)} if self.metric_errors else {}),
+            **({"policy": self.policy, "choices": self.choices} if self.policy else {}),
         }
 
     def dumps(self, **options: Any) -> str:

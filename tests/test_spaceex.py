@@ -69,7 +69,13 @@ def test_bouncing_ball_file_imports_with_the_bound_constants_and_the_cfg_state(c
     assert hop.guard == sp.And(x <= 0, v < 0)
     assert dict(hop.reset) == {v: -c * v}
     assert H.initial_mode == "freefall" and dict(H.initial) == {x: 5, v: 0}
-    # the transition has no asap attribute: imported as urgent, and the log says so
+    # the transition has no asap attribute: a may-transition, as SpaceEx reads it
+    assert hop.urgent is False and H.may_edges == (hop,)
+    assert not caplog.records
+    # on request, imported as urgent, and the log says what that changes
+    with caplog.at_level(logging.WARNING, logger="hybrid.spaceex"):
+        U = load(DATA / "bouncing_ball.xml", may="urgent")
+    assert U.edge("hop").urgent is True
     assert any("without asap" in r.getMessage() and "line 17" in r.getMessage()
                for r in caplog.records)
 
@@ -110,6 +116,11 @@ def test_urgent_transitions_keep_their_meaning_and_may_transitions_are_flagged(c
         H = load(DATA / "urgent.xml")
     (t,) = _syms("t")
     assert dict(H.edge("go").reset) == {t: 0} and dict(H.edge("back").reset) == {t: 0}
+    assert (H.edge("go").urgent, H.edge("back").urgent) == (True, False)
+    assert not caplog.records
+    with caplog.at_level(logging.WARNING, logger="hybrid.spaceex"):
+        U = load(DATA / "urgent.xml", may="urgent")
+    assert U.edge("back").urgent is True
     messages = [r.getMessage() for r in caplog.records]
     assert len(messages) == 1 and "1 transition without asap" in messages[0]
     assert "line 17" in messages[0]  # 'back', not the asap transition 'go'
@@ -120,7 +131,7 @@ def test_urgent_transitions_keep_their_meaning_and_may_transitions_are_flagged(c
 
 # -- refusals: each construct, its message and its line ------------------------------------
 REFUSALS = [
-    ("nondeterministic_flow.xml", 7, "non-deterministic flow \"x' >= 1\""),
+    ("nondeterministic_flow.xml", 7, "non-deterministic flow \"x' + y' >= 1\""),
     ("two_flow_equations.xml", 7, "two flow equations for 'x'"),
     ("missing_flow.xml", 6, "no flow equation for 'y'"),
     ("havoc_assignment.xml", 11, "non-deterministic (havoc) assignment \"y' >= 0\""),

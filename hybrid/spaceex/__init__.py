@@ -6,7 +6,7 @@ returns a :class:`~hybrid.automaton.HybridAutomaton`; :func:`to_spaceex_files` w
 The XML is parsed with defusedxml (no document type declarations, entities or external
 references), expression text goes through the restricted parser, and every construct the
 toolkit cannot represent is refused with ``FILE:LINE: message``. The format, the name
-mapping and the semantics (urgent transitions) are described in docs/formats.md.
+mapping and the semantics (urgent and may-transitions) are described in docs/formats.md.
 
 Example
 -------
@@ -60,7 +60,7 @@ def _system(components: dict[str, Component], cfg: SpaceExConfig | None,
 
 def loads(xml: str | bytes, *, cfg: str | None = None, init: str | None = None,
           source: str = "<string>", cfg_source: str = "<cfg>", name: str | None = None,
-          may: str = "urgent") -> HybridAutomaton:
+          may: str = "may") -> HybridAutomaton:
     """Build an automaton from SpaceEx model text and configuration text.
 
     Parameters
@@ -76,9 +76,10 @@ def loads(xml: str | bytes, *, cfg: str | None = None, init: str | None = None,
         File names for messages.
     name : str, optional
         Model name if the file's toolkit note gives none (default: ``source``'s stem).
-    may : {"urgent", "refuse"}
-        Transitions without ``asap="true"``: import them as urgent (with a logged
-        warning) or refuse them.
+    may : {"may", "urgent", "refuse"}
+        Transitions without ``asap="true"``: import them as may-transitions (edges with
+        ``urgent=False``, SpaceEx's meaning), as urgent edges (with a logged warning), or
+        refuse them.
 
     Raises
     ------
@@ -136,7 +137,7 @@ def _read(reader, path: Path, limit: int, what: str):
 
 
 def load(path: str | os.PathLike, *, cfg: str | os.PathLike | None = None,
-         init: str | None = None, may: str = "urgent") -> HybridAutomaton:
+         init: str | None = None, may: str = "may") -> HybridAutomaton:
     """Load a SpaceEx model file and its configuration.
 
     Parameters
@@ -148,7 +149,7 @@ def load(path: str | os.PathLike, *, cfg: str | os.PathLike | None = None,
         beside the model, if there is one.
     init : str, optional
         An initial condition that replaces the configuration's ``initially``.
-    may : {"urgent", "refuse"}
+    may : {"may", "urgent", "refuse"}
         See :func:`loads`.
     """
     path = Path(path)

@@ -37,6 +37,12 @@ class ModelContext:
     inputs: dict[str, tuple[float, float]] = field(default_factory=dict)
     """The inputs (variables without a flow equation anywhere) and their ranges; their
     values are in ``constants``: a run holds them constant."""
+    discrete: set = field(default_factory=set)
+    """Variables without a flow anywhere that transitions assign (flow 0 between jumps)."""
+    rate_inputs: dict = field(default_factory=dict)
+    """Inputs made for flow inequalities: name -> (variable, where)."""
+    all_urgent: bool = False
+    """Import every transition as urgent (``may="urgent"``), not only the ``asap`` ones."""
     combinations: dict[str, tuple[str, ...]] = field(default_factory=dict)
     """For a parallel composition: each mode id's location (mode id) in each automaton."""
 

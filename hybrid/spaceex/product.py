@@ -211,7 +211,8 @@ def compose(parts: Sequence[Part], initial: Sequence[str], *, source: str,
             eid = base
         what = " + ".join(f"{parts[i].name}.{mv.id}" for i, mv in joint)
         edges.append(Edge(eid, mode_id(combo), mode_id(target), guard, reset,
-                          description=f"{what} from ({', '.join(combo)})"))
+                          description=f"{what} from ({', '.join(combo)})",
+                          urgent=any(mv.urgent for _, mv in joint)))
     return Product(parts, tuple(modes), tuple(edges), mode_id(start),
                    {mode_id(c): c for c in seen})
 

@@ -7,8 +7,9 @@ cannot represent is refused with the file and line: a flow that is not one equat
 ``x' == ...`` per variable (``x' >= ...`` and other non-deterministic flows), a
 non-deterministic ("havoc") assignment (``x' >= ...``, ``x := [a, b]``), an initial set
 that is not one state. SpaceEx transitions are *may* transitions unless marked
-``asap="true"``; the toolkit's guards are urgent, so a non-urgent transition is imported
-as urgent with a logged warning, or refused with ``may="refuse"``.
+``asap="true"``: they import as edges with ``urgent=False`` (``may="may"``, the
+default), or, on request, as urgent edges (``may="urgent"``) or not at all
+(``may="refuse"``).
 
 Example
 -------
@@ -48,8 +49,9 @@ __all__ = ["build_automaton", "MAY_POLICIES"]
 
 logger = logging.getLogger(__name__)
 
-MAY_POLICIES = ("urgent", "refuse")
-"""What to do with a transition not marked ``asap``: import it as urgent, or refuse it."""
+MAY_POLICIES = ("may", "urgent", "refuse")
+"""What to do with a transition not marked ``asap``: import it as a may-transition (an
+edge with ``urgent=False``), as an urgent edge, or refuse it."""
 
 
 def _check_names(flat: Flat, source: str) -> None:
@@ -90,13 +92,22 @@ def _flow(text: Text, inst: Instance, where: str, ctx: ModelContext) -> dict[sp.
     names = ctx.names(inst)
     toks = tokenize(text.value, what=f"{where} flow", source=ctx.source, line=text.line)
     out: dict[sp.Symbol, sp.Basic] = {}
+    rates: dict[sp.Symbol, list[float]] = {}
     for part in conjuncts(toks):
         snippet = tokens_text(part, text.value)
+        bound = _rate_bound(part, text, names, where, ctx)
+        if bound is not None:
+            sym, lo, hi = bound
+            span = rates.setdefault(sym, [-math.inf, math.inf])
+            span[0], span[1] = max(span[0], lo), min(span[1], hi)
+            continue
+        if any(t.kind == "op" and t.value in RANGE_OPS for t in part) and \
+                any(t.kind == "prime" for t in part):
+            ctx.fail(f"{where}: non-deterministic flow \"{snippet}\" is not supported (the "
+                     "toolkit reads x' == ... and bounds LO <= x' <= HI with numbers)",
+                     text.line)
         if len(part) >= 3 and part[0].kind == "name" and part[1].kind == "prime":
             op = part[2].value
-            if op in RANGE_OPS:
-                ctx.fail(f"{where}: non-deterministic flow \"{snippet}\" is not supported "
-                         "(the toolkit needs one equation x' == ... per variable)", text.line)
             if op not in ("==", "="):
                 ctx.fail(f"{where}: flow \"{snippet}\" is not an equation x' == ...",
                          text.line)
@@ -112,11 +123,84 @@ def _flow(text: Text, inst: Instance, where: str, ctx: ModelContext) -> dict[sp.
                                     source=ctx.source, line=text.line)
         elif any(t.kind == "prime" for t in part):
             ctx.fail(f"{where}: non-deterministic flow \"{snippet}\" is not supported (the "
-                     "toolkit needs one equation x' == ... per variable)", text.line)
+                     "toolkit reads x' == ... and bounds LO <= x' <= HI with numbers)",
+                     text.line)
         else:
             ctx.fail(f"{where}: flow \"{snippet}\" is not an equation x' == ... (put "
                      "constraints on the state in the invariant)", text.line)
+    for sym, (lo, hi) in rates.items():
+        if sym in out:
+            ctx.fail(f"{where}: {sym.name!r} has a flow equation and bounds on its rate",
+                     text.line)
+        if lo > hi:
+            ctx.fail(f"{where}: the rate of {sym.name!r} is bounded to the empty range "
+                     f"[{lo:g}, {hi:g}]", text.line)
+        out[sym] = _rate_input(sym, (lo, hi), where, ctx)
     return out
+
+
+def _rate_bound(part, text: Text, names, where: str, ctx: ModelContext
+                ) -> tuple[sp.Symbol, float, float] | None:
+    """``(x, lo, hi)`` of a flow conjunct ``x' <= e``, ``e <= x'``, ``a <= x' <= b`` (and
+    ``>=``, ``<``, ``>``) whose bounds are numbers once the constants are known; None
+    for any other conjunct."""
+    primes = [k for k, t in enumerate(part) if t.kind == "prime"]
+    ops = [k for k, t in enumerate(part) if t.kind == "op" and t.value in RANGE_OPS]
+    if len(primes) != 1 or not ops or len(ops) > 2 or part[primes[0] - 1].kind != "name":
+        return None
+    k = primes[0]
+    sym = names.get(part[k - 1].value)
+    if sym is None or not ctx.is_variable(sym):
+        return None
+    pieces = [(0, ops[0])] + [(a + 1, b) for a, b in zip(ops, ops[1:] + [len(part)])]
+    spans = [part[a:b] for a, b in pieces]
+    if sum(1 for sp_ in spans if len(sp_) == 2 and sp_[1].kind == "prime") != 1:
+        return None
+    lo, hi = -math.inf, math.inf
+    for j, op_index in enumerate(ops):
+        left, right = spans[j], spans[j + 1]
+        rate_left = len(left) == 2 and left[1].kind == "prime"
+        rate_right = len(right) == 2 and right[1].kind == "prime"
+        if not (rate_left or rate_right):
+            return None
+        other = right if rate_left else left
+        value = _number(other, text, names, f"{where} bound on the rate of {sym.name!r}", ctx)
+        below = part[op_index].value in ("<", "<=")
+        if rate_left == below:   # x' <= v, or v >= x'
+            hi = min(hi, value)
+        else:
+            lo = max(lo, value)
+    return sym, lo, hi
+
+
+def _number(tokens, text: Text, names, what: str, ctx: ModelContext) -> float:
+    expr = parse_tokens(tokens, text.value, names, boolean=False, what=what,
+                        source=ctx.source, line=text.line)
+    values = {ctx.symbols[n]: sp.Float(v) if isinstance(v, float) else sp.Integer(v)
+              for n, v in ctx.constants.items() if v is not None}
+    value = expr.xreplace(values)
+    if not value.is_number:
+        ctx.fail(f"{what}: \"{tokens_text(tokens, text.value)}\" is not a number (a bound on "
+                 "a rate must be a number or a constant with a value)", text.line)
+    return float(value)
+
+
+def _rate_input(sym: sp.Symbol, span: tuple[float, float], where: str,
+                ctx: ModelContext) -> sp.Symbol:
+    """The input standing for a bounded rate ``lo <= x' <= hi``: ``x' == x_rate`` with
+    ``x_rate`` an input over ``[lo, hi]`` (one input per variable and range)."""
+    for name, (known, _) in ctx.rate_inputs.items():
+        if known == sym and ctx.inputs[name] == span:
+            return ctx.symbols[name]
+    name, k = f"{sym.name}_rate", 1
+    while name in ctx.symbols:
+        k += 1
+        name = f"{sym.name}_rate{k}"
+    ctx.symbols[name] = sp.Symbol(name, real=True)
+    ctx.inputs[name] = span
+    ctx.constants[name] = None
+    ctx.rate_inputs[name] = (sym, where)
+    return ctx.symbols[name]
 
 
 def _dynamics(parts, ctx: ModelContext) -> tuple[dict, list]:
@@ -149,6 +233,7 @@ def _mode_dynamics(loc: Location, ctx: ModelContext) -> tuple[dict, sp.Basic]:
     """The flow and invariant of a mode: the location's and the composed components'."""
     flow, invariants = _dynamics([(ctx.flat.main, loc)] + [
         (inst, inst.component.locations[0]) for inst in ctx.flat.extras], ctx)
+    flow = {**{s: sp.Integer(0) for s in ctx.discrete}, **flow}
     if sp.false in invariants:
         return _zero_flows(flow, ctx), sp.false
     for sym in ctx.symbols.values():
@@ -181,7 +266,12 @@ def _assignment(text: Text, where: str, ctx: ModelContext, inst: Instance | None
         primed = len(part) > 1 and part[1].kind == "prime"
         i = 2 if primed else 1
         op = part[i].value if len(part) > i and part[0].kind == "name" else None
-        if op == ":=" or (primed and op in ("==", "=")):
+        if op == "=" and not primed:
+            logger.warning("%s:%d: %s: \"%s\" read as the assignment %s' := ... (as HyST "
+                           "reads it; SpaceEx's grammar would make it a condition on the "
+                           "state before the jump)", ctx.source, text.line, where, snippet,
+                           part[0].value)
+        if op == ":=" or op == "=" or (primed and op == "=="):
             sym = names.get(part[0].value)
             if sym is None or not ctx.is_variable(sym):
                 kind = "an undeclared name" if sym is None else "a constant"
@@ -196,7 +286,7 @@ def _assignment(text: Text, where: str, ctx: ModelContext, inst: Instance | None
         elif primed and op in RANGE_OPS:
             ctx.fail(f"{where}: non-deterministic (havoc) assignment \"{snippet}\" is not "
                      "supported (assign one value: x' := ...)", text.line)
-        elif op in ("==", "=") + RANGE_OPS:
+        elif op in ("==",) + RANGE_OPS:
             ctx.fail(f"{where}: \"{snippet}\" in the assignment is a condition on the state "
                      "before the jump; write it in the guard", text.line)
         else:
@@ -227,8 +317,8 @@ def _check_urgency(transitions: tuple[Transition, ...], may: str, ctx: ModelCont
     lazy = [t for t in transitions if not t.asap]
     if lazy and may == "refuse":
         ctx.fail("transition is not urgent (asap=\"true\"); SpaceEx may take it at any time "
-                 "its guard holds, the toolkit only as soon as it holds", lazy[0].line)
-    if lazy:
+                 "its guard holds (import it with may=\"may\")", lazy[0].line)
+    if lazy and may == "urgent":
         plural = "s" if len(lazy) > 1 else ""
         logger.warning("%s: %d transition%s without asap=\"true\" (line%s %s) imported as "
                        "urgent: the toolkit fires a guard as soon as it holds, SpaceEx may "
@@ -237,7 +327,7 @@ def _check_urgency(transitions: tuple[Transition, ...], may: str, ctx: ModelCont
 
 
 def _edge(t: Transition, eid: str, note: tuple[str, Meta], mode_ids: Mapping[str, str],
-          names, expanded, ctx: ModelContext) -> Edge:
+          names, expanded, may: str, ctx: ModelContext) -> Edge:
     free, meta = note
     where = f"transition {eid!r}"
     for end in (t.source, t.target):
@@ -256,7 +346,7 @@ def _edge(t: Transition, eid: str, note: tuple[str, Meta], mode_ids: Mapping[str
                              what=f"{where} impulse", meta=meta)
     return Edge(eid, mode_ids[t.source], mode_ids[t.target], guard, reset,
                 meta.get("priority", int), meta.text("description", "" if meta else free),
-                impulse)
+                impulse, urgent=t.asap or may == "urgent")
 
 
 def _edges(comp: Component, mode_ids: Mapping[str, str], may: str, names, expanded,
@@ -265,7 +355,7 @@ def _edges(comp: Component, mode_ids: Mapping[str, str], may: str, names, expand
     notes = [_note(t.note, t.line, f"transition at line {t.line}", ctx)
              for t in comp.transitions]
     ids = _edge_ids(comp.transitions, [meta for _, meta in notes])
-    return [_edge(t, eid, note, mode_ids, names, expanded, ctx)
+    return [_edge(t, eid, note, mode_ids, names, expanded, may, ctx)
             for t, eid, note in zip(comp.transitions, ids, notes)]
 
 
@@ -284,10 +374,26 @@ def _mode(loc: Location, mode_id: str, names, expanded, ctx: ModelContext) -> Mo
                 meta.get("terminal", bool, False), meta.text("description", "" if meta else free))
 
 
+def _assigned(flat: Flat, ctx: ModelContext) -> set[str]:
+    """The global names some transition assigns (``x' == ...``, ``x := ...``, ``x = ...``)."""
+    out: set[str] = set()
+    for inst in (*flat.automata, *flat.extras):
+        for t in inst.component.transitions:
+            if t.assignment is None or "[" in t.assignment.value:  # refused later
+                continue
+            toks = tokenize(t.assignment.value, what="assignment", source=ctx.source,
+                            line=t.assignment.line)
+            out.update(inst.names.get(a.value, a.value) for a, b in zip(toks, toks[1:])
+                       if a.kind == "name" and (b.kind == "prime" or b.value in (":=", "=")))
+    return out
+
+
 def _inputs(flat: Flat, ctx: ModelContext) -> dict[str, tuple[float, float]]:
     """The variables no location of any component gives a flow equation (SpaceEx's
     inputs: uncontrolled, free within the invariants), with the range the one-variable
-    bounds of the invariants give them (intersected over the locations that bound them)."""
+    bounds of the invariants give them (intersected over the locations that bound them).
+    A variable without a flow anywhere that a transition assigns is no input but a
+    *discrete* variable (``ctx.discrete``): it keeps its value between jumps (flow 0)."""
     flowing: set[str] = set()
     for inst in (*flat.automata, *flat.extras):
         for loc in inst.component.locations:
@@ -297,7 +403,11 @@ def _inputs(flat: Flat, ctx: ModelContext) -> dict[str, tuple[float, float]]:
                             source=ctx.source, line=loc.flow.line)
             flowing.update(inst.names.get(a.value, a.value) for a, b in zip(toks, toks[1:])
                            if a.kind == "name" and b.kind == "prime")
-    free = [g.name for g in flat.globals if not g.constant and g.name not in flowing]
+    assigned = _assigned(flat, ctx)
+    ctx.discrete = {ctx.symbols[g.name] for g in flat.globals
+                    if not g.constant and g.name not in flowing and g.name in assigned}
+    free = [g.name for g in flat.globals if not g.constant and g.name not in flowing
+            and g.name not in assigned]
     out: dict[str, tuple[float, float]] = {}
     for name in free:
         x = ctx.symbols[name]
@@ -348,6 +458,12 @@ def _declarations(flat: Flat, meta: Meta, ctx: ModelContext) -> tuple[list, list
         else:
             variables.append(Variable(g.name, ctx.symbols[g.name], entry.text("unit"),
                                       read_bounds(entry), entry.text("description")))
+    for k, (name, (sym, where)) in enumerate(ctx.rate_inputs.items()):
+        lo, hi = ctx.inputs[name]
+        parameters.insert(k, Parameter(  # first, where the export writes inputs
+            name, ctx.symbols[name], ctx.constants[name], "",
+            f"the rate of {sym.name} ({where}: {lo:g} <= {sym.name}' <= {hi:g})",
+            "a flow inequality of the SpaceEx model", (lo, hi)))
     return variables, parameters
 
 
@@ -375,8 +491,8 @@ def _part(inst: Instance, ctx: ModelContext) -> tuple[Part, dict[str, str]]:
                                                            ctx)
         reset = {} if t.assignment is None else _assignment(t.assignment, where, ctx, inst)
         label = inst.labels.get(t.label.value) if t.label is not None else None
-        moves.append(Move(eid, ids[t.source], ids[t.target], label, guard, reset, t.asap,
-                          t.line))
+        moves.append(Move(eid, ids[t.source], ids[t.target], label, guard, reset,
+                          t.asap or ctx.all_urgent, t.line))
     return Part(inst.name, modes, tuple(moves), frozenset(inst.labels.values())), ids
 
 
@@ -400,14 +516,14 @@ def _product(flat: Flat, ctx: ModelContext, initially: Initially, may: str):
         if mode.invariant is sp.false:
             continue
         for sym in ctx.symbols.values():
-            if ctx.is_variable(sym) and sym not in mode.flow:
+            if ctx.is_variable(sym) and sym not in mode.flow and sym not in ctx.discrete:
                 ctx.fail(f"location {mode.id!r}: no automaton gives a flow equation for "
                          f"{sym.name!r}, which other locations give one (SpaceEx leaves it "
                          f"free here; the toolkit needs a flow: {sym.name}' == 0 keeps it "
                          "constant)", None)
     order = {s: i for i, s in enumerate(ctx.symbols.values())}
-    flows = [_zero_flows(dict(m.flow), ctx) if m.invariant is sp.false else m.flow
-             for m in P.modes]
+    flows = [_zero_flows(dict(m.flow), ctx) if m.invariant is sp.false else
+             {**{s: sp.Integer(0) for s in ctx.discrete}, **m.flow} for m in P.modes]
     modes = [Mode(m.id, dict(sorted(f.items(), key=lambda kv: order[kv[0]])),
                   m.invariant, m.label) for m, f in zip(P.modes, flows)]
     logger.info("%s: %s", ctx.source, P.size_text())
@@ -457,7 +573,7 @@ def _start(regions: list[Region], modes: list[Mode], ctx: ModelContext,
 
 
 def build_automaton(flat: Flat, *, source: str, name: str, initially: Initially | None,
-                    may: str = "urgent", forbidden: Initially | None = None,
+                    may: str = "may", forbidden: Initially | None = None,
                     horizon: float | None = None) -> HybridAutomaton:
     """The automaton of a flattened SpaceEx model.
 
@@ -475,8 +591,8 @@ def build_automaton(flat: Flat, *, source: str, name: str, initially: Initially 
         The configuration's forbidden states (the model's specification).
     horizon : float or None
         The configuration's ``time-horizon`` (the specification's horizon).
-    may : {"urgent", "refuse"}
-        What to do with transitions not marked ``asap="true"``.
+    may : {"may", "urgent", "refuse"}
+        What to do with transitions not marked ``asap="true"`` (:data:`MAY_POLICIES`).
 
     Raises
     ------
@@ -491,6 +607,7 @@ def build_automaton(flat: Flat, *, source: str, name: str, initially: Initially 
     ctx = ModelContext(source, flat, symbols,
                        {g.name: g.value for g in flat.globals if g.constant})
     ctx.inputs = _inputs(flat, ctx)
+    ctx.all_urgent = may == "urgent"
     ctx.constants.update(dict.fromkeys(ctx.inputs))  # a value comes from initially or the range
     if initially is None:
         ctx.fail("no initial condition: give a .cfg file with initially = \"...\" beside the "

@@ -3,8 +3,8 @@
 The model is a base component named after the automaton, holding the variables
 (``dynamics="any"``), the parameters (``dynamics="const"``), one label per edge, a location
 per mode and a transition per edge, and a network component ``system`` that instantiates it
-with every parameter mapped to its value. Every transition is marked ``asap="true"``
-(urgent), which is the toolkit's semantics. Expressions are written with auxiliaries
+with every parameter mapped to its value. An urgent edge is a transition marked
+``asap="true"``, a may-transition (``urgent=False``) one without it. Expressions are written with auxiliaries
 expanded, so any SpaceEx tool reads the real dynamics; the ``<note>`` elements carry what
 SpaceEx has no place for (see :mod:`hybrid.spaceex.notes`), so that importing the file gives
 back an automaton equal to the original.
@@ -148,8 +148,8 @@ def _location(comp: ET.Element, H: HybridAutomaton, mode: Mode, number: int) -> 
 
 
 def _transition(comp: ET.Element, H: HybridAutomaton, edge: Edge, ids: Mapping[str, int]):
-    node = _sub(comp, "transition", source=str(ids[edge.source]),
-                target=str(ids[edge.target]), asap="true")
+    ends = {"source": str(ids[edge.source]), "target": str(ids[edge.target])}
+    node = _sub(comp, "transition", **ends, **({"asap": "true"} if edge.urgent else {}))
     meta: dict[str, Any] = {"id": edge.id}
     if edge.priority is not None:
         meta["priority"] = edge.priority

@@ -7,6 +7,7 @@ from __future__ import annotations
 
 from hybrid.engines import ENGINES
 from hybrid.grid import apply_assignments, evaluate_value
+from hybrid.policies import parse_policy
 from hybrid.simulation import simulate
 from hybrid.trace import Trace
 
@@ -25,6 +26,11 @@ def add_arguments(parser) -> None:
                              "run: a number in its range, or one drawn uniformly from the "
                              "range with the seed (repeatable; default: the model's)")
     parser.add_argument("--engine", choices=sorted(ENGINES), default="exact")
+    parser.add_argument("--policy", default="urgent", metavar="urgent|latest|random:SEED",
+                        help="when the run takes a may-transition (an edge that is not "
+                             "urgent, SpaceEx's default): at the first instant its guard "
+                             "holds (urgent, the default), as late as the invariant allows "
+                             "(latest), or at an instant drawn from the seed (random:SEED)")
     parser.add_argument("--t-end", type=float, default=100.0, metavar="T",
                         help="horizon (default 100)")
     parser.add_argument("--max-events", type=int, default=10_000, metavar="N")
@@ -102,6 +108,10 @@ def format_trace(trace: Trace) -> str:
              f"  {trace.message}"]
     if trace.numeric_modes and trace.engine != "numeric":
         lines.append(f"  integrated numerically: {', '.join(trace.numeric_modes)}")
+    if trace.policy:
+        lines.append(f"  the model has may-transitions: {trace.choices} of the "
+                     f"{len(trace.events)} events were choices (the run could have waited), "
+                     f"taken by the policy {trace.policy}")
     lines.append("")
     if trace.events:
         w_edge = max(4, *(len(e.edge) for e in trace.events))
@@ -128,6 +138,7 @@ def format_trace(trace: Trace) -> str:
 
 def run(args) -> int:
     fmt = plot_format(args.plot)
+    policy = parse_policy(args.policy)
     H = load(args.model, init=args.init, cfg=args.cfg)
     variables = None
     if args.vars:
@@ -138,7 +149,8 @@ def run(args) -> int:
     values.update(input_values(H, args.input))
     initial = initial_values(H, args.initial, values)
     trace = simulate(H, parameters=values, t_end=args.t_end, engine=args.engine,
-                     max_events=args.max_events, initial=initial or None, mode=args.mode)
+                     max_events=args.max_events, initial=initial or None, mode=args.mode,
+                     policy=policy)
     if fmt is not None:
         from reports.figures import figure_bytes, plot_trace
         write_atomic(args.plot, figure_bytes(plot_trace(trace, variables=variables), fmt))

@@ -44,10 +44,11 @@ def add_arguments(parser) -> None:
                         help=f"how far in time the flowpipes go (default {DEFAULT_HORIZON:g})")
     parser.add_argument("--max-jumps", type=int, default=400, metavar="N",
                         help="most transitions of a run (default 400)")
-    parser.add_argument("--semantics", choices=("urgent", "may"), default="urgent",
+    parser.add_argument("--semantics", choices=("urgent", "may"), default=None,
                         help="urgent: an edge fires as soon as its guard holds (the "
                              "simulator's reading); may: whenever its guard holds (SpaceEx's "
-                             "reading; affine flows only; a proof holds for urgent too)")
+                             "reading; polynomial flows; a proof holds for urgent too). "
+                             "Default: may when the model has may-transitions, else urgent")
     parser.add_argument("--max-sets", type=int, default=DEFAULT_MAX_SETS, metavar="N",
                         help="boxes of the initial set that may get a flowpipe of their own "
                              f"when refining (default {DEFAULT_MAX_SETS})")
@@ -108,7 +109,8 @@ def format_result(result, H=None) -> str:
                   "to there")
     else:
         limits = "; every run ends in a terminal mode"
-    lines.append(f"horizon {result.horizon:g}, at most {result.max_jumps} jumps{limits}")
+    lines.append(f"horizon {result.horizon:g}, at most {result.max_jumps} jumps, "
+                 f"{result.semantics} transitions{limits}")
     lines.append("forbidden: " + " | ".join(
         f"{'loc() == ' + r.mode + ' & ' if r.mode else ''}{r.condition}"
         for r in result.regions))

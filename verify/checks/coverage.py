@@ -13,7 +13,10 @@ holding in the simulator's just-after sense either. Such a state is a ``coverage
 **Exits.** Where the flow leaves an inequality of the invariant (the state satisfies the
 closed invariant, and the invariant is false just after: an atom ``p >= 0`` at ``p = 0``
 with the first non-zero Lie derivative negative), some edge must fire; otherwise a run is
-``blocked`` there (error). Terminal modes are exempt.
+``blocked`` there (error). Terminal modes are exempt, and so is the time horizon of an
+invariant (``t <= Tmax`` on a global clock, :mod:`hybrid.horizons`): the exits are
+searched before it, and the horizon itself is reported as ``horizon`` (info), with a state
+at it.
 
 Example
 -------
@@ -34,6 +37,7 @@ from __future__ import annotations
 import sympy as sp
 
 from hybrid.automaton import Edge
+from hybrid.horizons import describe, global_clocks, time_bounds
 
 from ..findings import Finding
 from ._base import CheckContext, show
@@ -104,14 +108,28 @@ def _family_findings(ctx: CheckContext, mode_id: str) -> list[Finding]:
     return out
 
 
-def _exit_findings(ctx: CheckContext, mode_id: str) -> list[Finding]:
+def _horizon_findings(ctx: CheckContext, mode_id: str, bounds) -> list[Finding]:
+    m = ctx.mode(mode_id)
+    at = [sp.Eq(clock, bound) for clock, bound in bounds]
+    return ctx.judge(
+        [ctx.bounds, closure(m.invariant), sp.Or(*at)], check=NAME, kind="horizon",
+        severity="info", mode=mode_id, edges=(),
+        message=(f"the invariant of mode '{mode_id}' ends at the time horizon "
+                 f"{describe(bounds)}: runs that reach it end there (status t_end), "
+                 "which is the end of the question, not a blocked run"),
+        question=f"whether the time horizon of '{mode_id}' can be reached")
+
+
+def _exit_findings(ctx: CheckContext, mode_id: str, clocks) -> list[Finding]:
     m = ctx.mode(mode_id)
     if m.terminal or m.invariant is sp.true:
         return []
     edges = ctx.model.out_edges(mode_id)
+    bounds = time_bounds(ctx.model, mode_id, clocks)
     condition = [ctx.bounds, closure(m.invariant), Negation(ctx.stays(mode_id)),
-                 *[Negation(ctx.fires(e.id)) for e in edges]]
-    return ctx.judge(
+                 *[Negation(ctx.fires(e.id)) for e in edges],
+                 *[sp.StrictLessThan(clock, bound) for clock, bound in bounds]]
+    return (_horizon_findings(ctx, mode_id, bounds) if bounds else []) + ctx.judge(
         condition, check=NAME, kind="blocked", severity="error", mode=mode_id,
         edges=tuple(e.id for e in edges),
         message=(f"in mode '{mode_id}' the flow can leave the invariant "
@@ -123,7 +141,8 @@ def _exit_findings(ctx: CheckContext, mode_id: str) -> list[Finding]:
 def run(ctx: CheckContext) -> list[Finding]:
     """Coverage holes of split triggers, then unguarded invariant exits, per mode."""
     out: list[Finding] = []
+    clocks = global_clocks(ctx.model)
     for m in ctx.model.modes:
         out += _family_findings(ctx, m.id)
-        out += _exit_findings(ctx, m.id)
+        out += _exit_findings(ctx, m.id, clocks)
     return out

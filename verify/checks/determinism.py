@@ -7,7 +7,8 @@ a guard on its boundary with the flow leaving it does not count, so an impact se
 and the edge that follows it do not clash on the state the impact leaves behind. Such a
 state is an ``overlap``: an **error**, or **info** when the edges' priorities settle it
 (:func:`hybrid.semantics.resolve_priority`: the lower number wins, a numbered edge beats an
-unnumbered one).
+unnumbered one) or when both are may-transitions (``urgent=False``: a choice the model
+leaves open by design, which the simulator's policy takes, :mod:`hybrid.policies`).
 
 Example
 -------
@@ -40,6 +41,9 @@ NAME = "determinism"
 
 def _priority_note(a: Edge, b: Edge) -> tuple[str, str]:
     best = resolve_priority([a, b])
+    if len(best) > 1 and not (a.urgent or b.urgent):
+        return "info", ("; both are may-transitions: which one a run takes is a choice the "
+                        "model leaves open")
     if len(best) == 1:
         loser = b if best[0] is a else a
         return "info", (f"; priority settles it: '{best[0].id}' (priority "

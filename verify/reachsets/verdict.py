@@ -88,6 +88,7 @@ class SafetyResult:
     tried: list[str] = field(default_factory=list)
     counterexample: dict | None = None
     methods: tuple[str, ...] = ()
+    semantics: str = "urgent"
 
     def bounds(self) -> dict[str, list[float]]:
         return self.pipe.bounds() if len(self.pipe) else {}
@@ -100,6 +101,7 @@ class SafetyResult:
                              for r in self.regions],
                "initial": [s.to_json() for s in self.starts],
                "horizon": self.horizon, "max_jumps": self.max_jumps,
+               "semantics": self.semantics,
                "up_to": list(self.up_to), "methods": list(self.methods),
                "bounds": self.bounds(), "modes": self.pipe.mode_bounds() if len(self.pipe)
                else {},
@@ -125,7 +127,7 @@ class _Box:
 
 def verify_safety(H: HybridAutomaton, *, init: Mapping[str, tuple[float, float]] | None = None,
                   forbidden: Sequence[Region] | None = None, horizon: float | None = None,
-                  max_jumps: int = 400, semantics: str = "urgent",
+                  max_jumps: int = 400, semantics: str | None = None,
                   max_sets: int = DEFAULT_MAX_SETS, falsify: int = DEFAULT_FALSIFY,
                   pieces: int = DEFAULT_PIECES, constant_inputs: bool = False,
                   progress=None, workers: int = 1) -> SafetyResult:
@@ -142,11 +144,12 @@ def verify_safety(H: HybridAutomaton, *, init: Mapping[str, tuple[float, float]]
     horizon, max_jumps : float, int
         How far the flowpipes go (time, transitions); ``horizon`` defaults to the
         specification's (a SpaceEx .cfg's ``time-horizon``), else :data:`DEFAULT_HORIZON`.
-    semantics : {"urgent", "may"}
+    semantics : {"urgent", "may"}, optional
         ``urgent``: the simulator's reading, an edge fires as soon as its guard holds;
-        ``may``: SpaceEx's, an edge may fire whenever its guard holds (the affine method
-        only; its runs include the urgent ones, and a counterexample is an urgent run,
-        which is a may run too).
+        ``may``: SpaceEx's, an edge may fire whenever its guard holds (the affine and
+        linearised methods; its runs include the urgent ones, and a counterexample is an
+        urgent run, which is a may run too). Default: ``may`` when the model has
+        may-transitions (``Edge.urgent`` false), else ``urgent``.
     max_sets, falsify, pieces : int
         The refinement budget (boxes), the simulated points, time pieces per stretch.
     constant_inputs : bool
@@ -163,6 +166,8 @@ def verify_safety(H: HybridAutomaton, *, init: Mapping[str, tuple[float, float]]
         No forbidden set, bad limits, an unsupported semantics, unknown names.
     """
     began = time.process_time(), time.perf_counter()
+    if semantics is None:
+        semantics = "may" if H.may_edges else "urgent"
     if semantics not in ("urgent", "may"):
         raise OptionError(f"--semantics {semantics}: expected urgent or may")
     regions = tuple(forbidden if forbidden is not None else H.specification.forbidden)
@@ -184,7 +189,7 @@ def verify_safety(H: HybridAutomaton, *, init: Mapping[str, tuple[float, float]]
     widths = _widths(all_starts)
     result = SafetyResult(H.name, "unknown", regions, tuple(all_starts),
                           Flowpipe(tuple(v.name for v in H.variables), ()), horizon,
-                          int(max_jumps))
+                          int(max_jumps), semantics=semantics)
     waiting = [_Box(s) for s in all_starts]
     kept: list[_Box] = []
     tried_points: set = set()

@@ -4,7 +4,7 @@
     <param name="x" type="real" local="false" d1="1" d2="1" dynamics="any" />
     <param name="y" type="real" local="false" d1="1" d2="1" dynamics="any" />
     <location id="1" name="a">
-      <flow>x' &gt;= 1 &amp; y' == 0</flow>
+      <flow>x' + y' &gt;= 1 &amp; y' == 0</flow>
     </location>
   </component>
 </sspaceex>

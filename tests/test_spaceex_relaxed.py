@@ -1,0 +1,94 @@
+"""SpaceEx constructs people write that the importer reads with their meaning: bounded
+rates (flow inequalities) as inputs, ``x = e`` in an assignment as a reset, variables
+without a flow that transitions assign (fixtures written for the suite)."""
+from __future__ import annotations
+
+import logging
+from pathlib import Path
+
+import pytest
+import sympy as sp
+
+from hybrid.simulation import simulate
+from hybrid.spaceex import SpaceExError, load, loads, to_spaceex_files
+
+DATA = Path(__file__).parent / "data" / "spaceex"
+NS = 'xmlns="http://www-verimag.imag.fr/xml-namespaces/sspaceex"'
+
+
+def _model(flow_a: str, assignment: str = "", extra: str = "") -> str:
+    flow_b = "x' == -1" + (" &amp; k' == 0" if "k'" in flow_a else "")
+    return f'''<sspaceex {NS} version="0.2" math="SpaceEx">
+  <component id="m">
+    <param name="x" type="real" local="false" d1="1" d2="1" dynamics="any" />
+    <param name="k" type="real" local="false" d1="1" d2="1" dynamics="any" />{extra}
+    <location id="1" name="a"><invariant>x &lt;= 4</invariant><flow>{flow_a}</flow></location>
+    <location id="2" name="b"><invariant>x &gt;= 0</invariant><flow>{flow_b}</flow></location>
+    <transition source="1" target="2" asap="true"><guard>x &gt;= 4</guard>
+      <assignment>{assignment or "x' == x"}</assignment></transition>
+    <transition source="2" target="1" asap="true"><guard>x &lt;= 0</guard></transition>
+  </component>
+</sspaceex>'''
+
+
+def test_a_bounded_rate_is_an_input_over_its_range_and_survives_a_round_trip():
+    H = load(DATA / "rate_bounds.xml")
+    level = sp.Symbol("level", real=True)
+    rate = H.parameter("level_rate")
+    assert rate.is_input and tuple(rate.input_range) == (1.0, 2.0) and rate.value == 1.5
+    assert dict(H.mode("fill").flow) == {level: rate.symbol}
+    assert dict(H.mode("drain").flow) == {level: -1}
+    files = to_spaceex_files(H)
+    assert loads(files.xml, cfg=files.cfg, source="again.xml") == H
+    # the rate a run holds decides when the tank is full: 10 / rate
+    for value in (1.0, 1.5, 2.0):
+        tr = simulate(H, parameters={"level_rate": value}, t_end=30)
+        assert tr.events[0].edge == "full" and tr.events[0].t == pytest.approx(10 / value)
+
+
+@pytest.mark.parametrize("flow, span", [
+    ("x' &gt;= 1 &amp; x' &lt;= 3 &amp; k' == 0", (1.0, 3.0)),
+    ("1 &lt;= x' &lt;= 3 &amp; k' == 0", (1.0, 3.0)),
+    ("3 &gt;= x' &amp; x' &gt; 1 &amp; k' == 0", (1.0, 3.0)),
+    ("x' &gt;= 0.5 &amp; k' == 0", (0.5, float("inf"))),
+])
+def test_the_forms_of_a_rate_bound_give_one_range(flow, span):
+    H = loads(_model(flow), init="x == 0 & k == 0", source="rates.xml")
+    assert tuple(H.parameter("x_rate").input_range) == span
+
+
+def test_rate_bounds_that_are_not_numbers_are_refused_in_one_line():
+    with pytest.raises(SpaceExError) as err:
+        loads(_model("x' &lt;= k &amp; k' == 0"), init="x == 0 & k == 0", source="r.xml")
+    assert err.value.line == 5 and "not a number" in err.value.reason
+    with pytest.raises(SpaceExError) as err:
+        loads(_model("x' &gt;= 3 &amp; x' &lt;= 1 &amp; k' == 0"), init="x == 0 & k == 0",
+              source="r.xml")
+    assert "empty range [3, 1]" in err.value.reason
+
+
+def test_x_equals_e_in_an_assignment_is_a_reset_and_the_log_says_how_it_was_read(caplog):
+    with caplog.at_level(logging.WARNING, logger="hybrid.spaceex"):
+        H = loads(_model("x' == 1 &amp; k' == 0", assignment="k = 1 &amp; x := 0"),
+                  init="x == 0 & k == 0", source="eq.xml")
+    x, k = sp.symbols("x k", real=True)
+    (edge,) = [e for e in H.edges if e.source == "a"]
+    assert dict(edge.reset) == {k: 1, x: 0}
+    assert any("read as the assignment k' :=" in r.getMessage() and "eq.xml:8" in r.getMessage()
+               for r in caplog.records)
+    # x == e without a prime is still a condition on the state before the jump: refused
+    with pytest.raises(SpaceExError, match="condition on the state"):
+        loads(_model("x' == 1 &amp; k' == 0", assignment="k == 1"), init="x == 0 & k == 0",
+              source="eq.xml")
+
+
+def test_a_variable_without_a_flow_that_a_transition_assigns_is_discrete():
+    H = loads(_model("x' == 1", assignment="k := k + 1"), init="x == 0 & k == 0", source="discrete.xml")
+    x, k = sp.symbols("x k", real=True)
+    assert [v.name for v in H.variables] == ["x", "k"] and not H.parameters
+    assert dict(H.mode("a").flow) == {x: 1, k: 0} and dict(H.mode("b").flow)[k] == 0
+    tr = simulate(H, t_end=20)
+    counts = [e.post["k"] for e in tr.events if e.source == "a"]
+    assert counts == [1, 2, 3]  # one count per trip (t = 4, 12, 20), kept between jumps
+    files = to_spaceex_files(H)
+    assert loads(files.xml, cfg=files.cfg, source="again.xml") == H

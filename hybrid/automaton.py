@@ -141,6 +141,11 @@ class Edge:
     invariant ends; the simulator's ``policy`` chooses the instant
     (:mod:`hybrid.policies`).
 
+    ``choose`` makes a reset nondeterministic: it maps a variable to ``(low, high)``, and
+    the jump sets it to any value in that interval (``None``: unbounded on that side). The
+    bounds are expressions of the parameters (not of the state); a variable is in
+    ``reset`` or in ``choose``, not both. The simulator picks the value by its policy.
+
     >>> import sympy as sp
     >>> t = sp.Symbol("t", real=True)
     >>> Edge("go", "a", "b", t >= 1, urgent=False).urgent
@@ -156,9 +161,13 @@ class Edge:
     description: str = ""
     impulse: sp.Expr | None = None
     urgent: bool = True
+    choose: Mapping[sp.Symbol, tuple[sp.Expr | None, sp.Expr | None]] = field(
+        default_factory=dict)
 
     def __post_init__(self):
         object.__setattr__(self, "reset", _frozen_map(self.reset))
+        object.__setattr__(self, "choose", _frozen_map(
+            {x: tuple(bounds) for x, bounds in (self.choose or {}).items()}))
         if not isinstance(self.urgent, bool):
             raise ModelError(f"edge {self.id!r}: urgent must be True or False, "
                              f"got {self.urgent!r}")
@@ -311,6 +320,20 @@ class HybridAutomaton:
             raise ModelError(f"no edge {edge_id!r} in model '{self.name}'") from None
 
     @property
+    def chosen_resets(self) -> tuple[Edge, ...]:
+        """The edges with a nondeterministic reset (``Edge.choose``), in declaration order."""
+        return tuple(e for e in self.edges if e.choose)
+
+    def refuse_chosen_resets(self, what: str) -> None:
+        """Raise ``ModelError`` naming the first edge with a nondeterministic reset, for an
+        analysis (``what``) that does not cover them."""
+        for e in self.chosen_resets:
+            x, (lo, hi) = next(iter(e.choose.items()))
+            raise ModelError(f"edge '{e.id}' sets {x} to any value in [{lo}, {hi}] (a "
+                             f"nondeterministic reset): {what} does not cover such resets "
+                             "yet (hybrid simulate does)")
+
+    @property
     def may_edges(self) -> tuple[Edge, ...]:
         """The may-transitions (edges with ``urgent=False``), in declaration order."""
         return tuple(e for e in self.edges if not e.urgent)
@@ -455,6 +478,8 @@ class HybridAutomaton:
                               invariant=sub(m.invariant)) for m in self.modes)
         edges = tuple(replace(e, guard=sub(e.guard),
                               reset={x: sub(r) for x, r in e.reset.items()},
+                              choose={x: (sub(lo), sub(hi)) for x, (lo, hi) in
+                                      e.choose.items()},
                               impulse=sub(e.impulse)) for e in self.edges)
         return self._copy(parameters=(), auxiliaries=(), modes=modes, edges=edges,
                           initial={x: sub(v) for x, v in self.initial.items()}, analyses=(),
@@ -498,6 +523,7 @@ class HybridAutomaton:
                   for m in self.modes),
             tuple((e.id, e.source, e.target, e.guard, emap(e.reset), e.priority,
                    e.description, e.impulse) + (() if e.urgent else ("may",))
+                  + ((("choose", emap(e.choose)),) if e.choose else ())
                   for e in self.edges),
             self.initial_mode, emap(self.initial),
             tuple((a.name, a.title, tuple(sorted(a.grid.items())), a.metrics, a.x, a.group,

@@ -35,7 +35,7 @@ from .compiled import compile_automaton
 from .engines import ExactEngine, Tolerances
 from .engines.batch import BatchExactEngine
 from .simulation import _DEFAULT_TOLERANCES, _initial, _Run, _trace, check_run_options
-from .simulation import parameter_vector
+from .simulation import parameter_vector, simulate
 from .trace import Trace
 from .vectorized import array_function, columns
 
@@ -71,6 +71,10 @@ def simulate_batch(H: HybridAutomaton, parameters: Sequence[Mapping[str, Any] | 
         As :func:`hybrid.simulation.simulate` does, for the first run that has them.
     """
     check_run_options(t_end=t_end, max_events=max_events, engine="exact")
+    if H.chosen_resets:  # values picked per jump: the scalar driver's, run by run
+        return [simulate(H, parameters=p, t_end=t_end, max_events=max_events,
+                         initial=initial[k] if initial is not None else None,
+                         tolerances=tolerances) for k, p in enumerate(parameters)]
     paused = gc.isenabled()
     gc.disable()  # many small objects, no cycles: collecting while they are made costs 1/3
     try:

@@ -98,13 +98,18 @@ class ModelBuilder:
 
     def edge(self, id: str, source: str, target: str, *, guard: Any = True,
              reset: Mapping[sp.Symbol, Any] | None = None, priority: int | None = None,
-             description: str = "", impulse: Any = None, urgent: bool = True) -> None:
+             description: str = "", impulse: Any = None, urgent: bool = True,
+             choose: Mapping[sp.Symbol, tuple[Any, Any]] | None = None) -> None:
         """Declare an edge; ``reset`` maps variables to expressions of the pre-state;
-        ``urgent=False`` makes it a may-transition (see :class:`hybrid.automaton.Edge`)."""
+        ``urgent=False`` makes it a may-transition, ``choose`` maps variables to the
+        ``(low, high)`` of a nondeterministic reset (see :class:`hybrid.automaton.Edge`)."""
+        chosen = {x: tuple(None if b is None else _as_expr(b) for b in bounds)
+                  for x, bounds in (choose or {}).items()}
         self._edges.append(Edge(id, source, target, _as_expr(guard),
                                 {x: _as_expr(r) for x, r in (reset or {}).items()},
                                 priority, description,
-                                None if impulse is None else _as_expr(impulse), urgent))
+                                None if impulse is None else _as_expr(impulse), urgent,
+                                chosen))
 
     def initial(self, mode: str, state: Mapping[sp.Symbol, Any]) -> None:
         """Set the initial mode and the initial value of each variable."""

@@ -145,6 +145,9 @@ class CompiledEdge:
     reset: Callable | None
     impulse: Callable | None
     urgent: bool = True
+    choose: tuple = ()
+    """``(state index, low, high)`` of a nondeterministic reset: bounds as sympy expressions
+    of the parameters (``None``: unbounded), evaluated by the driver."""
 
 
 @dataclass(frozen=True)
@@ -257,8 +260,11 @@ class CompiledAutomaton:
         if e.impulse is not None:
             impulse = _Deferred(lambda: self._generated(f"impulse-{i}", lambda: _lambdify(
                 self.state, self.params, [H.expand(e.impulse)])))
+        choose = tuple((self.state.index(x), *(None if b is None else H.expand(b)
+                                                for b in bounds))
+                       for x, bounds in e.choose.items())
         return CompiledEdge(i, e.id, self.mode_index[e.source], self.mode_index[e.target],
-                            e.priority, reset, impulse, e.urgent)
+                            e.priority, reset, impulse, e.urgent, choose)
 
     def _table(self, H: HybridAutomaton, i: int, m):
         """The mode's flow, atom table, guards and invariant (expanded, decomposed)."""

@@ -48,7 +48,7 @@ _PARAMETER_KEYS = {"name", "value", "unit", "description", "source", "input_rang
 _AUX_KEYS = {"name", "expr", "unit", "description"}
 _MODE_KEYS = {"id", "label", "flow", "invariant", "terminal", "description"}
 _EDGE_KEYS = {"id", "source", "target", "guard", "reset", "priority", "impulse",
-              "description", "urgent"}
+              "description", "urgent", "choose"}
 _INITIAL_KEYS = {"mode", "state", "set"}
 _REGION_KEYS = {"mode", "condition"}
 _SPECIFICATION_KEYS = {"forbidden", "horizon"}
@@ -85,7 +85,10 @@ def to_dict(H: HybridAutomaton) -> dict[str, Any]:
                      "guard": to_text(e.guard), "reset": emap(e.reset),
                      "priority": e.priority,
                      "impulse": None if e.impulse is None else to_text(e.impulse),
-                     "description": e.description, "urgent": e.urgent} for e in H.edges]
+                     "description": e.description, "urgent": e.urgent,
+                     **({"choose": {str(x): [None if b is None else to_text(b) for b in bounds]
+                                    for x, bounds in e.choose.items()}} if e.choose else {})}
+                    for e in H.edges]
     out["initial"] = {"mode": H.initial_mode, "state": emap(H.initial)}
     if H.initial_set:
         out["initial"]["set"] = _regions(H.initial_set)
@@ -406,7 +409,22 @@ class _ModelReader(_Reader):
                     self.optional(e.get("description"), f"{where}.description"),
                     None if impulse is None else
                     self.expr(impulse, f"{where}.impulse", self.names, boolean=False),
-                    urgent)
+                    urgent, self.choose(e.get("choose", {}), f"{where}.choose"))
+
+    def choose(self, value: Any, where: str) -> dict:
+        """An object of variable: [low, high] (expressions, null for unbounded)."""
+        if not isinstance(value, dict):
+            self.fail(where, "expected an object of variable: [low, high]")
+        out = {}
+        for key, bounds in value.items():
+            if key not in self.names:
+                self.fail(f"{where}.{key}", f"undefined symbol {key!r}")
+            if not isinstance(bounds, list) or len(bounds) != 2:
+                self.fail(f"{where}.{key}", "expected [low, high] (null: unbounded)")
+            out[self.names[key]] = tuple(
+                None if b is None else self.expr(b, f"{where}.{key}", self.names,
+                                                 boolean=False) for b in bounds)
+        return out
 
     def analysis(self, a: Any, i: int) -> Analysis:
         where = f"analyses[{i}]"

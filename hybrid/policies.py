@@ -23,7 +23,9 @@ first declared (``random``: one drawn); tied urgent edges stop the run as
 ``nondeterministic``, as they do without may-transitions.
 
 The trace counts the *choices*: events at which only may-transitions were enabled (the
-run could have waited).
+run could have waited), and values picked for nondeterministic resets (``Edge.choose``):
+``random`` draws them uniformly from their interval, the other policies take its middle
+(one bound finite: that bound; none: the value before the jump).
 
 Example
 -------
@@ -35,6 +37,7 @@ Policy(name='random', seed=7)
 from __future__ import annotations
 
 import dataclasses
+import math
 import random
 from collections.abc import Sequence
 from typing import NamedTuple
@@ -43,7 +46,7 @@ from .compiled import CompiledAutomaton, CompiledMode
 from .engines.base import Engine, Outcome, decide
 from .errors import OptionError
 
-__all__ = ["Policy", "parse_policy", "POLICY_NAMES", "MayChooser"]
+__all__ = ["Policy", "parse_policy", "POLICY_NAMES", "MayChooser", "chosen_value"]
 
 POLICY_NAMES = ("urgent", "latest", "random:SEED")
 """The policies, as written on the command line."""
@@ -76,6 +79,19 @@ def parse_policy(text: str | Policy) -> Policy:
         return Policy("random", int(seed))
     raise OptionError(f"--policy {text}: expected one of {', '.join(POLICY_NAMES)} "
                       "(SEED an integer)")
+
+
+def chosen_value(low: float, high: float, before: float, rng: random.Random | None) -> float:
+    """The value a run gives a nondeterministic reset over ``[low, high]``.
+
+    >>> chosen_value(0.0, 1.0, 5.0, None), chosen_value(-math.inf, 2.0, 5.0, None)
+    (0.5, 2.0)
+    """
+    if math.isfinite(low) and math.isfinite(high):
+        return rng.uniform(low, high) if rng is not None else low + (high - low) / 2
+    if math.isfinite(low) or math.isfinite(high):
+        return low if math.isfinite(low) else high
+    return before
 
 
 class MayChooser:

@@ -84,6 +84,9 @@ def format_edge(edge: Edge, *, style: str = "unicode") -> str:
     if edge.reset:
         lines.append("  reset: " + "; ".join(f"{_sym(x)} := {pretty(r)}"
                                              for x, r in edge.reset.items()))
+    for x, (lo, hi) in edge.choose.items():
+        lines.append(f"  choose: {_sym(x)} := any value in "
+                     f"[{'-∞' if lo is None else pretty(lo)}, {'∞' if hi is None else pretty(hi)}]")
     if edge.impulse is not None:
         lines.append(f"  impulse: {pretty(edge.impulse)}")
     return "\n".join(lines)

@@ -43,7 +43,7 @@ from .engines import Tolerances, accumulation_time, get_engine
 from .engines.base import DomainError, domain_reason
 from .errors import HybridError, ModelError
 from .options import check_integer, check_number
-from .policies import MayChooser, parse_policy
+from .policies import MayChooser, chosen_value, parse_policy
 from .semantics import resolve_priority
 from .trace import Event, Trace, json_value
 
@@ -156,7 +156,7 @@ def simulate(H: HybridAutomaton, *, parameters: Mapping[str, Any] | None = None,
     p = parameter_vector(C, H, parameters)
     x0, m0 = _initial(C, H, p, initial, mode)
     run = _Run(C, engine_cls(C, tol), tol, p, float(t_end), max_events)
-    if H.may_edges:
+    if H.may_edges or H.chosen_resets:
         run.policy, run.may = str(chosen), MayChooser(C, run.eng, chosen)
     run.loop(m0, x0)
     return _trace(H, C, run, engine, p, x0, m0)
@@ -269,6 +269,8 @@ class _Run:
                                    f"impulse gives {domain_reason(exc)} at "
                                    f"{_state_text(C, pre)}")
                 return
+        if edge.choose:
+            post = self.chosen(edge, pre, post)
         if not all(map(math.isfinite, post)):
             self.stop("error", f"edge '{edge.id}' at t={out.t:.12g}: the reset gives a "
                                f"non-finite state ({_state_text(C, post)})")
@@ -281,6 +283,21 @@ class _Run:
         if target != self.modes[-1]:
             self.modes.append(target)
         self.check_zeno()
+
+    def chosen(self, edge, pre: tuple, post: tuple) -> tuple:
+        """``post`` with the values of ``edge``'s nondeterministic reset picked."""
+        values = dict(zip(self.C.params, self.p))
+        rng = self.may.rng if self.may is not None else None
+        out = list(post)
+        for k, low, high in edge.choose:
+            lo, hi = (float(b.xreplace(values)) if b is not None else default
+                      for b, default in ((low, -math.inf), (high, math.inf)))
+            if lo > hi:
+                raise ModelError(f"edge '{edge.id}': the interval [{lo:g}, {hi:g}] its reset "
+                                 f"chooses {self.C.variables[k]} from is empty")
+            out[k] = chosen_value(lo, hi, pre[k], rng)
+            self.choices += 1
+        return tuple(out)
 
     def check_zeno(self) -> None:
         tol = self.tol

@@ -209,6 +209,21 @@ class _Validation:
                 if x not in self.state:
                     self.add(where, f"reset of '{x}', which is not a state variable", str(x))
                 self.expression(where, f"reset of '{x}'", r, boolean=False)
+            for x, bounds in e.choose.items():
+                if x not in self.state or x in e.reset:
+                    self.add(where, f"choice of '{x}', which is not a state variable or is "
+                                    "also reset", str(x))
+                if len(bounds) != 2 or bounds == (None, None):
+                    self.add(where, f"the choice of '{x}' needs (low, high), at least one of "
+                                    "them a bound", str(x))
+                    continue
+                for b in bounds:
+                    if b is None:
+                        continue
+                    self.expression(where, f"bound of the choice of '{x}'", b, boolean=False)
+                    if b.free_symbols & set(self.state):
+                        self.add(where, f"the bounds of the choice of '{x}' depend on the "
+                                        "state (they may use parameters only)", str(x))
             if e.impulse is not None:
                 self.expression(where, "impulse", e.impulse, boolean=False)
             if e.priority is not None and (not isinstance(e.priority, int)

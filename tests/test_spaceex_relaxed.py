@@ -92,3 +92,55 @@ def test_a_variable_without_a_flow_that_a_transition_assigns_is_discrete():
     assert counts == [1, 2, 3]  # one count per trip (t = 4, 12, 20), kept between jumps
     files = to_spaceex_files(H)
     assert loads(files.xml, cfg=files.cfg, source="again.xml") == H
+
+
+# -- nondeterministic resets -----------------------------------------------------------------
+def test_a_reset_to_a_range_is_a_choice_the_policy_makes_and_survives_round_trips():
+    from hybrid.model_json import from_dict, to_dict
+    H = load(DATA / "havoc_reset.xml")
+    x, n, rmax = sp.symbols("x n rmax", real=True)
+    (edge,) = H.edges
+    assert dict(edge.choose) == {x: (0, rmax)} and dict(edge.reset) == {n: n + 1}
+    files = to_spaceex_files(H)
+    assert loads(files.xml, cfg=files.cfg, source="again.xml") == H
+    assert from_dict(to_dict(H)) == H
+    # urgent/latest: the middle of [0, 1]; the timer runs 2 - 0.5 between restarts
+    tr = simulate(H, t_end=6)
+    assert [round(e.t, 9) for e in tr.events] == [2.0, 3.5, 5.0]
+    assert [e.post["x"] for e in tr.events] == [0.5] * 3 and tr.choices == 3
+    # random: every value in [0, rmax], the restarts as far apart as the value says
+    for seed in range(20):
+        tr = simulate(H, t_end=20, policy=f"random:{seed}", parameters={"rmax": 1.5})
+        posts = [e.post["x"] for e in tr.events]
+        assert all(0.0 <= v <= 1.5 for v in posts) and len(set(posts)) == len(posts)
+        gaps = [b.t - a.t for a, b in zip(tr.events, tr.events[1:])]
+        assert gaps == pytest.approx([2.0 - v for v in posts[:-1]])
+        assert [e.post["n"] for e in tr.events] == list(range(1, len(tr.events) + 1))
+
+
+def test_analyses_that_do_not_cover_nondeterministic_resets_say_so_in_one_line():
+    import subprocess
+    import sys
+    for command in (["check"], ["reach", "--target", "run"], ["verify", "--forbidden",
+                                                               "x >= 3"]):
+        proc = subprocess.run([sys.executable, "-m", "reports.cli", *command,
+                               str(DATA / "havoc_reset.xml")], capture_output=True, text=True)
+        assert proc.returncode == 2 and "Traceback" not in proc.stderr, command
+        assert len(proc.stderr.strip().splitlines()) == 1
+        assert "nondeterministic reset" in proc.stderr and "'restart'" in proc.stderr
+
+
+def test_choice_bounds_that_depend_on_the_state_are_refused():
+    with pytest.raises(SpaceExError) as err:
+        loads(_model("x' == 1", assignment="x' &gt;= x - 1 &amp; x' &lt;= 1"),
+              init="x == 0 & k == 0", source="h.xml")
+    assert "depends on the state" in err.value.reason and err.value.line == 8
+    from hybrid import ModelBuilder
+    from hybrid.errors import StructureError
+    b = ModelBuilder("bad")
+    y = b.variable("y")
+    b.mode("m", flow={y: 1})
+    b.edge("e", "m", "m", guard=y >= 1, choose={y: (None, None)})
+    b.initial("m", {y: 0})
+    with pytest.raises(StructureError, match="at least one of them a bound"):
+        b.build()

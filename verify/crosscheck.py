@@ -289,6 +289,7 @@ def crosscheck(H: HybridAutomaton, *, grid: Grid | Sequence[str],
         Unknown parameter names.
     """
     engines = tuple(engines)
+    H.refuse_chosen_resets("hybrid crosscheck")
     if not engines or len(engines) > 2:
         raise OptionError(f"engines must name one or two engines, got {engines!r}")
     if compare is not None:

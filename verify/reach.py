@@ -286,6 +286,7 @@ def reach(H: HybridAutomaton, *, depth: int = DEFAULT_DEPTH, loops: int = DEFAUL
         Bad bounds or time-out.
     """
     _check(depth, loops, timeout, witness_grid)
+    H.refuse_chosen_resets("hybrid reach")
     if H.initial_mode is None:
         raise ModelError(f"model '{H.name}' has no initial mode")
     free = tuple(parse_free(H, free) if free and isinstance(free[0], str) else (free or ()))

@@ -5,12 +5,17 @@ a parameter of the instantiated component either a *number* (the parameter becom
 constant of the toolkit model with that value, under its own name) or the *name* of a
 parameter of the network (a renaming); an unmapped parameter keeps its name; labels are
 renamed the same way. Networks may nest. Names are scoped as in SpaceEx: a constant that
-two binds map to different numbers, and a ``local="true"`` parameter or label, belong to
-their instance, and the instance's bind name is put in front of them when the plain name
-is taken (``osc2_c``). Several real automata (more than one location, or any transition)
-are composed in parallel by :mod:`hybrid.spaceex.product`; single-location components
-without transitions (a clock, a block of constants) are composed exactly: their flows and
-invariants are added to every mode.
+two binds map to different numbers, and a ``local="true"`` parameter or label of a base
+component or of a network, belong to their instance (every bind of the component has its
+own copy, which the instances inside a network share), and the instance's bind name is
+put in front of them when the plain name is taken (``osc2_c``; then the bind names of the
+enclosing networks, ``f8b_f4a_x1``, then a number). A local parameter yields its plain name
+to any name shared through the network, wherever in the file that one occurs; its
+``INSTANCE.NAME`` (``f8b.f4a.x1``) is in :attr:`Flat.aliases`. Several real automata
+(more than one location, or any transition) are composed in parallel by
+:mod:`hybrid.spaceex.product`; single-location components without transitions (a clock, a
+block of constants) are composed exactly: their flows and invariants are added to every
+mode.
 
 Example
 -------
@@ -32,7 +37,7 @@ from __future__ import annotations
 
 import re
 from collections.abc import Mapping
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from types import MappingProxyType
 
 import sympy as sp
@@ -96,7 +101,8 @@ class Flat:
     than one is a parallel composition."""
     aliases: Mapping[str, str] = field(default_factory=dict)
     """SpaceEx names the toolkit writes differently (``_tt`` -> ``u_tt``), and the names
-    ``INSTANCE.NAME`` of the parameters scoped to an instance (``h2.c`` -> ``h2_c``)."""
+    ``INSTANCE.NAME`` of the parameters scoped to an instance (``h2.c`` -> ``h2_c``; in
+    nested networks the instance's path, ``f8b.f4a.x1``)."""
 
     @property
     def is_product(self) -> bool:
@@ -110,17 +116,22 @@ class _State:
     globals: dict[str, Global] = field(default_factory=dict)
     instances: list[Instance] = field(default_factory=list)
     order: dict[str, None] = field(default_factory=dict)
-    locals: dict[str, str] = field(default_factory=dict)   # global name -> owner's path
     labels: set[str] = field(default_factory=set)
 
     def fail(self, message: str, line: int | None) -> None:
         raise SpaceExError(message, source=self.source, line=line)
 
     def scoped(self, path: str, name: str, taken) -> str:
-        """``name`` of the instance at ``path``, prefixed with the bind name (and a number,
-        if need be) so that it is not in ``taken``."""
-        base = f"{re.sub(r'[^A-Za-z0-9_]', '_', path.rsplit('.', 1)[-1])}_{name}"
-        out, k = base, 2
+        """``name`` of the instance at ``path``, prefixed with the bind name (then with the
+        bind names of the enclosing networks too, then with a number after it) so that it
+        is not in ``taken``."""
+        parts = [re.sub(r"[^A-Za-z0-9_]", "_", part) for part in path.split(".")]
+        for k in range(1, len(parts) + 1):
+            out = "_".join([*parts[-k:], name])
+            if out not in taken:
+                return out
+        base = f"{parts[-1]}_{name}"
+        out, k = f"{base}2", 3
         while out in taken:
             out, k = f"{base}{k}", k + 1
         return out
@@ -147,14 +158,45 @@ class _State:
         if old is None:
             self.globals[name] = Global(name, constant, value, line)
             return
+        shown = name.removeprefix(_LOCAL)
         if old.constant != constant:
             kinds = ("a constant", "a variable")
-            self.fail(f"{where}: {name!r} is {kinds[not constant]} here but "
+            self.fail(f"{where}: {shown!r} is {kinds[not constant]} here but "
                       f"{kinds[not old.constant]} at line {old.line}", line)
         if (old.value is None) != (value is None) or (value is not None and old.value != value):
-            self.fail(f"{where}: constant {name!r} gets the value {value} here and "
+            self.fail(f"{where}: constant {shown!r} gets the value {value} here and "
                       f"{old.value} at line {old.line}; give the two constants different "
                       "names", line)
+
+    def name_locals(self) -> dict[str, str]:
+        """The toolkit names of the instances' local parameters (keys: their
+        :func:`_local` placeholders), in the order of first use: the plain name if no
+        shared name, label or earlier local has it, else :meth:`scoped`. Records each
+        ``INSTANCE.NAME`` in ``aliases``."""
+        taken = {n for n in self.globals if not n.startswith(_LOCAL)} | self.labels
+        taken |= set(self.aliases.values())
+        out: dict[str, str] = {}
+        for key in self.order:
+            if not key.startswith(_LOCAL):
+                continue
+            path, name = key.removeprefix(_LOCAL).rsplit(".", 1)
+            final = self.toolkit_name(name)
+            if final in taken:
+                final = self.scoped(path, name, taken)
+            taken.add(final)
+            out[key] = self.aliases[f"{path}.{name}"] = final
+        return out
+
+
+_LOCAL = "\0"
+"""The first character of the provisional name of an instance's local parameter (XML text
+cannot hold it, so no SpaceEx name starts with it)."""
+
+
+def _local(path: str, name: str) -> str:
+    """The provisional name of the local parameter ``name`` of the instance at ``path``;
+    :meth:`_State.name_locals` names it once every shared name is known."""
+    return f"{_LOCAL}{path}.{name}"
 
 
 def _number(text: Text, key: str, bind: Bind, state: _State) -> int | float:
@@ -173,15 +215,9 @@ def _base(comp: Component, env: dict[str, str], labels: dict[str, str], path: st
     for p in comp.params:
         if p.is_label:
             continue
-        name = state.toolkit_name(env[p.name])
-        if p.local:
-            if name in state.globals:
-                name = state.scoped(path, p.name, state.taken())
-            state.locals[name] = path
-            state.aliases[f"{path}.{p.name}"] = name
-        elif name in state.locals and state.locals[name] != path:
-            state.fail(f"component {comp.id!r}: {name!r} is shared here and local to "
-                       f"instance {state.locals[name]!r}; rename one of them", p.line)
+        name = env[p.name]
+        if not name.startswith(_LOCAL):  # a local one is named once all are known
+            name = state.toolkit_name(name)
         known = state.globals.get(name)
         if known is None or known.value is None:
             state.use(name, p.is_constant, None, p.line, f"component {comp.id!r}")
@@ -229,6 +265,11 @@ def _visit(comp: Component, env: dict[str, str], labels: dict[str, str], path: s
                                f"{text.value!r}, which is not a label name", text.line)
                 key = p.name if text is None else text.value
                 child_labels[p.name] = labels.get(key, key)
+                if p.local and text is None and child.is_network:  # the instance's own
+                    child_labels[p.name] = state.scoped(child_path, p.name, state.taken())
+                    state.labels.add(child_labels[p.name])
+            elif text is None and p.local:  # the instance's own (its parts share it)
+                child_env[p.name] = _local(child_path, p.name)
             elif text is None:
                 child_env[p.name] = env.get(p.name, p.name)
             elif _NAME.fullmatch(text.value):
@@ -270,8 +311,13 @@ def flatten(components: Mapping[str, Component], root_id: str, *, source: str) -
     for inst in state.instances:
         if not inst.component.locations:
             state.fail(f"component {inst.component.id!r} has no location", inst.line)
-    automata = tuple(inst for inst in state.instances if inst.is_automaton)
-    main = automata[0] if automata else state.instances[0]
-    extras = tuple(inst for inst in state.instances if inst not in automata and inst is not main)
-    return Flat(root, main, extras, tuple(state.globals[name] for name in state.order),
-                automata or (main,), MappingProxyType(state.aliases))
+    final = state.name_locals()
+    instances = [Instance(inst.path, inst.component,
+                          {k: final.get(v, v) for k, v in inst.names.items()}, inst.line,
+                          inst.labels) for inst in state.instances]
+    automata = tuple(inst for inst in instances if inst.is_automaton)
+    main = automata[0] if automata else instances[0]
+    extras = tuple(inst for inst in instances if inst not in automata and inst is not main)
+    names = [replace(state.globals[name], name=final.get(name, name)) for name in state.order]
+    return Flat(root, main, extras, tuple(names), automata or (main,),
+                MappingProxyType(state.aliases))

@@ -82,10 +82,15 @@ _DOTTED = re.compile(r"[A-Za-z_][A-Za-z0-9_]*(?:\.[A-Za-z_][A-Za-z0-9_]*)+")
 
 
 def _scoped(name: str, ctx: ModelContext, fail) -> str:
-    """The toolkit name of ``INSTANCE.NAME`` (a parameter scoped to an instance)."""
+    """The toolkit name of ``INSTANCE.NAME`` (a parameter scoped to an instance; the path
+    ``A.B.NAME`` in nested networks), with or without the system's id in front
+    (``sys.h2.t``, and ``sys.x`` for the system's own ``x``)."""
     aliases = ctx.flat.aliases
     root = f"{ctx.flat.root.id}."
-    found = aliases.get(name) or aliases.get(name.removeprefix(root))
+    rest = name.removeprefix(root)
+    found = aliases.get(name) or aliases.get(rest)
+    if found is None and rest != name and rest in ctx.symbols:
+        found = rest
     if found is None:
         fail(f"{name!r} is not a parameter of an instance of the network")
     return found
@@ -214,8 +219,10 @@ def initial_state(init: Initially, automata: Sequence[tuple[Instance, Mapping[st
         _constants(term.values, ctx, init)
     terms = spread
     first = terms[0]
-    if len(terms) == 1 and not first.conditions:
-        return first.modes, _split_initial(first.values, ctx, init), []
+    variables = [s for s in ctx.symbols.values() if ctx.is_variable(s)]
+    if len(terms) == 1 and not first.conditions and all(x in first.values for x in variables):
+        return first.modes, _split_initial(first.values, ctx), []
+    # a variable the condition leaves free may start anywhere (SpaceEx): an initial set
     return first.modes, None, [(t.modes, t.condition(ctx)) for t in terms]
 
 
@@ -235,14 +242,9 @@ def _constants(values: dict, ctx: ModelContext, init: Initially) -> None:
         ctx.constants[sym.name] = number
 
 
-def _split_initial(state: dict, ctx: ModelContext, init: Initially) -> dict:
-    """The values of the variables in ``state`` (every variable must have one)."""
-    out = {sym: value for sym, value in state.items() if ctx.is_variable(sym)}
-    for sym in ctx.symbols.values():
-        if ctx.is_variable(sym) and sym not in out:
-            ctx.fail(f"initial condition: no initial value for {sym.name!r}", init.line,
-                     init.source)
-    return out
+def _split_initial(state: dict, ctx: ModelContext) -> dict:
+    """The values of the variables in ``state`` (the constants' are left out)."""
+    return {sym: value for sym, value in state.items() if ctx.is_variable(sym)}
 
 
 def set_point(region: Region, ctx: ModelContext, init: Initially) -> dict:

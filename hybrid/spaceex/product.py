@@ -35,7 +35,7 @@ import itertools
 import math
 from collections import deque
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import sympy as sp
 
@@ -61,6 +61,7 @@ class Move:
     reset: Mapping[sp.Symbol, sp.Basic]
     urgent: bool
     line: int
+    choose: Mapping[sp.Symbol, tuple] = field(default_factory=dict)
 
 
 @dataclass(frozen=True)
@@ -204,6 +205,11 @@ def compose(parts: Sequence[Part], initial: Sequence[str], *, source: str,
     edges = []
     for (combo, target, joint), base in zip(pending, bases):
         guard, reset = _joint(parts, joint, source)
+        choose = {x: b for _, mv in joint for x, b in mv.choose.items()}
+        for x in choose:
+            if x in reset or sum(x in mv.choose for _, mv in joint) > 1:
+                _fail(f"joint transition {'+'.join(mv.id for _, mv in joint)!r} assigns "
+                      f"{x.name!r} twice", source, joint[0][1].line)
         if counts[base] > 1:
             numbers[base] = numbers.get(base, 0) + 1
             eid = f"{base}_{numbers[base]}"
@@ -212,7 +218,7 @@ def compose(parts: Sequence[Part], initial: Sequence[str], *, source: str,
         what = " + ".join(f"{parts[i].name}.{mv.id}" for i, mv in joint)
         edges.append(Edge(eid, mode_id(combo), mode_id(target), guard, reset,
                           description=f"{what} from ({', '.join(combo)})",
-                          urgent=any(mv.urgent for _, mv in joint)))
+                          urgent=any(mv.urgent for _, mv in joint), choose=choose))
     return Product(parts, tuple(modes), tuple(edges), mode_id(start),
                    {mode_id(c): c for c in seen})
 

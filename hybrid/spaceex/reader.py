@@ -139,10 +139,9 @@ def _flow(text: Text, inst: Instance, where: str, ctx: ModelContext) -> dict[sp.
     return out
 
 
-def _rate_bound(part, text: Text, names, where: str, ctx: ModelContext
-                ) -> tuple[sp.Symbol, float, float] | None:
-    """``(x, lo, hi)`` of a flow conjunct ``x' <= e``, ``e <= x'``, ``a <= x' <= b`` (and
-    ``>=``, ``<``, ``>``) whose bounds are numbers once the constants are known; None
+def _primed_bound(part, names, ctx: ModelContext) -> tuple[sp.Symbol, list] | None:
+    """``(x, [(upper, tokens), ...])`` of a conjunct ``x' <= e``, ``e <= x'``,
+    ``a <= x' <= b`` (and ``>=``, ``<``, ``>``): each bound's side and its tokens; None
     for any other conjunct."""
     primes = [k for k, t in enumerate(part) if t.kind == "prime"]
     ops = [k for k, t in enumerate(part) if t.kind == "op" and t.value in RANGE_OPS]
@@ -156,20 +155,31 @@ def _rate_bound(part, text: Text, names, where: str, ctx: ModelContext
     spans = [part[a:b] for a, b in pieces]
     if sum(1 for sp_ in spans if len(sp_) == 2 and sp_[1].kind == "prime") != 1:
         return None
-    lo, hi = -math.inf, math.inf
+    bounds = []
     for j, op_index in enumerate(ops):
         left, right = spans[j], spans[j + 1]
-        rate_left = len(left) == 2 and left[1].kind == "prime"
-        rate_right = len(right) == 2 and right[1].kind == "prime"
-        if not (rate_left or rate_right):
+        primed_left = len(left) == 2 and left[1].kind == "prime"
+        primed_right = len(right) == 2 and right[1].kind == "prime"
+        if not (primed_left or primed_right):
             return None
-        other = right if rate_left else left
-        value = _number(other, text, names, f"{where} bound on the rate of {sym.name!r}", ctx)
         below = part[op_index].value in ("<", "<=")
-        if rate_left == below:   # x' <= v, or v >= x'
-            hi = min(hi, value)
-        else:
-            lo = max(lo, value)
+        bounds.append((primed_left == below, right if primed_left else left))  # x' <= v
+    return sym, bounds
+
+
+def _rate_bound(part, text: Text, names, where: str, ctx: ModelContext
+                ) -> tuple[sp.Symbol, float, float] | None:
+    """``(x, lo, hi)`` of a flow conjunct bounding ``x'`` (:func:`_primed_bound`) by
+    numbers (once the constants are known); None for any other conjunct."""
+    found = _primed_bound(part, names, ctx)
+    if found is None:
+        return None
+    sym, bounds = found
+    lo, hi = -math.inf, math.inf
+    for upper, tokens in bounds:
+        value = _number(tokens, text, names, f"{where} bound on the rate of {sym.name!r}",
+                        ctx)
+        lo, hi = (lo, min(hi, value)) if upper else (max(lo, value), hi)
     return sym, lo, hi
 
 
@@ -254,8 +264,10 @@ def _condition(text: Text, inst: Instance, what: str, ctx: ModelContext) -> sp.B
 
 # -- transitions ---------------------------------------------------------------------------
 def _assignment(text: Text, where: str, ctx: ModelContext, inst: Instance | None = None
-                ) -> dict[sp.Symbol, sp.Basic]:
+                ) -> tuple[dict[sp.Symbol, sp.Basic], dict[sp.Symbol, tuple]]:
+    """The reset and the nondeterministic choices (``x' >= a & x' <= b``) of a transition."""
     names = ctx.names(inst or ctx.flat.main)
+    choose: dict[sp.Symbol, list] = {}
     if "[" in text.value:
         ctx.fail(f"{where}: non-deterministic assignment \"{text.value}\" (a variable "
                  "assigned a range) is not supported", text.line)
@@ -283,15 +295,41 @@ def _assignment(text: Text, where: str, ctx: ModelContext, inst: Instance | None
             out[sym] = parse_tokens(part[i + 1:], text.value, names, boolean=False,
                                     what=f"{where} assignment of {part[0].value!r}",
                                     source=ctx.source, line=text.line)
+        elif (found := _primed_bound(part, names, ctx)) is not None:
+            _choice(found, choose, text, names, f"{where} assignment", ctx)
         elif primed and op in RANGE_OPS:
             ctx.fail(f"{where}: non-deterministic (havoc) assignment \"{snippet}\" is not "
-                     "supported (assign one value: x' := ...)", text.line)
+                     "supported (bounds on x' must be expressions of the constants)",
+                     text.line)
         elif op in ("==",) + RANGE_OPS:
             ctx.fail(f"{where}: \"{snippet}\" in the assignment is a condition on the state "
                      "before the jump; write it in the guard", text.line)
         else:
             ctx.fail(f"{where}: \"{snippet}\" is not an assignment x' := ...", text.line)
-    return out
+    for sym in choose:
+        if sym in out:
+            ctx.fail(f"{where}: {sym.name!r} is assigned a value and bounds", text.line)
+    return out, {sym: tuple(bounds) for sym, bounds in choose.items()}
+
+
+def _choice(found, choose: dict, text: Text, names, what: str, ctx: ModelContext) -> None:
+    """Add the bounds of a conjunct ``lo <= x' <= hi`` to ``choose`` (one lower and one
+    upper bound per variable, expressions of the constants)."""
+    sym, bounds = found
+    span = choose.setdefault(sym, [None, None])
+    variables = {s for s in ctx.symbols.values() if ctx.is_variable(s)}
+    for upper, tokens in bounds:
+        expr = parse_tokens(tokens, text.value, names, boolean=False,
+                            what=f"{what} bound of {sym.name!r}", source=ctx.source,
+                            line=text.line)
+        if expr.free_symbols & variables:
+            ctx.fail(f"{what}: the bound \"{tokens_text(tokens, text.value)}\" on "
+                     f"{sym.name}' depends on the state (the toolkit takes bounds that are "
+                     "expressions of the constants)", text.line)
+        if span[int(upper)] is not None:
+            ctx.fail(f"{what}: two {'upper' if upper else 'lower'} bounds on {sym.name}'",
+                     text.line)
+        span[int(upper)] = expr
 
 
 def _edge_ids(transitions: tuple[Transition, ...], notes: list[Meta]) -> list[str]:
@@ -337,7 +375,8 @@ def _edge(t: Transition, eid: str, note: tuple[str, Meta], mode_ids: Mapping[str
                                                        f"{where} guard", ctx)
     guard = restore(meta.data.get("guard"), guard, names, expanded, boolean=True,
                     what=f"{where} guard", meta=meta)
-    reset = {} if t.assignment is None else _assignment(t.assignment, where, ctx)
+    reset, choose = ({}, {}) if t.assignment is None else _assignment(t.assignment, where,
+                                                                       ctx)
     originals = meta.get("reset", dict, {})
     reset = {x: restore(originals.get(x.name), r, names, expanded, boolean=False,
                         what=f"{where} reset of {x.name!r}", meta=meta)
@@ -346,7 +385,7 @@ def _edge(t: Transition, eid: str, note: tuple[str, Meta], mode_ids: Mapping[str
                              what=f"{where} impulse", meta=meta)
     return Edge(eid, mode_ids[t.source], mode_ids[t.target], guard, reset,
                 meta.get("priority", int), meta.text("description", "" if meta else free),
-                impulse, urgent=t.asap or may == "urgent")
+                impulse, urgent=t.asap or may == "urgent", choose=choose)
 
 
 def _edges(comp: Component, mode_ids: Mapping[str, str], may: str, names, expanded,
@@ -489,10 +528,11 @@ def _part(inst: Instance, ctx: ModelContext) -> tuple[Part, dict[str, str]]:
                 ctx.fail(f"{where}: no location with id {end!r}", t.line)
         guard = sp.true if t.guard is None else _condition(t.guard, inst, f"{where} guard",
                                                            ctx)
-        reset = {} if t.assignment is None else _assignment(t.assignment, where, ctx, inst)
+        reset, choose = ({}, {}) if t.assignment is None else \
+            _assignment(t.assignment, where, ctx, inst)
         label = inst.labels.get(t.label.value) if t.label is not None else None
         moves.append(Move(eid, ids[t.source], ids[t.target], label, guard, reset,
-                          t.asap or ctx.all_urgent, t.line))
+                          t.asap or ctx.all_urgent, t.line, choose))
     return Part(inst.name, modes, tuple(moves), frozenset(inst.labels.values())), ids
 
 

@@ -165,9 +165,12 @@ def _transition(comp: ET.Element, H: HybridAutomaton, edge: Edge, ids: Mapping[s
     _sub(node, "label", edge.id)
     if edge.guard != sp.true:
         _sub(node, "guard", to_spaceex(H.expand(edge.guard)))
-    if edge.reset:
-        _sub(node, "assignment", " & ".join(f"{x.name} := {to_spaceex(H.expand(r))}"
-                                            for x, r in edge.reset.items()))
+    parts = [f"{x.name} := {to_spaceex(H.expand(r))}" for x, r in edge.reset.items()]
+    for x, (lo, hi) in edge.choose.items():  # a nondeterministic reset: bounds on x'
+        parts += [f"{x.name}' {op} {to_spaceex(H.expand(b))}"
+                  for op, b in ((">=", lo), ("<=", hi)) if b is not None]
+    if parts:
+        _sub(node, "assignment", " & ".join(parts))
 
 
 def _value_text(value: sp.Basic, where: str) -> str:

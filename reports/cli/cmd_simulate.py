@@ -109,9 +109,9 @@ def format_trace(trace: Trace) -> str:
     if trace.numeric_modes and trace.engine != "numeric":
         lines.append(f"  integrated numerically: {', '.join(trace.numeric_modes)}")
     if trace.policy:
-        lines.append(f"  the model has may-transitions: {trace.choices} of the "
-                     f"{len(trace.events)} events were choices (the run could have waited), "
-                     f"taken by the policy {trace.policy}")
+        lines.append(f"  the model leaves choices open (may-transitions or nondeterministic "
+                     f"resets): {trace.choices} made in {len(trace.events)} events, by the "
+                     f"policy {trace.policy}")
     lines.append("")
     if trace.events:
         w_edge = max(4, *(len(e.edge) for e in trace.events))

@@ -166,6 +166,7 @@ def verify_safety(H: HybridAutomaton, *, init: Mapping[str, tuple[float, float]]
         No forbidden set, bad limits, an unsupported semantics, unknown names.
     """
     began = time.process_time(), time.perf_counter()
+    H.refuse_chosen_resets("hybrid verify")
     if semantics is None:
         semantics = "may" if H.may_edges else "urgent"
     if semantics not in ("urgent", "may"):

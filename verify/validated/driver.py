@@ -120,6 +120,7 @@ def _options(options: ProofOptions | None, values: Mapping) -> ProofOptions:
 
 
 def _bounds(H: HybridAutomaton, free: Mapping[str, tuple[float, float]]) -> dict:
+    H.refuse_chosen_resets("validated runs")
     names = list(free)
     if not names:
         raise OptionError("validated runs need at least one free parameter")

@@ -40,6 +40,10 @@ __all__ = ["lie_derivative", "expand_bounded", "ExpressionTooLarge", "MAX_DERIVE
 
 MAX_ORDER = 12
 """Highest Lie derivative tried before a flow is declared not nilpotent."""
+MAX_SERIES_TERMS = 400
+"""Most additive terms of a Lie derivative in a series: beyond, the series is taken not to
+end (a short polynomial in time does not grow so; integrating numerically is then the
+faster and still correct way: a 7-variable quadratic flow took 93 s of Lie series)."""
 KINK_ORDER = 3
 """Lie derivatives consulted to tell which side of a kink (``Abs``, ``Min``, ``Max``) the
 flow is on just after an instant where the kink's argument is zero."""
@@ -160,6 +164,8 @@ def lie_series(expr: sp.Expr, flow: Mapping[sp.Symbol, sp.Expr], *,
             if k > max_order:
                 break
             coeffs.append(current / factorial(k))
+            if len(sp.Add.make_args(current)) > MAX_SERIES_TERMS:
+                return None
             current = expand_bounded(lie_derivative(current, flow),
                                      what=f"Lie derivative {k + 1}")
     except ExpressionTooLarge:

@@ -87,3 +87,21 @@ def test_a_28_variable_linear_mode_compiles_for_numeric_integration_and_says_why
     trace = simulate(H, t_end=1.0)
     assert trace.status == "t_end" and trace.numeric_modes == ("run",)
     assert trace.final["x27"] == pytest.approx(math.exp(-1.0), rel=1e-6)  # x27' = -x27
+
+
+def test_a_series_that_grows_past_the_term_budget_is_given_up_for_numeric_integration():
+    from hybrid.closed_form import MAX_SERIES_TERMS
+    xs = sp.symbols("x1:8", real=True)
+    # a quadratic, cyclic 7-variable flow (in the manner of ARCH's Laub-Loomis): every
+    # Lie derivative has more terms than the last, none is zero
+    flow = {x: xs[(i + 1) % 7] * xs[(i + 3) % 7] - xs[i] for i, x in enumerate(xs)}
+    assert lie_series(xs[0], flow) is None
+    grown, current = [], xs[0]
+    for _ in range(4):
+        current = sp.expand(lie_derivative(current, flow))
+        grown.append(len(sp.Add.make_args(current)))
+    assert grown == sorted(grown) and grown[-1] > 10   # growing, towards the budget
+    assert MAX_SERIES_TERMS >= 100                     # short closed forms stay inside it
+    # a nilpotent flow of the same size keeps its closed form
+    chain = {x: (xs[i + 1] ** 2 if i < 6 else sp.Integer(1)) for i, x in enumerate(xs)}
+    assert lie_series(xs[5], chain) == (xs[5], xs[6] ** 2, xs[6], sp.Rational(1, 3))

@@ -219,7 +219,10 @@ def region_point(region: Region, variables: Sequence[sp.Symbol], values: Mapping
                  ) -> dict[sp.Symbol, float]:
     """A state of ``region``: the centre of its box when it lies in the region (a
     one-sided bound gives the bound, an unbounded variable 0), else the centre of the
-    largest ball inside the polyhedron of its linear conjuncts (an LP through scipy).
+    largest ball inside the polyhedron of its linear conjuncts (an LP through scipy),
+    else, for conjuncts that are not linear (``x**2 + y**2 <= 1``), the point where the
+    largest of ``lhs - rhs`` is smallest (Nelder-Mead from the previous candidate, so the
+    answer does not depend on chance).
 
     Raises
     ------
@@ -237,8 +240,40 @@ def region_point(region: Region, variables: Sequence[sp.Symbol], values: Mapping
     ball = _chebyshev_centre(region, variables, values)
     if ball is not None and contains(region, region.mode or "", ball, values):
         return ball
+    deepest = _deepest(region, variables, values, ball or point)
+    if deepest is not None and contains(region, region.mode or "", deepest, values):
+        return deepest
     raise ModelError(f"cannot find a state in the region of mode '{region.mode}' "
                      f"({region.condition}): give the initial state as a point")
+
+
+def _deepest(region: Region, variables: Sequence[sp.Symbol], values: Mapping,
+             start: Mapping[sp.Symbol, float]) -> dict[sp.Symbol, float] | None:
+    """The minimiser of ``max(lhs - rhs)`` over the inequality conjuncts (None when the
+    region has other conjuncts or nothing to minimise)."""
+    from scipy.optimize import minimize  # only for a region that is not linear
+    from sympy.core.relational import Relational
+
+    parts = []
+    for atom in conjuncts(region.condition):
+        if not isinstance(atom, Relational) or atom.rel_op not in ("<", "<=", ">", ">="):
+            return None
+        diff = (atom.lhs - atom.rhs) if atom.rel_op in ("<", "<=") else (atom.rhs - atom.lhs)
+        parts.append(diff.xreplace(dict(values)))
+    if not parts or any(p.free_symbols - set(variables) for p in parts):
+        return None
+    from .compiled import lambdify_real  # the checked code path of every model function
+    fn = lambdify_real([tuple(variables)], parts)
+
+    def worst(z):
+        try:
+            return max(fn(tuple(z)))
+        except (ValueError, OverflowError, ZeroDivisionError):
+            return math.inf
+    z0 = [float(start.get(x, 0.0)) for x in variables]
+    found = minimize(worst, z0, method="Nelder-Mead",
+                     options={"xatol": 1e-12, "fatol": 1e-14, "maxiter": 4000})
+    return dict(zip(variables, map(float, found.x)))
 
 
 def midpoint(lo: float, hi: float) -> float:

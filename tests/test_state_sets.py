@@ -229,3 +229,16 @@ def test_the_specification_horizon_survives_json_and_spaceex_and_a_bad_one_is_re
         spaceex_loads(files.xml, cfg=files.cfg.replace("time-horizon = 2.5",
                                                        "time-horizon = soon"),
                       source="c.xml", cfg_source="c.cfg")
+
+
+def test_a_region_that_is_not_linear_gets_a_point_inside_it_its_deepest():
+    from hybrid.sets import Region, contains, region_point
+    x, y = sp.symbols("x y", real=True)
+    disc = Region("p", y**2 + (x + sp.Rational(2, 3))**2 <= sp.Rational(1, 24))
+    point = region_point(disc, (x, y), {})
+    assert contains(disc, "p", point, {})
+    assert point[x] == pytest.approx(-2 / 3, abs=1e-6) and point[y] == pytest.approx(0, abs=1e-6)
+    assert region_point(disc, (x, y), {}) == point   # the same point every time
+    ring = Region("p", (x**2 + y**2 >= 4) & (x**2 + y**2 <= 1))   # empty
+    with pytest.raises(Exception, match="cannot find a state"):
+        region_point(ring, (x, y), {})

@@ -144,3 +144,23 @@ def test_choice_bounds_that_depend_on_the_state_are_refused():
     b.initial("m", {y: 0})
     with pytest.raises(StructureError, match="at least one of them a bound"):
         b.build()
+
+
+# -- constants given a range in the initial condition -----------------------------------------
+def test_a_constant_with_a_range_is_an_input_held_constant_and_exports_as_a_constant():
+    from hybrid.spaceex.context import RANGED_CONSTANT
+    H = load(DATA / "ranged_constant.xml")
+    h = sp.Symbol("h", real=True)
+    c = H.parameter("c")
+    assert c.is_input and tuple(c.input_range) == (1.0, 2.0) and c.value == 1.5
+    assert c.source == RANGED_CONSTANT
+    # the range left the initial set: it is over the state only
+    assert [r.condition for r in H.initial_set] == [sp.Eq(h, 6)]
+    for value in (1.0, 2.0):
+        tr = simulate(H, parameters={"c": value}, t_end=10)
+        assert tr.events[0].t == pytest.approx(6 / value)
+    files = to_spaceex_files(H)
+    assert 'name="c" type="real" local="false" d1="1" d2="1" dynamics="const"' in files.xml
+    assert 'controlled="false"' not in files.xml
+    assert "1.0 <= c & c <= 2.0" in files.cfg
+    assert loads(files.xml, cfg=files.cfg, source="again.xml") == H

@@ -16,7 +16,11 @@ import sympy as sp
 from .errors import SpaceExError
 from .flatten import Flat, Instance
 
-__all__ = ["ModelContext", "RANGE_OPS"]
+__all__ = ["ModelContext", "RANGE_OPS", "RANGED_CONSTANT"]
+
+RANGED_CONSTANT = "a constant of the SpaceEx model given a range in the initial condition"
+"""The ``source`` of the parameter a constant with a range becomes (an input held constant,
+written back as a constant with its range)."""
 
 RANGE_OPS = ("<=", ">=", "<", ">")
 """Relations that make a flow, an assignment or an initial condition a range."""
@@ -41,6 +45,8 @@ class ModelContext:
     """Variables without a flow anywhere that transitions assign (flow 0 between jumps)."""
     rate_inputs: dict = field(default_factory=dict)
     """Inputs made for flow inequalities: name -> (variable, where)."""
+    ranged: set = field(default_factory=set)
+    """Constants the initial condition gives a range, not a value (inputs held constant)."""
     all_urgent: bool = False
     """Import every transition as urgent (``may="urgent"``), not only the ``asap`` ones."""
     combinations: dict[str, tuple[str, ...]] = field(default_factory=dict)

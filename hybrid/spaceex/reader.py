@@ -36,7 +36,7 @@ from ..errors import StructureError
 from ..expressions import CONSTANTS, FUNCTIONS, KEYWORDS
 from ..sets import Region, Specification, midpoint, region_box
 from .components import Component, Location, Text, Transition
-from .context import RANGE_OPS, ModelContext
+from .context import RANGE_OPS, RANGED_CONSTANT, ModelContext
 from .errors import SpaceExError
 from .flatten import Flat, Instance
 from .initial import Initially, initial_originals, initial_state, read_state_set, set_point
@@ -488,7 +488,8 @@ def _declarations(flat: Flat, meta: Meta, ctx: ModelContext) -> tuple[list, list
             parameters.append(Parameter(g.name, ctx.symbols[g.name], value,
                                         entry.text("unit"), entry.text("description"),
                                         entry.text("source") if meta else
-                                        "an uncontrolled variable of the SpaceEx model",
+                                        RANGED_CONSTANT if ctx.symbols[g.name] in ctx.ranged
+                                        else "an uncontrolled variable of the SpaceEx model",
                                         span))
         elif g.constant:
             parameters.append(Parameter(g.name, ctx.symbols[g.name], ctx.constants[g.name],
@@ -612,6 +613,29 @@ def _start(regions: list[Region], modes: list[Mode], ctx: ModelContext,
     return first
 
 
+def _ranged_constants(regions: list, flat: Flat, ctx: ModelContext) -> list:
+    """Constants without a value that the initial condition bounds (``5 <= c & c <= 7``)
+    become inputs over that range (hull over the disjuncts), held constant in a run; their
+    bounds leave the initial regions, which are then over the state only."""
+    todo = [ctx.symbols[g.name] for g in flat.globals
+            if g.constant and ctx.constants[g.name] is None]
+    if not todo or not regions:
+        return regions
+    known = {ctx.symbols[n]: v for n, v in ctx.constants.items() if v is not None}
+    for sym in todo:
+        spans = [region_box(Region(None, condition), (sym,), known)[sym]
+                 for _, condition in regions]
+        lo, hi = min(a for a, _ in spans), max(b for _, b in spans)
+        if math.isfinite(lo) and math.isfinite(hi) and lo <= hi:
+            ctx.inputs[sym.name], ctx.constants[sym.name] = (lo, hi), None
+            ctx.ranged.add(sym)
+    if not ctx.ranged:
+        return regions
+    return [(combo, sp.And(*[a for a in sp.And.make_args(condition)
+                             if not (a.free_symbols and a.free_symbols <= ctx.ranged)]))
+            for combo, condition in regions]
+
+
 def build_automaton(flat: Flat, *, source: str, name: str, initially: Initially | None,
                     may: str = "may", forbidden: Initially | None = None,
                     horizon: float | None = None) -> HybridAutomaton:
@@ -668,6 +692,7 @@ def build_automaton(flat: Flat, *, source: str, name: str, initially: Initially 
         edges = _edges(comp, mode_ids, may, names, expanded, ctx)
         (mode,), state, regions = initial_state(initially, [(flat.main, mode_ids)], ctx)
         regions = [(combo[0], condition) for combo, condition in regions]
+    regions = _ranged_constants(regions, flat, ctx)
     for input_name, span in ctx.inputs.items():
         value = ctx.constants[input_name]
         if value is None:

@@ -33,6 +33,7 @@ from ..errors import ModelError
 from ..expressions import to_text
 from .cfg import format_cfg
 from .components import NAMESPACE
+from .context import RANGED_CONSTANT
 from .notes import make_note
 from .syntax import to_spaceex
 
@@ -68,12 +69,11 @@ def _params(comp: ET.Element, H: HybridAutomaton, *, labels: bool, constants: bo
     for v in H.variables:
         _sub(comp, "param", name=v.name, **real, dynamics="any", controlled="true")
     for p in H.parameters:  # inputs: uncontrolled variables without a flow equation
-        if p.is_input:
+        if p.is_input and p.source != RANGED_CONSTANT:
             _sub(comp, "param", name=p.name, **real, dynamics="any", controlled="false")
-    if constants:
-        for p in H.parameters:
-            if not p.is_input:
-                _sub(comp, "param", name=p.name, **real, dynamics="const", controlled="true")
+    for p in H.parameters:  # constants; those with a range get it in the cfg
+        if (constants and not p.is_input) or p.source == RANGED_CONSTANT:
+            _sub(comp, "param", name=p.name, **real, dynamics="const", controlled="true")
     if labels:
         for e in H.edges:
             _sub(comp, "param", name=e.id, type="label", local="false")
@@ -241,6 +241,12 @@ def to_spaceex_files(H: HybridAutomaton) -> SpaceExFiles:
            for x in H.variables])
     if H.initial_set:
         initially = _state_set(H, H.initial_set, base_id, values)
+    ranged = [f"{_number_text(lo, p.name)} <= {p.name} & {p.name} <= {_number_text(hi, p.name)}"
+              for p in H.parameters if p.source == RANGED_CONSTANT
+              for lo, hi in [p.input_range]]
+    if ranged:
+        initially = " | ".join(f"{term} & {' & '.join(ranged)}"
+                               for term in initially.split(" | "))
     settings = [("system", SYSTEM), ("initially", initially)]
     if H.specification:
         settings.append(("forbidden", _state_set(H, H.specification.forbidden, base_id,

@@ -164,3 +164,10 @@ def test_a_constant_with_a_range_is_an_input_held_constant_and_exports_as_a_cons
     assert 'controlled="false"' not in files.xml
     assert "1.0 <= c & c <= 2.0" in files.cfg
     assert loads(files.xml, cfg=files.cfg, source="again.xml") == H
+
+
+def test_a_look_up_table_is_refused_by_name():
+    with pytest.raises(SpaceExError) as err:
+        loads(_model("x' == lut([x], [0, 1], [1, 2]) &amp; k' == 0"), init="x == 0 & k == 0",
+              source="lut.xml")
+    assert err.value.line == 5 and "lut(...) look-up tables" in err.value.reason

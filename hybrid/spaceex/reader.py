@@ -82,6 +82,14 @@ def _urgent(text: Text | None) -> bool:
     return text is not None and text.value.strip().lower() == "false"
 
 
+def _flow_tokens(text: Text, where: str, ctx: ModelContext) -> list:
+    """The tokens of a flow text; HyST's look-up tables refused by name."""
+    if re.search(r"\blut\s*\(", text.value):
+        ctx.fail(f"{where}: lut(...) look-up tables (a HyST extension of SpaceEx) are not "
+                 "supported: write the table as a piecewise flow over locations", text.line)
+    return tokenize(text.value, what=f"{where} flow", source=ctx.source, line=text.line)
+
+
 def _flow(text: Text, inst: Instance, where: str, ctx: ModelContext) -> dict[sp.Symbol, sp.Basic]:
     if _urgent(text):
         return {}  # the caller makes the invariant false: no time passes
@@ -90,7 +98,7 @@ def _flow(text: Text, inst: Instance, where: str, ctx: ModelContext) -> dict[sp.
                  "supported: the toolkit needs one equation x' == ... per variable",
                  text.line)
     names = ctx.names(inst)
-    toks = tokenize(text.value, what=f"{where} flow", source=ctx.source, line=text.line)
+    toks = _flow_tokens(text, where, ctx)
     out: dict[sp.Symbol, sp.Basic] = {}
     rates: dict[sp.Symbol, list[float]] = {}
     for part in conjuncts(toks):
@@ -438,8 +446,7 @@ def _inputs(flat: Flat, ctx: ModelContext) -> dict[str, tuple[float, float]]:
         for loc in inst.component.locations:
             if loc.flow is None:
                 continue
-            toks = tokenize(loc.flow.value, what=f"location {loc.name or loc.id!r} flow",
-                            source=ctx.source, line=loc.flow.line)
+            toks = _flow_tokens(loc.flow, f"location {loc.name or loc.id!r}", ctx)
             flowing.update(inst.names.get(a.value, a.value) for a, b in zip(toks, toks[1:])
                            if a.kind == "name" and b.kind == "prime")
     assigned = _assigned(flat, ctx)

@@ -23,6 +23,7 @@ Example
 """
 from __future__ import annotations
 
+import copyreg
 from collections.abc import Callable, Iterable, Mapping
 from dataclasses import dataclass, field, replace
 from functools import cached_property
@@ -56,6 +57,15 @@ Number = int | float
 
 def _frozen_map(mapping: Mapping | None) -> Mapping:
     return MappingProxyType(dict(mapping or {}))
+
+
+def _reduce_frozen_map(mapping: MappingProxyType):
+    return _frozen_map, (dict(mapping),)
+
+
+# A model travels to worker processes by pickling when no reference reloads it (a SpaceEx
+# model with another --cfg): the read-only maps of its records pickle as their contents.
+copyreg.pickle(MappingProxyType, _reduce_frozen_map)
 
 
 @dataclass(frozen=True)

@@ -61,8 +61,8 @@ def model_reference(H: HybridAutomaton) -> str | None:
             other = worker_model(ref)
         except (HybridError, OSError):
             continue
-        if compile_key(other) == key and set(other.metrics) == set(H.metrics):
-            return ref
+        if compile_key(other) == key and set(other.metrics) == set(H.metrics) and other == H:
+            return ref  # the same model (initial state included: a --cfg may change it)
     return None
 
 

@@ -182,3 +182,28 @@ def test_verify_reads_may_transitions_as_spaceex_does_and_random_runs_stay_insid
             lo, hi = bounds[name]
             values = tr.variable(name)
             assert values.min() >= lo - tol and values.max() <= hi + tol
+
+
+# -- --cfg on the commands that run worker processes ------------------------------------------
+def test_sweep_and_crosscheck_take_the_cfg_into_their_workers(tmp_path):
+    import pickle
+    other = tmp_path / "other.cfg"
+    other.write_text('system = "system"\ninitially = "loc(h)==heat & x == 2 & t == 0"\n')
+    H = load(WINDOW, cfg=other)
+    assert pickle.loads(pickle.dumps(H)) == H   # what the workers receive
+    out = tmp_path / "runs.jsonl"
+    proc = subprocess.run([sys.executable, "-m", "reports.cli", "sweep", str(WINDOW),
+                           "--cfg", str(other), "--grid", "Tmax=10:20:2", "--workers", "2",
+                           "--t-end", "40", "--out", str(out)], capture_output=True, text=True)
+    assert proc.returncode == 0, proc.stderr
+    from hybrid.sweeps import read_results
+    runs = sorted(read_results(out), key=lambda r: r["index"])
+    assert [r["initial"]["x"] for r in runs] == [2.0, 2.0]
+    # heat from x = 2 to 8 (t = 6), then cool: the horizon t <= 10 ends the first run
+    assert runs[0]["events"][0]["t"] == 6.0 and runs[0]["t_end"] == 10.0
+    proc = subprocess.run([sys.executable, "-m", "reports.cli", "crosscheck", str(WINDOW),
+                           "--cfg", str(other), "--grid", "Tmax=10:20:2", "--workers", "2",
+                           "--json"], capture_output=True, text=True)
+    assert proc.returncode == 0, proc.stderr
+    sequences = json.loads(proc.stdout)["simulated_sequences"]
+    assert sequences[0]["modes"] == ["heat", "cool"]

@@ -3,11 +3,12 @@ from __future__ import annotations
 
 from hybrid.calibrate import calibrate, load_targets
 
-from .common import add_model_argument, load, print_json
+from .common import add_init_argument, add_model_argument, load, print_json
 
 
 def add_arguments(parser) -> None:
     add_model_argument(parser)
+    add_init_argument(parser)
     parser.add_argument("--targets", required=True, help="TOML file of targets and fit bounds")
     parser.add_argument("--fit", action="append", metavar="NAME",
                         help="fit only this parameter (repeatable; default: all in the file)")
@@ -24,7 +25,7 @@ def _fmt(x) -> str:
 
 
 def run(args) -> int:
-    H = load(args.model)
+    H = load(args.model, init=args.init, cfg=args.cfg)
     spec = load_targets(args.targets)
     from hybrid.jobs import progress_bar
     with progress_bar(None, 0, args.progress, "calibrate", unit="evaluation") as bar:

@@ -16,13 +16,14 @@ from verify.validated import DEFAULT_MAX_BOXES, CellOptions, ProofOptions
 from verify.validated.cells import DEFAULT_CELLS
 
 from .cmd_reach import add_reach_arguments, reach_options
-from .common import UsageError, add_model_argument, load, print_json
+from .common import UsageError, add_init_argument, add_model_argument, load, print_json
 
 __all__ = ["add_arguments", "run", "format_result"]
 
 
 def add_arguments(parser) -> None:
     add_model_argument(parser)
+    add_init_argument(parser)
     parser.add_argument("--grid", action="append", default=[], metavar="NAME=START:STOP:COUNT",
                         help="a swept parameter (repeatable; default: the model's first "
                              "declared analysis)")
@@ -141,7 +142,7 @@ def run(args) -> int:
     if args.cells is not None and args.cells < 1:
         raise UsageError("--cells must be at least 1")
     options = reach_options(args)
-    H = load(args.model)
+    H = load(args.model, init=args.init, cfg=args.cfg)
     for mode_id in args.prove_until:
         if mode_id not in {m.id for m in H.modes}:
             raise UsageError(f"--prove-until: no mode '{mode_id}' in model '{H.name}'")

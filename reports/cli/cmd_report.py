@@ -18,13 +18,14 @@ from reports.data import DEFAULT_COMPARE
 from reports.report import render_report
 from verify.check import DEFAULT_TIMEOUT
 
-from .common import UsageError, add_model_argument, print_json
+from .common import UsageError, add_init_argument, add_model_argument, load, print_json
 
 __all__ = ["add_arguments", "run"]
 
 
 def add_arguments(parser) -> None:
     add_model_argument(parser)
+    add_init_argument(parser)
     parser.add_argument("-o", "--out", required=True, metavar="DIR",
                         help="report directory (created, or replaced if it holds a report)")
     parser.add_argument("--workers", type=int, metavar="N",
@@ -90,7 +91,9 @@ def run(args) -> int:
         variables = [v.strip() for v in args.vars.split(",") if v.strip()]
         if not variables:
             raise UsageError("--vars needs at least one variable name")
-    result = render_report(args.model, args.out, workers=args.workers, progress=args.progress,
+    model = args.model if args.init is None and args.cfg is None else \
+        load(args.model, init=args.init, cfg=args.cfg)
+    result = render_report(model, args.out, workers=args.workers, progress=args.progress,
                            engine=args.engine, timeout=args.timeout, depth=args.depth,
                            loops=args.loops, t_end=args.t_end, max_events=args.max_events,
                            graph_engine=args.layout, variables=variables, compare=compare)

@@ -19,11 +19,12 @@ from hybrid.grid import apply_assignments, parse_grid
 from hybrid.sweeps import ENGINES, dask_executor, sweep
 
 from .cmd_simulate import plot_format
-from .common import UsageError, add_model_argument, load, write_atomic
+from .common import UsageError, add_init_argument, add_model_argument, load, write_atomic
 
 
 def add_arguments(parser) -> None:
     add_model_argument(parser)
+    add_init_argument(parser)
     parser.add_argument("--grid", action="append", default=[], metavar="NAME=START:STOP:COUNT",
                         help="a swept parameter; bounds may be expressions of the parameters "
                              "(repeatable: the grid is the product, first axis slowest)")
@@ -113,7 +114,7 @@ def _check(args, H, grid) -> tuple[str | None, str | None, str | None]:
 
 
 def run(args) -> int:
-    H = load(args.model)
+    H = load(args.model, init=args.init, cfg=args.cfg)
     values = apply_assignments(H, args.set)
     grid = _points(args, H, values)
     fmt, metric, x = _check(args, H, grid)
@@ -121,7 +122,8 @@ def run(args) -> int:
     start = time.perf_counter()
     with (dask_executor(args.dask, workers=args.workers or 2) if args.dask
           else contextlib.nullcontext(None)) as executor:
-        result = sweep(args.model, grid, base=base, out=args.out, resume=args.resume,
+        model = args.model if args.init is None and args.cfg is None else H
+        result = sweep(model, grid, base=base, out=args.out, resume=args.resume,
                        executor=executor, workers=args.workers, engine=args.engine,
                        t_end=args.t_end, max_events=args.max_events, progress=args.progress,
                        batch_size=args.batch_size, force=args.force,

@@ -171,3 +171,30 @@ def test_a_look_up_table_is_refused_by_name():
         loads(_model("x' == lut([x], [0, 1], [1, 2]) &amp; k' == 0"), init="x == 0 & k == 0",
               source="lut.xml")
     assert err.value.line == 5 and "lut(...) look-up tables" in err.value.reason
+
+
+# -- outputs defined in the invariants ---------------------------------------------------------
+def test_an_output_defined_by_the_invariants_is_an_auxiliary():
+    H = load(DATA / "outputs.xml")
+    x, v, y = sp.symbols("x v y", real=True)
+    assert [a.name for a in H.auxiliaries] == ["y"] and H.auxiliaries[0].expr == 2 * x + v
+    assert [p.name for p in H.parameters] == [] and [w.name for w in H.variables] == ["x", "v"]
+    assert H.mode("move").invariant == (x <= 10)   # the definition left the invariant
+    assert H.specification.forbidden[0].condition == (2 * x + v >= 5)
+    files = to_spaceex_files(H)
+    assert loads(files.xml, cfg=files.cfg, source="again.xml") == H
+    # y = 4 - 3 exp(-t/2) along the run: the reach set stays below 5
+    from verify.reachsets import verify_safety
+    assert verify_safety(H, horizon=10).verdict == "safe"
+
+
+def test_an_output_defined_differently_in_two_locations_is_refused():
+    xml = _model("x' == 1").replace('<param name="k" type="real" local="false" d1="1" d2="1" '
+                                    'dynamics="any" />',
+                                    '<param name="y" type="real" local="false" d1="1" d2="1" '
+                                    'dynamics="any" />')
+    xml = xml.replace("<invariant>x &lt;= 4</invariant>", "<invariant>x &lt;= 4 &amp; y == x"
+                      "</invariant>").replace("<invariant>x &gt;= 0</invariant>",
+                                              "<invariant>x &gt;= 0 &amp; y == 2*x</invariant>")
+    with pytest.raises(SpaceExError, match="not the same way in every one"):
+        loads(xml, init="x == 0", source="out.xml")

@@ -45,6 +45,8 @@ class ModelContext:
     """Variables without a flow anywhere that transitions assign (flow 0 between jumps)."""
     rate_inputs: dict = field(default_factory=dict)
     """Inputs made for flow inequalities: name -> (variable, where)."""
+    outputs: set = field(default_factory=set)
+    """Variables without a flow that the invariants define (``y == e``): auxiliaries."""
     ranged: set = field(default_factory=set)
     """Constants the initial condition gives a range, not a value (inputs held constant)."""
     all_urgent: bool = False

@@ -28,10 +28,11 @@ import logging
 import math
 import re
 from collections.abc import Mapping
+from dataclasses import replace
 
 import sympy as sp
 
-from ..automaton import Edge, HybridAutomaton, Mode, Parameter, Variable
+from ..automaton import Auxiliary, Edge, HybridAutomaton, Mode, Parameter, Variable
 from ..errors import StructureError
 from ..expressions import CONSTANTS, FUNCTIONS, KEYWORDS
 from ..sets import Region, Specification, midpoint, region_box
@@ -483,6 +484,8 @@ def _declarations(flat: Flat, meta: Meta, ctx: ModelContext) -> tuple[list, list
     """The model's variables and parameters, with the units and descriptions of the note."""
     variables, parameters = [], []
     for g in flat.globals:
+        if ctx.symbols[g.name] in ctx.outputs:
+            continue  # an auxiliary now
         kind = "parameters" if g.constant or g.name in ctx.inputs else "variables"
         entry = meta.sub(kind, g.name)
         if g.name in ctx.inputs:
@@ -643,6 +646,42 @@ def _ranged_constants(regions: list, flat: Flat, ctx: ModelContext) -> list:
             for combo, condition in regions]
 
 
+def _outputs(modes: list[Mode], aux: list, ctx: ModelContext) -> tuple[list, list]:
+    """Variables without a flow that every mode's invariant defines by one equation
+    ``y == e`` (HyST's outputs, ``y1 == x25``) become auxiliaries ``y = e``; the equation
+    leaves the invariants."""
+    timed = [m for m in modes if m.invariant is not sp.false]
+    for name in [n for n in ctx.inputs if n not in ctx.rate_inputs]:
+        y = ctx.symbols[name]
+        found = [_definition(m.invariant, y) for m in timed]
+        if all(f is None for f in found):
+            continue
+        if any(f is None for f in found) or len({e for e, _ in found}) > 1:
+            where = [m.id for m, f in zip(timed, found) if f is not None]
+            ctx.fail(f"{name!r} has no flow and the invariants define it ({name} == ...) in "
+                     f"some locations ({', '.join(where)}) but not the same way in every one: "
+                     "the toolkit reads an output defined alike everywhere", None)
+        expr = found[0][0]
+        del ctx.inputs[name], ctx.constants[name]
+        ctx.outputs.add(y)
+        aux = [*aux, Auxiliary(name, y, expr, "", "an output of the SpaceEx model (its "
+                                                  "invariants define it)")]
+        rest = {m.id: sp.And(*[c for c in sp.And.make_args(m.invariant) if c is not eq])
+                for m, (_, eq) in zip(timed, found)}
+        modes = [replace(m, invariant=rest.get(m.id, m.invariant)) for m in modes]
+    return modes, aux
+
+
+def _definition(invariant: sp.Basic, y: sp.Symbol) -> tuple[sp.Expr, sp.Basic] | None:
+    """``(e, conjunct)`` of a conjunct ``y == e`` (or ``e == y``) without ``y`` in ``e``."""
+    for c in sp.And.make_args(invariant):
+        if isinstance(c, sp.Eq):
+            for lhs, rhs in ((c.lhs, c.rhs), (c.rhs, c.lhs)):
+                if lhs == y and y not in rhs.free_symbols:
+                    return rhs, c
+    return None
+
+
 def build_automaton(flat: Flat, *, source: str, name: str, initially: Initially | None,
                     may: str = "may", forbidden: Initially | None = None,
                     horizon: float | None = None) -> HybridAutomaton:
@@ -700,6 +739,7 @@ def build_automaton(flat: Flat, *, source: str, name: str, initially: Initially 
         (mode,), state, regions = initial_state(initially, [(flat.main, mode_ids)], ctx)
         regions = [(combo[0], condition) for combo, condition in regions]
     regions = _ranged_constants(regions, flat, ctx)
+    modes, aux = _outputs(modes, aux, ctx)
     for input_name, span in ctx.inputs.items():
         value = ctx.constants[input_name]
         if value is None:
@@ -715,6 +755,11 @@ def build_automaton(flat: Flat, *, source: str, name: str, initially: Initially 
     automata = [(inst, _mode_ids(inst.component.locations, source))
                 for inst in flat.automata]
     specification = _forbidden(forbidden, automata, modes, ctx)
+    if ctx.outputs:  # written out as SpaceEx writes them: in the state
+        define = {a.symbol: a.expr for a in aux if a.symbol in ctx.outputs}
+        specification = Specification(tuple(Region(r.mode, r.condition.xreplace(define))
+                                            for r in specification.forbidden))
+        regions = [(m, condition.xreplace(define)) for m, condition in regions]
     if horizon is not None:
         specification = Specification(specification.forbidden, horizon)
     initial_set = [Region(m, condition) for m, condition in regions]

@@ -520,6 +520,7 @@ def compile_key(H: HybridAutomaton) -> tuple:
         tuple((a.name, a.expr) for a in H.auxiliaries),
         tuple((m.id, emap(m.flow), m.invariant, m.label, m.terminal) for m in H.modes),
         tuple((e.id, e.source, e.target, e.guard, emap(e.reset), e.priority, e.impulse)
+              + (() if e.urgent else ("may",)) + ((emap(e.choose),) if e.choose else ())
               for e in H.edges),
         H.initial_mode, emap(H.initial),
     )

@@ -207,3 +207,14 @@ def test_sweep_and_crosscheck_take_the_cfg_into_their_workers(tmp_path):
     assert proc.returncode == 0, proc.stderr
     sequences = json.loads(proc.stdout)["simulated_sequences"]
     assert sequences[0]["modes"] == ["heat", "cool"]
+
+
+def test_the_urgent_and_the_may_reading_of_one_file_compile_apart():
+    from hybrid.compiled import clear_compiled
+    clear_compiled()
+    H, U = load(WINDOW), load(WINDOW, may="urgent")
+    latest_urgent = simulate(U, t_end=30, policy="latest")   # urgent edges: no choice
+    latest_may = simulate(H, t_end=30, policy="latest")      # compiled after U
+    assert _events(latest_may)[0] == (5.0, "off")
+    assert _events(latest_urgent)[0] == (3.0, "off") and latest_urgent.policy == ""
+    assert _events(simulate(H, t_end=30, policy="latest")) == _events(latest_may)

@@ -34,7 +34,8 @@ def global_clocks(H: HybridAutomaton) -> tuple[sp.Symbol, ...]:
     """The variables with rate 1 in every mode where time passes (urgent modes, whose
     invariant is false, are skipped) that no edge resets."""
     timed = [m for m in H.modes if m.invariant is not sp.false]
-    reset = {x for e in H.edges for x, value in e.reset.items() if value != x}
+    reset = {x for e in H.edges for x, value in e.reset.items() if value != x} | \
+        {x for e in H.edges for x in e.choose}
     return tuple(x for x in H.state_symbols
                  if timed and x not in reset and all(m.flow.get(x) == 1 for m in timed))
 

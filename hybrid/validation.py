@@ -154,6 +154,19 @@ class _Validation:
                 self.add(f"parameter '{p.name}'", f"value {p.value!r} of the input is outside "
                          f"its range [{span[0]}, {span[1]}]", p.name)
 
+    def _reaches_state(self, expr: sp.Basic) -> bool:
+        """Whether ``expr`` depends on the state, directly or through auxiliaries."""
+        defs = {a.symbol: a.expr for a in self.H.auxiliaries if isinstance(a.expr, sp.Basic)}
+        seen, todo = set(), set(getattr(expr, "free_symbols", ()))
+        while todo:
+            sym = todo.pop()
+            if sym in self.state:
+                return True
+            if sym in defs and sym not in seen:
+                seen.add(sym)
+                todo |= defs[sym].free_symbols
+        return False
+
     def auxiliaries(self) -> None:
         """Auxiliaries: defined symbols, no cycles."""
         for a in self.H.auxiliaries:
@@ -221,7 +234,7 @@ class _Validation:
                     if b is None:
                         continue
                     self.expression(where, f"bound of the choice of '{x}'", b, boolean=False)
-                    if b.free_symbols & set(self.state):
+                    if self._reaches_state(b):
                         self.add(where, f"the bounds of the choice of '{x}' depend on the "
                                         "state (they may use parameters only)", str(x))
             if e.impulse is not None:

@@ -218,3 +218,14 @@ def test_the_urgent_and_the_may_reading_of_one_file_compile_apart():
     assert _events(latest_may)[0] == (5.0, "off")
     assert _events(latest_urgent)[0] == (3.0, "off") and latest_urgent.policy == ""
     assert _events(simulate(H, t_end=30, policy="latest")) == _events(latest_may)
+
+
+def test_reach_says_it_reads_may_transitions_as_urgent():
+    from verify.reach import reach
+    result = reach(load(WINDOW), targets=["cool"], depth=3)
+    assert result.approximations[0].startswith("may-transitions (off, on) are read as urgent")
+    assert "not about runs that wait" in result.approximations[0]
+    plain = reach(_two_windows(), targets=["b"], depth=2)
+    assert plain.approximations[0].startswith("may-transitions (go, late)")
+    from hybrid.registry import load_model
+    assert not reach(load_model("thermostat"), depth=2).approximations[0].startswith("may")

@@ -198,3 +198,33 @@ def test_an_output_defined_differently_in_two_locations_is_refused():
                                               "<invariant>x &gt;= 0 &amp; y == 2*x</invariant>")
     with pytest.raises(SpaceExError, match="not the same way in every one"):
         loads(xml, init="x == 0", source="out.xml")
+
+
+def test_review_cases_of_choices_clocks_and_ranges():
+    from hybrid import ModelBuilder
+    from hybrid.errors import StructureError
+    from hybrid.horizons import global_clocks
+    # a choice bound through an auxiliary of the state is refused like a direct one
+    b = ModelBuilder("aux_bound")
+    x, y = b.variable("x"), b.variable("y")
+    a = b.auxiliary("a", 2 * x)
+    b.mode("m", flow={x: 1, y: 0})
+    b.edge("e", "m", "m", guard=x >= 1, choose={y: (a, a + 1)})
+    b.initial("m", {x: 0, y: 0})
+    with pytest.raises(StructureError, match="depend on the state"):
+        b.build()
+    # a clock that a jump chooses anew is no global clock: a blocked run stays blocked
+    b = ModelBuilder("chosen_clock")
+    x, t = b.variable("x"), b.variable("t")
+    b.mode("a", flow={x: 1, t: 1})
+    b.mode("b", flow={x: 1, t: 1}, invariant=t <= 5)
+    b.edge("go", "a", "b", guard=x >= 2, choose={t: (0, 1)})
+    b.initial("a", {x: 0, t: 0})
+    H = b.build()
+    assert [c.name for c in global_clocks(H)] == ["x"]   # t is chosen anew by 'go'
+    assert simulate(H, t_end=30).status == "blocked"
+    # a constant with different ranges in two disjuncts is refused, not widened
+    xml = (DATA / "ranged_constant.xml").read_text()
+    with pytest.raises(SpaceExError, match="different ranges in different disjuncts"):
+        loads(xml, init="loc(tank)==drain & h == 6 & c >= 1 & c <= 2 | "
+                        "loc(tank)==drain & h == 3 & c >= 5 & c <= 6", source="r.xml")

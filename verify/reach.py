@@ -334,7 +334,13 @@ def _sequence(H: HybridAutomaton, path: tuple[str, ...],
 
 
 def _approximations(checker: BoundedModelChecker, samples: int) -> tuple[str, ...]:
-    notes = [f"urgency: no edge must fire at the entry or at {samples} interior sample(s) "
+    may = [e.id for e in checker.model.edges if not e.urgent]
+    notes = [f"may-transitions ({', '.join(may[:6])}{', ...' if len(may) > 6 else ''}) are "
+             "read as urgent, as the simulator's default policy takes them: 'infeasible' "
+             "and refuted prefixes are about runs that take them as soon as their guard "
+             "holds, not about runs that wait (an under-approximation of the may runs)"
+             ] if may else []
+    notes += [f"urgency: no edge must fire at the entry or at {samples} interior sample(s) "
              "of a dwell, a one-atom guard does not cross between them, and a dwell ends "
              "where an atom of the taken guard is at zero; an earlier event elsewhere in a "
              "dwell is not excluded (over-approximation)",

@@ -625,7 +625,7 @@ def _start(regions: list[Region], modes: list[Mode], ctx: ModelContext,
 
 def _ranged_constants(regions: list, flat: Flat, ctx: ModelContext) -> list:
     """Constants without a value that the initial condition bounds (``5 <= c & c <= 7``)
-    become inputs over that range (hull over the disjuncts), held constant in a run; their
+    become inputs over that range (the same in every disjunct), held constant in a run; their
     bounds leave the initial regions, which are then over the state only."""
     todo = [ctx.symbols[g.name] for g in flat.globals
             if g.constant and ctx.constants[g.name] is None]
@@ -635,7 +635,11 @@ def _ranged_constants(regions: list, flat: Flat, ctx: ModelContext) -> list:
     for sym in todo:
         spans = [region_box(Region(None, condition), (sym,), known)[sym]
                  for _, condition in regions]
-        lo, hi = min(a for a, _ in spans), max(b for _, b in spans)
+        lo, hi = spans[0]
+        if any(span != spans[0] for span in spans):
+            ctx.fail(f"initial condition: the constant {sym.name!r} gets different ranges in "
+                     "different disjuncts; the toolkit takes a constant's range when it is "
+                     "the same in each", None)
         if math.isfinite(lo) and math.isfinite(hi) and lo <= hi:
             ctx.inputs[sym.name], ctx.constants[sym.name] = (lo, hi), None
             ctx.ranged.add(sym)

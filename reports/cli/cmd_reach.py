@@ -110,7 +110,7 @@ def format_result(result: ReachResult, *, seconds: float | None = None) -> str:
     if reasons:
         lines.append("unknown:")
         lines += [f"    {n:>6}  {r}" for r, n in reasons.most_common()]
-    lines.append("encoding (over-approximations):")
+    lines.append("encoding (approximations):")
     lines += [f"    - {a}" for a in result.approximations]
     return "\n".join(lines)
 

@@ -262,14 +262,13 @@ def _deepest(region: Region, variables: Sequence[sp.Symbol], values: Mapping,
         parts.append(diff.xreplace(dict(values)))
     if not parts or any(p.free_symbols - set(variables) for p in parts):
         return None
-    from .compiled import lambdify_real  # the checked code path of every model function
-    fn = lambdify_real([tuple(variables)], parts)
-
-    def worst(z):
+    def worst(z):   # sympy evaluation: a rare case, no code is generated for it
+        point = {x: sp.Float(v) for x, v in zip(variables, z)}
         try:
-            return max(fn(tuple(z)))
-        except (ValueError, OverflowError, ZeroDivisionError):
+            values = [complex(p.xreplace(point)) for p in parts]
+        except (TypeError, ValueError, OverflowError, ZeroDivisionError):
             return math.inf
+        return max(v.real if abs(v.imag) < 1e-300 else math.inf for v in values)
     z0 = [float(start.get(x, 0.0)) for x in variables]
     found = minimize(worst, z0, method="Nelder-Mead",
                      options={"xatol": 1e-12, "fatol": 1e-14, "maxiter": 4000})

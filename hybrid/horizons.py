@@ -26,6 +26,7 @@ import sympy as sp
 from sympy.core.relational import Relational
 
 from .automaton import HybridAutomaton
+from .sets import conjuncts
 
 __all__ = ["global_clocks", "time_bounds", "horizon_reached", "describe"]
 
@@ -52,9 +53,8 @@ def time_bounds(H: HybridAutomaton, mode_id: str,
         return ()
     state = set(H.state_symbols)
     invariant = H.expand(H.mode(mode_id).invariant)
-    parts = invariant.args if isinstance(invariant, sp.And) else (invariant,)
     out = []
-    for c in parts:
+    for c in conjuncts(invariant):
         if not isinstance(c, Relational) or c.rel_op not in ("<", "<=", ">", ">="):
             continue
         small, big = (c.lhs, c.rhs) if c.rel_op in ("<", "<=") else (c.rhs, c.lhs)

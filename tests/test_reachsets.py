@@ -163,12 +163,17 @@ def test_van_der_pol_linearised_flowpipe_runs_stay_inside():
     assert hi - max(reached) < 0.1            # within 0.1 of the highest simulated y
 
 
-def test_cubic_decay_enclosure_brackets_the_closed_form():
-    b = ModelBuilder("cubic")
+def cubic_decay(x0: float, name: str = "cubic"):
+    """One mode, ``x' = -x**3`` from ``x0`` (the linearised method's test flow)."""
+    b = ModelBuilder(name)
     x = b.variable("x")
     b.mode("m", flow={x: -x**3})
-    b.initial("m", {x: 1})
-    H = b.build()
+    b.initial("m", {x: x0})
+    return b.build()
+
+
+def test_cubic_decay_enclosure_brackets_the_closed_form():
+    H = cubic_decay(1)
     result = verify_safety(H, init={"x": (0.9, 1.1)},
                            forbidden=parse_forbidden("x <= 0.5", H.names, ["m"]), horizon=1.0)
     assert result.verdict == "safe" and result.methods == ("affine (linearised)",)

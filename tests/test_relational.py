@@ -15,7 +15,7 @@ from verify.reachsets.relational import hull, relational_flowpipe, tighten
 from verify.reachsets.start import starts
 from verify.reachsets.zonotope import Zonotope
 
-from test_reachsets import RUNS, assert_inside, simulate_from
+from test_reachsets import RUNS, assert_inside, cubic_decay, simulate_from
 
 
 def member(Z: Zonotope, x: np.ndarray) -> bool:
@@ -129,11 +129,7 @@ def test_may_runs_inside_a_guard_may_stay():
 
 
 def test_an_overflowing_linearised_flow_is_unknown_not_a_crash():
-    b = ModelBuilder("fast")
-    x = b.variable("x")
-    b.mode("m", flow={x: -x**3})
-    b.initial("m", {x: 1000})
-    H = b.build()
+    H = cubic_decay(1000, "fast")
     forbidden = parse_forbidden("x >= 2000", H.names, ["m"])
     result = verify_safety(H, init={"x": (1000.0, 1001.0)}, forbidden=forbidden,
                            horizon=1.0, max_sets=2, falsify=2)

@@ -63,3 +63,7 @@ class ModelContext:
 
     def is_variable(self, symbol: sp.Symbol) -> bool:
         return symbol.name not in self.constants
+
+    def known_values(self) -> dict[sp.Symbol, int | float]:
+        """Symbol -> value of the constants whose value is known so far."""
+        return {self.symbols[n]: v for n, v in self.constants.items() if v is not None}

@@ -251,7 +251,7 @@ def set_point(region: Region, ctx: ModelContext, init: Initially) -> dict:
     """A state of the initial region (:func:`hybrid.sets.region_point`), as exact numbers
     where the decimal text is short (the centre of ``[0, 1]`` is ``1/2``)."""
     variables = [s for s in ctx.symbols.values() if ctx.is_variable(s)]
-    values = {ctx.symbols[n]: v for n, v in ctx.constants.items() if v is not None}
+    values = ctx.known_values()
     try:
         point = region_point(region, variables, values)
     except ModelError as exc:

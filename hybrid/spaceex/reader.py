@@ -36,6 +36,7 @@ from ..automaton import Auxiliary, Edge, HybridAutomaton, Mode, Parameter, Varia
 from ..errors import StructureError
 from ..expressions import CONSTANTS, FUNCTIONS, KEYWORDS
 from ..sets import Region, Specification, midpoint, region_box
+from ..sets import conjuncts as conjuncts_of  # of a condition (syntax.conjuncts: of tokens)
 from .components import Component, Location, Text, Transition
 from .context import RANGE_OPS, RANGED_CONSTANT, ModelContext
 from .errors import SpaceExError
@@ -195,8 +196,8 @@ def _rate_bound(part, text: Text, names, where: str, ctx: ModelContext
 def _number(tokens, text: Text, names, what: str, ctx: ModelContext) -> float:
     expr = parse_tokens(tokens, text.value, names, boolean=False, what=what,
                         source=ctx.source, line=text.line)
-    values = {ctx.symbols[n]: sp.Float(v) if isinstance(v, float) else sp.Integer(v)
-              for n, v in ctx.constants.items() if v is not None}
+    values = {sym: sp.Float(v) if isinstance(v, float) else sp.Integer(v)
+              for sym, v in ctx.known_values().items()}
     value = expr.xreplace(values)
     if not value.is_number:
         ctx.fail(f"{what}: \"{tokens_text(tokens, text.value)}\" is not a number (a bound on "
@@ -611,7 +612,7 @@ def _start(regions: list[Region], modes: list[Mode], ctx: ModelContext,
     """The initial mode and state of an initial set: the point of the first region whose
     mode's invariant holds there (else of the first region, which must have one)."""
     by_id = {m.id: m for m in modes}
-    values = {ctx.symbols[n]: v for n, v in ctx.constants.items() if v is not None}
+    values = ctx.known_values()
     first = (regions[0].mode, set_point(regions[0], ctx, initially))
     for k, region in enumerate(regions):
         try:
@@ -631,7 +632,7 @@ def _ranged_constants(regions: list, flat: Flat, ctx: ModelContext) -> list:
             if g.constant and ctx.constants[g.name] is None]
     if not todo or not regions:
         return regions
-    known = {ctx.symbols[n]: v for n, v in ctx.constants.items() if v is not None}
+    known = ctx.known_values()
     for sym in todo:
         spans = [region_box(Region(None, condition), (sym,), known)[sym]
                  for _, condition in regions]
@@ -645,7 +646,7 @@ def _ranged_constants(regions: list, flat: Flat, ctx: ModelContext) -> list:
             ctx.ranged.add(sym)
     if not ctx.ranged:
         return regions
-    return [(combo, sp.And(*[a for a in sp.And.make_args(condition)
+    return [(combo, sp.And(*[a for a in conjuncts_of(condition)
                              if not (a.free_symbols and a.free_symbols <= ctx.ranged)]))
             for combo, condition in regions]
 
@@ -670,7 +671,7 @@ def _outputs(modes: list[Mode], aux: list, ctx: ModelContext) -> tuple[list, lis
         ctx.outputs.add(y)
         aux = [*aux, Auxiliary(name, y, expr, "", "an output of the SpaceEx model (its "
                                                   "invariants define it)")]
-        rest = {m.id: sp.And(*[c for c in sp.And.make_args(m.invariant) if c is not eq])
+        rest = {m.id: sp.And(*[c for c in conjuncts_of(m.invariant) if c is not eq])
                 for m, (_, eq) in zip(timed, found)}
         modes = [replace(m, invariant=rest.get(m.id, m.invariant)) for m in modes]
     return modes, aux
@@ -678,7 +679,7 @@ def _outputs(modes: list[Mode], aux: list, ctx: ModelContext) -> tuple[list, lis
 
 def _definition(invariant: sp.Basic, y: sp.Symbol) -> tuple[sp.Expr, sp.Basic] | None:
     """``(e, conjunct)`` of a conjunct ``y == e`` (or ``e == y``) without ``y`` in ``e``."""
-    for c in sp.And.make_args(invariant):
+    for c in conjuncts_of(invariant):
         if isinstance(c, sp.Eq):
             for lhs, rhs in ((c.lhs, c.rhs), (c.rhs, c.lhs)):
                 if lhs == y and y not in rhs.free_symbols:

@@ -3,6 +3,7 @@ rates (flow inequalities) as inputs, ``x = e`` in an assignment as a reset, vari
 without a flow that transitions assign (fixtures written for the suite)."""
 from __future__ import annotations
 
+import json
 import logging
 from pathlib import Path
 
@@ -11,6 +12,7 @@ import sympy as sp
 
 from hybrid.simulation import simulate
 from hybrid.spaceex import SpaceExError, load, loads, to_spaceex_files
+from reports.cli import main
 
 DATA = Path(__file__).parent / "data" / "spaceex"
 NS = 'xmlns="http://www-verimag.imag.fr/xml-namespaces/sspaceex"'
@@ -118,16 +120,15 @@ def test_a_reset_to_a_range_is_a_choice_the_policy_makes_and_survives_round_trip
         assert [e.post["n"] for e in tr.events] == list(range(1, len(tr.events) + 1))
 
 
-def test_analyses_that_do_not_cover_nondeterministic_resets_say_so_in_one_line():
-    import subprocess
-    import sys
-    for command in (["check"], ["reach", "--target", "run"], ["verify", "--forbidden",
-                                                               "x >= 3"]):
-        proc = subprocess.run([sys.executable, "-m", "reports.cli", *command,
-                               str(DATA / "havoc_reset.xml")], capture_output=True, text=True)
-        assert proc.returncode == 2 and "Traceback" not in proc.stderr, command
-        assert len(proc.stderr.strip().splitlines()) == 1
-        assert "nondeterministic reset" in proc.stderr and "'restart'" in proc.stderr
+def test_the_analyses_take_the_imported_nondeterministic_reset(capsys):
+    model = str(DATA / "havoc_reset.xml")
+    assert main(["reach", model, "--target", "run", "--json"]) == 0
+    reached = json.loads(capsys.readouterr().out)
+    assert any("nondeterministic resets (restart)" in a for a in reached["approximations"])
+    # x restarts anywhere in [0, 1]: never above the invariant's 2, whatever the value
+    assert main(["verify", model, "--forbidden", "x >= 2.01", "--json"]) == 0
+    assert json.loads(capsys.readouterr().out)["verdict"] == "safe"
+    assert main(["check", model]) == 0
 
 
 def test_choice_bounds_that_depend_on_the_state_are_refused():

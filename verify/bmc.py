@@ -295,11 +295,27 @@ class Encoding:
         pairs.append((self.enc.vars[TAU], tau))
         return [z3.substitute(t, *pairs) for t in terms]
 
-    def reset(self, edge_id: str, Y) -> list[z3.ArithRef]:
+    def reset(self, edge_id: str, Y) -> list[z3.ArithRef | None]:
+        """The post-state of ``edge_id`` from ``Y``; None for a variable the edge chooses."""
         edge = self.model.edge(edge_id)
         pairs = [(self.enc.vars[s], v) for s, v in zip(self.state, Y)]
-        return [z3.substitute(self.enc.encode(edge.reset[s])[0], *pairs)
+        return [None if s in edge.choose else
+                z3.substitute(self.enc.encode(edge.reset[s])[0], *pairs)
                 if s in edge.reset else y for s, y in zip(self.state, Y)]
+
+    def landing(self, edge_id: str, Y, post) -> list[z3.BoolRef]:
+        """``post`` is where ``edge_id`` jumps from ``Y``: its reset, and any value in the
+        bounds of a variable it chooses (``Edge.choose``)."""
+        choose = self.model.edge(edge_id).choose
+        out = []
+        for s, a, b in zip(self.state, post, self.reset(edge_id, Y)):
+            if b is not None:
+                out.append(a == b)
+                continue
+            lo, hi = choose[s]
+            out += [a >= self.enc.encode(lo)[0]] if lo is not None else []
+            out += [a <= self.enc.encode(hi)[0]] if hi is not None else []
+        return out
 
     def dwell(self, mode_id: str, X, *, samples: int, edge: str | None = None
               ) -> tuple[_Dwell, list[z3.BoolRef]]:
@@ -381,7 +397,7 @@ class Encoding:
         d.post = self.vector(f"@{self._steps}")
         taken = "taken_robust" if robust else "taken"
         alts = [z3.And([self.at(taken, e, d.Y), z3.Or(d.tau == 0, self.at("boundary", e, d.Y))]
-                       + [a == b for a, b in zip(d.post, self.reset(e, d.Y))])
+                       + self.landing(e, d.Y, d.post))
                 for e in options]
         if len(alts) == 1:
             return alts
@@ -399,7 +415,7 @@ class Encoding:
         kept = {s for s in self.state if mode.flow[s] == 0}
         for e in self.model.out_edges(mode_id):
             if e.source == e.target:
-                kept -= set(e.reset)
+                kept -= set(e.reset) | set(e.choose)
         k = self._steps
         self._steps += 1
         X2 = self.vector(f"~{k}")

@@ -66,7 +66,6 @@ def check(H: HybridAutomaton, *, timeout: float = DEFAULT_TIMEOUT,
         For an unknown check name or a non-positive time-out.
     """
     names = _selected(checks)
-    H.refuse_chosen_resets("hybrid check")
     ctx = CheckContext(H, timeout=timeout, digits=digits)
     findings = []
     for name in names:

@@ -289,7 +289,6 @@ def crosscheck(H: HybridAutomaton, *, grid: Grid | Sequence[str],
         Unknown parameter names.
     """
     engines = tuple(engines)
-    H.refuse_chosen_resets("hybrid crosscheck")
     if not engines or len(engines) > 2:
         raise OptionError(f"engines must name one or two engines, got {engines!r}")
     if compare is not None:
@@ -357,6 +356,10 @@ def _prove(model: HybridAutomaton, G: Grid, result, proof: ProofOptions | None,
     if proof is None:
         return None, ""
     ended = {"terminal", "t_end"}
+    if model.chosen_resets:
+        return None, ("validated runs skipped: edge "
+                      f"'{model.chosen_resets[0].id}' has a nondeterministic reset, which "
+                      "validated runs do not cover")
     if not set(result.statuses()) <= ended:
         return None, ("validated runs skipped: some runs of the sweep end "
                       f"{', '.join(sorted(set(result.statuses()) - ended))}, which a "

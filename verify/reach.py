@@ -286,7 +286,6 @@ def reach(H: HybridAutomaton, *, depth: int = DEFAULT_DEPTH, loops: int = DEFAUL
         Bad bounds or time-out.
     """
     _check(depth, loops, timeout, witness_grid)
-    H.refuse_chosen_resets("hybrid reach")
     if H.initial_mode is None:
         raise ModelError(f"model '{H.name}' has no initial mode")
     free = tuple(parse_free(H, free) if free and isinstance(free[0], str) else (free or ()))
@@ -340,6 +339,12 @@ def _approximations(checker: BoundedModelChecker, samples: int) -> tuple[str, ..
              "and refuted prefixes are about runs that take them as soon as their guard "
              "holds, not about runs that wait (an under-approximation of the may runs)"
              ] if may else []
+    chosen = [e.id for e in checker.model.chosen_resets]
+    notes += [f"nondeterministic resets ({', '.join(chosen[:6])}"
+              f"{', ...' if len(chosen) > 6 else ''}): proofs range over every value a jump "
+              "may choose; witness runs take the middle of each interval (the simulator's "
+              "urgent policy), so a sequence that needs another value stays unknown"
+              ] if chosen else []
     notes += [f"urgency: no edge must fire at the entry or at {samples} interior sample(s) "
              "of a dwell, a one-atom guard does not cross between them, and a dwell ends "
              "where an atom of the taken guard is at zero; an earlier event elsewhere in a "

@@ -29,12 +29,12 @@ from functools import cached_property
 
 import sympy as sp
 
-from hybrid.automaton import HybridAutomaton, Mode
+from hybrid.automaton import Edge, HybridAutomaton, Mode
 from hybrid.errors import ModelError
 
 from ..findings import Finding, Verdict, Witness
 from ..smt import DIGITS, Encoder, UnsupportedExpression, rationalize, solve
-from ._conditions import AllOf, Condition, Negation, encode, truth
+from ._conditions import AllOf, Condition, Negation, encode, symbols, truth
 from ._semantics import just_after
 
 __all__ = ["prepare", "CheckContext", "show"]
@@ -53,7 +53,9 @@ def prepare(H: HybridAutomaton, *, digits: int = DIGITS) -> HybridAutomaton:
     modes = tuple(replace(m, flow={x: rat(f) for x, f in m.flow.items()},
                           invariant=rat(m.invariant)) for m in C.modes)
     edges = tuple(replace(e, guard=rat(e.guard), reset={x: rat(r) for x, r in e.reset.items()},
-                          impulse=rat(e.impulse)) for e in C.edges)
+                          impulse=rat(e.impulse),
+                          choose={x: (rat(lo), rat(hi)) for x, (lo, hi) in e.choose.items()})
+                  for e in C.edges)
     return HybridAutomaton(
         name=C.name, variables=C.variables, modes=modes, edges=edges,
         initial_mode=C.initial_mode, initial={x: rat(v) for x, v in C.initial.items()},
@@ -74,6 +76,19 @@ def show(expr: sp.Basic) -> str:
     long = {r: sp.Float(r, 6) for r in expr.atoms(sp.Rational)
             if abs(r.p) > 10**6 or r.q > 10**6}
     return sp.sstr(expr.xreplace(long) if long else expr)
+
+
+def _choices(H: HybridAutomaton) -> dict[sp.Symbol, tuple[str, sp.Symbol, tuple]]:
+    """A symbol per nondeterministic reset, ``symbol -> (edge id, variable, bounds)``, the
+    bounds as conditions on the symbol (``low <= symbol``, ``symbol <= high``)."""
+    out = {}
+    for e in H.chosen_resets:
+        for x, (lo, hi) in e.choose.items():
+            c = sp.Symbol(f"{x.name}@{e.id}", real=True)
+            out[c] = (e.id, x, tuple(b for b in (None if lo is None else lo <= c,
+                                                 None if hi is None else c <= hi)
+                                     if b is not None))
+    return out
 
 
 def _conjunction(condition) -> Condition:
@@ -104,7 +119,8 @@ class CheckContext:
         self.model = prepare(H, digits=digits)
         self.timeout = float(timeout)
         self.digits = digits
-        self.encoder = Encoder(self.model.state_symbols, digits=digits)
+        self.choices = _choices(self.model)
+        self.encoder = Encoder(self.model.state_symbols + tuple(self.choices), digits=digits)
         self.queries = 0
         self._fires: dict[str, sp.Basic] = {}
         self._stays: dict[str, sp.Basic] = {}
@@ -126,6 +142,14 @@ class CheckContext:
             if hi is not None:
                 parts.append(v.symbol <= _bound(hi))
         return sp.And(*parts)
+
+    def reset(self, edge: Edge) -> dict[sp.Symbol, sp.Expr]:
+        """The post-state map of ``edge``: its reset, and a choice symbol for each variable
+        it sets nondeterministically (``Edge.choose``; the symbol's bounds join every
+        question that uses it, so the search ranges over every value the jump may pick)."""
+        out = dict(edge.reset)
+        out.update({x: symbol for symbol, (e, x, _) in self.choices.items() if e == edge.id})
+        return out
 
     def mode(self, mode_id: str) -> Mode:
         return self.model.mode(mode_id)
@@ -201,7 +225,7 @@ class CheckContext:
              ) -> tuple[Verdict, dict | None, bool, str]:
         try:
             term, side = encode(self.encoder, condition)
-            constraints = [term, *dict.fromkeys(side)]
+            constraints = [term, *dict.fromkeys(side), *self._choice_bounds(condition)]
         except UnsupportedExpression as exc:
             return Verdict.UNKNOWN, None, False, f"unsupported expression {exc.expr}"
         self.queries += 1
@@ -215,10 +239,21 @@ class CheckContext:
             return Verdict.UNKNOWN, None, False, f"z3: {reason}"
         return Verdict.FAILS, dict(result.model), result.exact, ""
 
+    def _choice_bounds(self, condition: Condition) -> list:
+        """The bounds of the choice symbols ``condition`` uses, as z3 constraints."""
+        used = symbols(condition) & set(self.choices)
+        out = []
+        for symbol in sorted(used, key=lambda s: s.name):
+            for bound in self.choices[symbol][2]:
+                out += self.encoder.constraint(bound)
+        return out
+
     def confirm(self, condition: Condition | Sequence,
                 state: Mapping[sp.Symbol, sp.Rational]) -> bool:
         """True when substituting ``state`` makes ``condition`` exactly true."""
-        return truth(_conjunction(condition), state)
+        bounds = [b for s in symbols(_conjunction(condition)) & set(self.choices)
+                  for b in self.choices[s][2]]
+        return truth(_conjunction(condition), state) and all(truth(b, state) for b in bounds)
 
     def judge(self, condition: Condition | Sequence, *, check: str, kind: str, severity: str,
               mode: str | None, edges: Sequence[str], message: str, question: str,

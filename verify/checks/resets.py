@@ -3,7 +3,8 @@
 For each edge, the check searches for a pre-state inside the source mode (bounds and
 invariant) where the edge is taken (its guard holds in the simulator's just-after sense
 and no edge of better priority fires) whose
-post-state (the reset applied, other variables unchanged) violates the target mode's
+post-state (the reset applied, other variables unchanged; a nondeterministic reset with
+any value it may choose) violates the target mode's
 invariant (``reset-outside-invariant``, an error) or, while inside the invariant, a
 variable's declared bounds (``reset-outside-bounds``, a warning). The witness gives both
 the pre-state and the post-state.
@@ -41,21 +42,22 @@ def run(ctx: CheckContext) -> list[Finding]:
     for e in ctx.model.edges:
         target = ctx.mode(e.target)
         taken = [ctx.domain(e.source), ctx.taken(e.id)]
-        lands_inside = at(target.invariant, e.reset)
+        reset = ctx.reset(e)
+        lands_inside = at(target.invariant, reset)
         if target.invariant is not sp.true:
             out += ctx.judge(
                 [*taken, Negation(lands_inside)], check=NAME,
                 kind="reset-outside-invariant", severity="error", mode=e.source,
-                edges=(e.id,), edge=e.id, reset=e.reset,
+                edges=(e.id,), edge=e.id, reset=reset,
                 message=(f"edge '{e.id}' ({e.source} -> {e.target}) can jump to a state "
                          f"outside the invariant '{show(target.invariant)}' of "
                          f"'{e.target}'"),
                 question=f"whether the reset of '{e.id}' lands inside '{e.target}'")
-        if ctx.bounds is not sp.true and e.reset:
+        if ctx.bounds is not sp.true and reset:
             out += ctx.judge(
-                [*taken, lands_inside, Negation(at(ctx.bounds, e.reset))],
+                [*taken, lands_inside, Negation(at(ctx.bounds, reset))],
                 check=NAME, kind="reset-outside-bounds", severity="warning", mode=e.source,
-                edges=(e.id,), edge=e.id, reset=e.reset,
+                edges=(e.id,), edge=e.id, reset=reset,
                 message=(f"edge '{e.id}' can jump to a state outside the variables' "
                          f"declared bounds '{show(ctx.bounds)}'"),
                 question=f"whether the reset of '{e.id}' respects the variables' bounds")

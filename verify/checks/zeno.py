@@ -55,7 +55,7 @@ MAX_CYCLES = 200
 
 def _pair(ctx: CheckContext, e: Edge, f: Edge) -> list:
     after = AllOf((ctx.domain(e.target), ctx.taken(f.id)))
-    return [ctx.domain(e.source), ctx.taken(e.id), at(after, e.reset)]
+    return [ctx.domain(e.source), ctx.taken(e.id), at(after, ctx.reset(e))]
 
 
 def _on_short_cycles(ctx: CheckContext) -> set[tuple[str, str]]:
@@ -103,7 +103,8 @@ def _unroll(ctx: CheckContext, cycle: tuple[Edge, ...]) -> tuple[AllOf, list, di
     pre = []
     for i, e in enumerate(cycle):
         pre.append(y)
-        y = {s: e.reset.get(s, s).xreplace(y) for s in ctx.model.state_symbols}
+        reset = ctx.reset(e)
+        y = {s: reset.get(s, s).xreplace(y) for s in ctx.model.state_symbols}
         nxt = cycle[(i + 1) % len(cycle)]
         parts.append(at(AllOf((ctx.domain(e.target), ctx.taken(nxt.id))), y))
     return AllOf(tuple(parts)), pre, y

@@ -54,7 +54,7 @@ from hybrid.automaton import HybridAutomaton
 from hybrid.errors import ModelError
 from hybrid.sets import Region, region_box
 
-from ..affine import ULP, Affine
+from ..affine import ULP, Affine, interval_of
 from ..validated.forms import compile_affine
 from .flowpipe import Flowpipe, Segment
 from .linearised import Linearisation, a_priori, polynomial_flow
@@ -152,6 +152,7 @@ class _Mode:
         self.invariant = _bounds(H, H.mode(mode_id).invariant, columns, values)
         self.invariant[clock] = (0.0, math.inf)   # the global time is never negative
         self.edges, self.strict = [], []   # strict: the guards with strict inequalities
+        self.choices: dict[str, list] = {}   # edge -> what its reset chooses (chosen())
         self.stay = self.invariant.copy()   # where a run still in the mode may be
         for e in H.out_edges(mode_id):
             guard = H.expand(e.guard)
@@ -165,6 +166,7 @@ class _Mode:
             reset = compile_affine(columns, [H.expand(e.reset[x]).xreplace(values)
                                              if x in e.reset else x for x in columns])
             self.edges.append((e, test, _bounds(H, guard, columns, values), reset))
+            self.choices[e.id] = _choice_bounds(H, e, columns, values)
 
     def _set(self, A: np.ndarray, b: np.ndarray) -> None:
         """The step matrices of the flow ``A x + b`` (the clock's rate put in)."""
@@ -416,6 +418,33 @@ def _visit(m: _Mode, box, edges, horizon, order, clock, n):
     return seg, list(jumps.values()), end
 
 
+def _choice_bounds(H: HybridAutomaton, edge, columns, values) -> list:
+    """``[(column, low, high)]`` of the variables ``edge``'s reset chooses
+    (``Edge.choose``), each bound compiled over the columns (None: unbounded)."""
+    def bound(b):
+        return None if b is None else \
+            compile_affine(columns, [H.expand(b).xreplace(dict(values))])
+    return [(columns.index(x), bound(lo), bound(hi)) for x, (lo, hi) in edge.choose.items()]
+
+
+def chosen(choices: list, args) -> list[tuple[int, float, float]]:
+    """``[(column, low, high)]``: an enclosure of the values a nondeterministic reset may
+    choose from a set whose affine forms are ``args`` (an infinite side where unbounded).
+
+    >>> x = sp.Symbol("x")
+    >>> c = [(0, compile_affine([x], [sp.Integer(1)]), None)]
+    >>> k, lo, hi = chosen(c, [Affine.symbol(0.0, 1.0, 0, 1)])[0]
+    >>> k, lo < 1 < lo + 1e-9, hi
+    (0, True, inf)
+    """
+    out = []
+    for k, low, high in choices:
+        lo = -math.inf if low is None else interval_of(low(*args)[0])[0]
+        hi = math.inf if high is None else interval_of(high(*args)[0])[1]
+        out.append((k, lo, hi))
+    return out
+
+
 def _reset(modes, H, edge, box, m: _Mode, columns, values, step, clock):
     """The box after ``edge``'s reset from ``box`` (the target's visit tests its guards
     at the entry instant before it cuts the box to its invariant); None when it is not
@@ -426,6 +455,8 @@ def _reset(modes, H, edge, box, m: _Mode, columns, values, step, clock):
     reset = next(r for e, _, _, r in m.edges if e.id == edge.id)
     out = np.array([v.interval() if isinstance(v, Affine) else (float(v), float(v))
                     for v in reset(*args)])
+    for i, lo, hi in chosen(m.choices[edge.id], args):
+        out[i] = (lo, hi)
     out[clock] = box[clock]
     if edge.target not in modes:
         modes[edge.target] = _Mode(H, edge.target, columns, values, step, clock, m.may)

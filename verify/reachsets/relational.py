@@ -69,7 +69,7 @@ from ..affine import ULP, Affine
 from .flowpipe import Flowpipe, Segment
 from .regions import RegionTest, strict
 from .linear import (DEFAULT_STEPS, MAX_STEPS, MAX_VISITS, TAYLOR_ORDER, LinearRuns, _Mode,
-                     _exp, _slope, _taylor)
+                     _exp, _slope, _taylor, chosen)
 from .start import Start
 from .zonotope import DEFAULT_ORDER, Zonotope
 
@@ -354,13 +354,17 @@ def relational_flowpipe(H: HybridAutomaton, start: Start | Sequence[Entry] | Non
                 continue
             mode(e.target)
             reset = next(r for x, _, _, r in m.edges if x.id == e.id)
-            post = from_forms(reset(*forms(J)), J.G.shape[1])
+            args = forms(J)
+            landing = list(reset(*args))
+            for i, lo, hi in chosen(m.choices[e.id], args):   # a nondeterministic reset
+                landing[i] = Affine.from_interval(lo, hi, J.G.shape[1])
+            post = from_forms(landing, J.G.shape[1])
             post.c[clock], post.G[clock], post.rad[clock] = J.c[clock], J.G[clock], J.rad[clock]
             if not np.isfinite(post.box()).all():
                 runs.complete = False
                 runs.reasons.append(f"edge '{e.id}': the reset's enclosure is not finite")
                 continue
-            changed = [i for i, x in enumerate(columns) if x in e.reset]
+            changed = [i for i, x in enumerate(columns) if x in e.reset or x in e.choose]
             kept = tuple(f for f in known if not f[0][changed].any())
             waiting.append(Entry(e.target, post.reduce(order), entry.edges + (e.id,), kept))
     return Flowpipe(tuple(names), tuple(segments)), runs, fired

@@ -166,7 +166,6 @@ def verify_safety(H: HybridAutomaton, *, init: Mapping[str, tuple[float, float]]
         No forbidden set, bad limits, an unsupported semantics, unknown names.
     """
     began = time.process_time(), time.perf_counter()
-    H.refuse_chosen_resets("hybrid verify")
     if semantics is None:
         semantics = "may" if H.may_edges else "urgent"
     if semantics not in ("urgent", "may"):
@@ -237,15 +236,16 @@ def verify_safety(H: HybridAutomaton, *, init: Mapping[str, tuple[float, float]]
 def _run(H, box: _Box, tests, horizon: float, max_jumps: int, pieces: int,
          semantics: str = "urgent") -> None:
     """The flowpipe of one box, and where it meets the forbidden set."""
-    if semantics == "urgent":
+    if semantics == "urgent" and not H.chosen_resets:
         pipe, runs = flowpipe(H, box.start, horizon=horizon, max_jumps=max_jumps,
                               pieces=pieces)
         box.pipe, box.complete, box.method = pipe, runs.complete, "polynomial"
         box.reasons = tuple(b.reason for b in runs.undecided)
         box.limits = frozenset("horizon" for s in pipe.segments if s.end == "horizon")
-    else:   # validated runs follow urgent runs only
+    else:   # validated runs follow urgent runs with deterministic resets only
         box.pipe, box.complete, box.reasons = Flowpipe(tuple(v.name for v in H.variables),
-                                                       ()), False, ("unsupported: may",)
+                                                       ()), False, (
+            "unsupported: may" if semantics == "may" else "unsupported: chosen resets",)
     if any(r.startswith("unsupported:") for r in box.reasons):
         try:   # a flow with no polynomial closed form: affine flows have Taylor steps
             pipe, linear = linear_flowpipe(H, box.start, horizon=horizon,

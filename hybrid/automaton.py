@@ -153,8 +153,9 @@ class Edge:
 
     ``choose`` makes a reset nondeterministic: it maps a variable to ``(low, high)``, and
     the jump sets it to any value in that interval (``None``: unbounded on that side). The
-    bounds are expressions of the parameters (not of the state); a variable is in
-    ``reset`` or in ``choose``, not both. The simulator picks the value by its policy.
+    bounds are expressions of the parameters and of the state before the jump (``x - 1 <=
+    x' <= x + 1``); a variable is in ``reset`` or in ``choose``, not both. The simulator
+    picks the value by its policy; a jump whose interval is empty has no successor.
 
     >>> import sympy as sp
     >>> t = sp.Symbol("t", real=True)

@@ -270,7 +270,15 @@ class _Run:
                                    f"{_state_text(C, pre)}")
                 return
         if edge.choose:
-            post = self.chosen(edge, pre, post)
+            picked = self.chosen(edge, pre, post)
+            if picked is None:
+                bounds = "; ".join(f"{self.C.variables[k]} in [{lo}, {hi}]"
+                                   for k, lo, hi in edge.choose)
+                self.stop("error", f"edge '{edge.id}' at t={out.t:.12g}: its reset chooses "
+                                   f"{bounds}, an empty interval at "
+                                   f"{_state_text(C, pre)}: the jump has no successor")
+                return
+            post = picked
         if not all(map(math.isfinite, post)):
             self.stop("error", f"edge '{edge.id}' at t={out.t:.12g}: the reset gives a "
                                f"non-finite state ({_state_text(C, post)})")
@@ -287,14 +295,14 @@ class _Run:
     def chosen(self, edge, pre: tuple, post: tuple) -> tuple:
         """``post`` with the values of ``edge``'s nondeterministic reset picked."""
         values = dict(zip(self.C.params, self.p))
+        values.update(zip(self.C.state, pre))   # bounds may use the state before the jump
         rng = self.may.rng if self.may is not None else None
         out = list(post)
         for k, low, high in edge.choose:
             lo, hi = (float(b.xreplace(values)) if b is not None else default
                       for b, default in ((low, -math.inf), (high, math.inf)))
-            if lo > hi:
-                raise ModelError(f"edge '{edge.id}': the interval [{lo:g}, {hi:g}] its reset "
-                                 f"chooses {self.C.variables[k]} from is empty")
+            if not lo <= hi:
+                return None
             out[k] = chosen_value(lo, hi, pre[k], rng)
             self.choices += 1
         return tuple(out)

@@ -234,9 +234,6 @@ class _Validation:
                     if b is None:
                         continue
                     self.expression(where, f"bound of the choice of '{x}'", b, boolean=False)
-                    if self._reaches_state(b):
-                        self.add(where, f"the bounds of the choice of '{x}' depend on the "
-                                        "state (they may use parameters only)", str(x))
             if e.impulse is not None:
                 self.expression(where, "impulse", e.impulse, boolean=False)
             if e.priority is not None and (not isinstance(e.priority, int)

@@ -6,6 +6,7 @@ for every value), while the simulator runs one of them (the middle, or a drawn v
 """
 from __future__ import annotations
 
+import pytest
 import sympy as sp
 
 from hybrid.builder import ModelBuilder
@@ -52,6 +53,30 @@ def test_check_proves_a_choice_that_always_lands_inside():
     assert not [f for f in check(H, timeout=5.0).findings if f.check == "resets"]
 
 
+def _near(low, high):
+    """x counts to 4; the jump to ``b`` picks y in [low, high] (expressions of x)."""
+    b = ModelBuilder("near")
+    x, y = b.variable("x"), b.variable("y")
+    b.mode("a", flow={x: 1, y: 0}, invariant=x <= 4)
+    b.mode("b", flow={x: 0, y: 0}, invariant=y <= sp.Rational(9, 2), terminal=True)
+    b.edge("go", "a", "b", guard=x >= 4, choose={y: (low(x), high(x))})
+    b.initial("a", {x: 0, y: 0})
+    return b.build()
+
+
+def test_bounds_of_the_state_before_the_jump_in_check_and_simulation():
+    H = _near(lambda x: x - 1, lambda x: x + 1)
+    found = [f for f in check(H, timeout=5.0).findings if f.check == "resets"]
+    w = found[0].witness
+    assert [f.kind for f in found] == ["reset-outside-invariant"]
+    assert w.state["x"] - 1 <= w.post["y"] <= w.state["x"] + 1 and w.post["y"] > 4.5
+    assert simulate(H, t_end=5.0).events[0].post["y"] == 4.0   # the middle of [3, 5]
+    # an interval that is empty where the jump happens: the run stops, saying so
+    tr = simulate(_near(lambda x: x + 1, lambda x: x - 1), t_end=5.0)
+    assert tr.status == "error" and "empty interval" in tr.message
+    assert "no successor" in tr.message
+
+
 def test_a_choice_that_can_fire_the_next_guard_at_once_is_an_instant_chain():
     b = ModelBuilder("retry")
     x, n = b.variable("x"), b.variable("n")
@@ -65,37 +90,42 @@ def test_a_choice_that_can_fire_the_next_guard_at_once_is_an_instant_chain():
     assert w.state["x"] == 2 and w.post["x"] == 2 and w.post["n"] == w.state["n"] + 1
 
 
-def _two_steps():
-    """``a`` -> ``b`` picks x in [0, 1]; from ``b`` (x frozen) ``low`` needs x <= 1, ``high``
-    needs x >= 5: no value the jump may pick fires it."""
+def _two_steps(state_bounds=False):
+    """``a`` -> ``b`` picks x in [0, 1] (or [t - 1, t] at t = 1); from ``b`` (x frozen)
+    ``low`` needs x <= 1, ``high`` needs x >= 5: no value the jump may pick fires it."""
     b = ModelBuilder("two_steps")
     x, t = b.variable("x"), b.variable("t")
     b.mode("a", flow={x: 0, t: 1}, invariant=t <= 1)
     b.mode("b", flow={x: 0, t: 1}, invariant=t <= 2)
     b.mode("low", flow={x: 0, t: 0}, terminal=True)
     b.mode("high", flow={x: 0, t: 0}, terminal=True)
-    b.edge("go", "a", "b", guard=t >= 1, choose={x: (0, 1)})
+    b.edge("go", "a", "b", guard=t >= 1, choose={x: (t - 1, t) if state_bounds else (0, 1)})
     b.edge("to_low", "b", "low", guard=(t >= 2) & (x <= 1))
     b.edge("to_high", "b", "high", guard=(t >= 2) & (x >= 5))
     b.initial("a", {x: 7, t: 0})
     return b.build()
 
 
-def test_reach_refutes_a_sequence_no_choice_allows_and_witnesses_the_others():
-    R = reach(_two_steps(), timeout=5.0)
+@pytest.mark.parametrize("state_bounds", [False, True])
+def test_reach_refutes_a_sequence_no_choice_allows_and_witnesses_the_others(state_bounds):
+    R = reach(_two_steps(state_bounds), timeout=5.0)
     status = {q.edges: q.status for q in R.sequences}
     assert status == {("go", "to_low"): "feasible", ("go", "to_high"): "infeasible"}
-    # x starts at 7: without the choice, to_high would be the one taken
+    # the witness run takes the middle of the interval, as the simulator does (canonical,
+    # whatever value z3 would pick); x starts at 7: without the choice, to_high would fire
+    go = R.sequence(("go", "to_low")).witness.jumps[0]
+    assert go.post["x"] == (go.pre["t"] - HALF if state_bounds else HALF)
     assert any("nondeterministic resets (go)" in a for a in R.approximations)
 
 
-def _restarts():
-    """A timer restarted anywhere in [0, 1] when it reaches 2, and a decaying y that each
-    restart raises by 1: y stays below 1 / (1 - exp(-1)) ~ 1.582 (plus its decayed start)."""
+def _restarts(low=0, high=1):
+    """A timer restarted anywhere in [low, high] when it reaches 2, and a decaying y that
+    each restart raises by 1: with [0, 1], y stays below 1 / (1 - exp(-1)) ~ 1.582 (plus
+    its decayed start)."""
     b = ModelBuilder("restarts")
     x, y = b.variable("x"), b.variable("y")
     b.mode("run", flow={x: 1, y: -y}, invariant=x <= 2)
-    b.edge("restart", "run", "run", guard=x >= 2, choose={x: (0, 1)}, reset={y: y + 1})
+    b.edge("restart", "run", "run", guard=x >= 2, choose={x: (low, high)}, reset={y: y + 1})
     b.initial("run", {x: 0, y: 0})
     return b.build()
 
@@ -103,12 +133,21 @@ def _restarts():
 INIT = {"x": (0.0, 0.5), "y": (0.0, 0.5)}
 
 
-def test_verify_proves_safety_over_every_choice_and_random_choices_stay_inside():
-    H = _restarts()
+@pytest.mark.parametrize("bounds, y_max", [((0, 1), (1.55, 1.7)),
+                                           # bounds of the state before the jump: x in
+                                           # [0, y / 2], y before the reset (below 0.4
+                                           # after a dwell of 1.6 s or more): y below
+                                           # 1 / (1 - exp(-1.6)) ~ 1.25
+                                           ("state", (1.1, 1.3))])
+def test_verify_proves_safety_over_every_choice_and_random_choices_stay_inside(bounds,
+                                                                               y_max):
+    if bounds == "state":
+        bounds = (0, sp.Symbol("y", real=True) / 2)
+    H = _restarts(*bounds)
     result = verify_safety(H, init=INIT, horizon=10.0,
                            forbidden=parse_forbidden("y >= 2", H.names, ["run"]))
     assert result.verdict == "safe" and result.methods == ("affine",)
-    assert 1.55 < result.bounds()["y"][1] < 1.7
+    assert y_max[0] < result.bounds()["y"][1] < y_max[1]
     traces = [simulate(H, initial=p, mode="run", t_end=10.0, max_events=400,
                        policy=f"random:{k}")
               for k, p in enumerate(random_points(result.starts[0], RUNS))]

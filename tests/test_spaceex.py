@@ -134,7 +134,7 @@ REFUSALS = [
     ("nondeterministic_flow.xml", 7, "non-deterministic flow \"x' + y' >= 1\""),
     ("two_flow_equations.xml", 7, "two flow equations for 'x'"),
     ("missing_flow.xml", 6, "no flow equation for 'y'"),
-    ("havoc_assignment.xml", 11, "the bound \"x\" on y' depends on the state"),
+    ("havoc_assignment.xml", 11, "\"x' + y' <= 1\" constrains several variables after"),
     ("range_assignment.xml", 11, "a variable assigned a range"),
     ("assigned_twice.xml", 11, "'x' is assigned twice"),
     ("unknown_element.xml", 8, "unknown element <urgent> in <location>"),

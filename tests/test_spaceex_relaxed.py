@@ -13,6 +13,7 @@ import sympy as sp
 from hybrid.simulation import simulate
 from hybrid.spaceex import SpaceExError, load, loads, to_spaceex_files
 from reports.cli import main
+from verify.check import check
 
 DATA = Path(__file__).parent / "data" / "spaceex"
 NS = 'xmlns="http://www-verimag.imag.fr/xml-namespaces/sspaceex"'
@@ -131,11 +132,23 @@ def test_the_analyses_take_the_imported_nondeterministic_reset(capsys):
     assert main(["check", model]) == 0
 
 
-def test_choice_bounds_that_depend_on_the_state_are_refused():
-    with pytest.raises(SpaceExError) as err:
-        loads(_model("x' == 1", assignment="x' &gt;= x - 1 &amp; x' &lt;= 1"),
+def test_choice_bounds_may_use_the_state_before_the_jump():
+    H = loads(_model("x' == 1", assignment="x' &gt;= x - 1 &amp; x' &lt;= x"),
               init="x == 0 & k == 0", source="h.xml")
-    assert "depends on the state" in err.value.reason and err.value.line == 8
+    x = sp.Symbol("x", real=True)
+    assert dict(H.edges[0].choose) == {x: (x - 1, x)}
+    tr = simulate(H, t_end=9.0)   # the middle of [x - 1, x] from x = 4: 3.5, then down to 0
+    assert [e.post["x"] for e in tr.events][:2] == [3.5, 0.0]
+    files = to_spaceex_files(H)
+    assert loads(files.xml, cfg=files.cfg, source="again.xml") == H
+    with pytest.raises(SpaceExError) as err:   # a constraint on two post-state variables
+        loads(_model("x' == 1 &amp; k' == 0", assignment="x' + k' &lt;= 1"),
+              init="x == 0 & k == 0", source="h.xml")
+    assert "constrains several variables after the jump" in err.value.reason
+    assert err.value.line == 8
+
+
+def test_a_choice_bound_malformed_in_the_core_is_refused():
     from hybrid import ModelBuilder
     from hybrid.errors import StructureError
     b = ModelBuilder("bad")
@@ -205,15 +218,16 @@ def test_review_cases_of_choices_clocks_and_ranges():
     from hybrid import ModelBuilder
     from hybrid.errors import StructureError
     from hybrid.horizons import global_clocks
-    # a choice bound through an auxiliary of the state is refused like a direct one
+    # a choice bound through an auxiliary of the state: its value before the jump
     b = ModelBuilder("aux_bound")
     x, y = b.variable("x"), b.variable("y")
     a = b.auxiliary("a", 2 * x)
-    b.mode("m", flow={x: 1, y: 0})
-    b.edge("e", "m", "m", guard=x >= 1, choose={y: (a, a + 1)})
+    b.mode("m", flow={x: 1, y: 0}, invariant=x <= 1)
+    b.edge("e", "m", "m", guard=x >= 1, choose={y: (a, a + 1)}, reset={x: 0})
     b.initial("m", {x: 0, y: 0})
-    with pytest.raises(StructureError, match="depend on the state"):
-        b.build()
+    H = b.build()
+    assert [e.post["y"] for e in simulate(H, t_end=2.5).events] == [2.5, 2.5]
+    assert check(H, timeout=5.0).ok
     # a clock that a jump chooses anew is no global clock: a blocked run stays blocked
     b = ModelBuilder("chosen_clock")
     x, t = b.variable("x"), b.variable("t")

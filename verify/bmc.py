@@ -303,18 +303,33 @@ class Encoding:
                 z3.substitute(self.enc.encode(edge.reset[s])[0], *pairs)
                 if s in edge.reset else y for s, y in zip(self.state, Y)]
 
-    def landing(self, edge_id: str, Y, post) -> list[z3.BoolRef]:
+    def landing(self, edge_id: str, Y, post, *, middle: bool = False) -> list[z3.BoolRef]:
         """``post`` is where ``edge_id`` jumps from ``Y``: its reset, and any value in the
-        bounds of a variable it chooses (``Edge.choose``)."""
+        bounds of a variable it chooses (``Edge.choose``), or with ``middle`` the value the
+        simulator's urgent policy takes (:func:`hybrid.policies.chosen_value`: the middle,
+        the one bound, or the value before) so that a witness run is canonical."""
         choose = self.model.edge(edge_id).choose
+        pairs = [(self.enc.vars[s], v) for s, v in zip(self.state, Y)]
+
+        def bound(expr):   # of the parameters and of the state before the jump
+            return z3.substitute(self.enc.encode(expr)[0], *pairs)
+
+        def y_of(s):
+            return Y[self.state.index(s)]
         out = []
         for s, a, b in zip(self.state, post, self.reset(edge_id, Y)):
             if b is not None:
                 out.append(a == b)
                 continue
             lo, hi = choose[s]
-            out += [a >= self.enc.encode(lo)[0]] if lo is not None else []
-            out += [a <= self.enc.encode(hi)[0]] if hi is not None else []
+            if middle:
+                out.append(a == ((bound(lo) + bound(hi)) / 2 if lo is not None and
+                                 hi is not None else bound(lo) if lo is not None else
+                                 bound(hi) if hi is not None else y_of(s)))
+                out += [bound(lo) <= bound(hi)] if lo is not None and hi is not None else []
+                continue
+            out += [a >= bound(lo)] if lo is not None else []
+            out += [a <= bound(hi)] if hi is not None else []
         return out
 
     def dwell(self, mode_id: str, X, *, samples: int, edge: str | None = None
@@ -397,7 +412,7 @@ class Encoding:
         d.post = self.vector(f"@{self._steps}")
         taken = "taken_robust" if robust else "taken"
         alts = [z3.And([self.at(taken, e, d.Y), z3.Or(d.tau == 0, self.at("boundary", e, d.Y))]
-                       + self.landing(e, d.Y, d.post))
+                       + self.landing(e, d.Y, d.post, middle=robust))
                 for e in options]
         if len(alts) == 1:
             return alts

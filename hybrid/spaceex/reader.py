@@ -309,8 +309,13 @@ def _assignment(text: Text, where: str, ctx: ModelContext, inst: Instance | None
             _choice(found, choose, text, names, f"{where} assignment", ctx)
         elif primed and op in RANGE_OPS:
             ctx.fail(f"{where}: non-deterministic (havoc) assignment \"{snippet}\" is not "
-                     "supported (bounds on x' must be expressions of the constants)",
+                     "supported (bounds on x' must be expressions of the constants and of the state "
+                     "before the jump)",
                      text.line)
+        elif sum(t.kind == "prime" for t in part) > 1:
+            ctx.fail(f"{where}: \"{snippet}\" constrains several variables after the jump "
+                     "together, which is not supported (a nondeterministic reset takes "
+                     "bounds on one x' at a time)", text.line)
         elif op in ("==",) + RANGE_OPS:
             ctx.fail(f"{where}: \"{snippet}\" in the assignment is a condition on the state "
                      "before the jump; write it in the guard", text.line)
@@ -324,18 +329,13 @@ def _assignment(text: Text, where: str, ctx: ModelContext, inst: Instance | None
 
 def _choice(found, choose: dict, text: Text, names, what: str, ctx: ModelContext) -> None:
     """Add the bounds of a conjunct ``lo <= x' <= hi`` to ``choose`` (one lower and one
-    upper bound per variable, expressions of the constants)."""
+    upper bound per variable, expressions of the constants and the state before the jump)."""
     sym, bounds = found
     span = choose.setdefault(sym, [None, None])
-    variables = {s for s in ctx.symbols.values() if ctx.is_variable(s)}
     for upper, tokens in bounds:
         expr = parse_tokens(tokens, text.value, names, boolean=False,
                             what=f"{what} bound of {sym.name!r}", source=ctx.source,
                             line=text.line)
-        if expr.free_symbols & variables:
-            ctx.fail(f"{what}: the bound \"{tokens_text(tokens, text.value)}\" on "
-                     f"{sym.name}' depends on the state (the toolkit takes bounds that are "
-                     "expressions of the constants)", text.line)
         if span[int(upper)] is not None:
             ctx.fail(f"{what}: two {'upper' if upper else 'lower'} bounds on {sym.name}'",
                      text.line)

@@ -151,6 +151,12 @@ class CheckContext:
         out.update({x: symbol for symbol, (e, x, _) in self.choices.items() if e == edge.id})
         return out
 
+    def choice_bounds(self, edge: Edge) -> list[sp.Basic]:
+        """The bounds of the choice symbols of ``edge`` (``low <= symbol`` ...), over the
+        state before the jump."""
+        return [b for symbol, (e, _, bounds) in self.choices.items() if e == edge.id
+                for b in bounds]
+
     def mode(self, mode_id: str) -> Mode:
         return self.model.mode(mode_id)
 

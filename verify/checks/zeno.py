@@ -104,6 +104,9 @@ def _unroll(ctx: CheckContext, cycle: tuple[Edge, ...]) -> tuple[AllOf, list, di
     for i, e in enumerate(cycle):
         pre.append(y)
         reset = ctx.reset(e)
+        # the bounds of what the edge chooses, at its pre-state: part of S, so that S at
+        # the cycle's post-state asks for values the next round may choose again
+        parts += [at(b, y) for b in ctx.choice_bounds(e)]
         y = {s: reset.get(s, s).xreplace(y) for s in ctx.model.state_symbols}
         nxt = cycle[(i + 1) % len(cycle)]
         parts.append(at(AllOf((ctx.domain(e.target), ctx.taken(nxt.id))), y))

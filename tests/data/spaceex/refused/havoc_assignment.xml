@@ -8,7 +8,7 @@
     </location>
     <transition source="1" target="1" asap="true">
       <guard>x &gt;= 1</guard>
-      <assignment>x' == 0 &amp; y' &gt;= x</assignment>
+      <assignment>x' == 0 &amp; x' + y' &lt;= 1</assignment>
     </transition>
   </component>
 </sspaceex>

@@ -32,7 +32,7 @@ from __future__ import annotations
 
 import logging
 import math
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from typing import Any
 
 import numpy as np
@@ -41,10 +41,11 @@ from .automaton import HybridAutomaton
 from .compiled import CompiledAutomaton, compile_automaton
 from .engines import Tolerances, accumulation_time, get_engine
 from .engines.base import DomainError, domain_reason
-from .errors import HybridError, ModelError
+from .errors import HybridError, ModelError, OptionError
 from .options import check_integer, check_number
 from .policies import MayChooser, chosen_value, parse_policy
 from .semantics import resolve_priority
+from .signals import InputSignal
 from .trace import Event, Trace, json_value
 
 __all__ = ["simulate", "Tolerances", "parameter_vector", "check_run_options"]
@@ -107,7 +108,8 @@ def _state_text(C: CompiledAutomaton, x) -> str:
 def simulate(H: HybridAutomaton, *, parameters: Mapping[str, Any] | None = None,
              t_end: float = 100.0, engine: str = "exact", max_events: int = 10_000,
              initial: Mapping[str, float] | None = None, mode: str | None = None,
-             tolerances: Tolerances | None = None, policy: str = "urgent") -> Trace:
+             tolerances: Tolerances | None = None, policy: str = "urgent",
+             signals: Sequence[InputSignal] = ()) -> Trace:
     """Simulate ``H`` and return its :class:`hybrid.trace.Trace`.
 
     Parameters
@@ -129,6 +131,9 @@ def simulate(H: HybridAutomaton, *, parameters: Mapping[str, Any] | None = None,
         Numerical options (:class:`hybrid.engines.base.Tolerances`).
     policy : {"urgent", "latest", "random:SEED"}
         When may-transitions are taken (:mod:`hybrid.policies`).
+    signals : sequence of InputSignal
+        Inputs whose level changes along the run (:mod:`hybrid.signals`); the trace's
+        ``inputs`` lists the switches, its ``parameters`` the levels at t = 0.
 
     Returns
     -------
@@ -153,13 +158,31 @@ def simulate(H: HybridAutomaton, *, parameters: Mapping[str, Any] | None = None,
     tol = tolerances if tolerances is not None else _DEFAULT_TOLERANCES
     engine_cls = get_engine(engine)
     C = compile_automaton(H, jet_order=tol.jet_order)
-    p = parameter_vector(C, H, parameters)
+    p = parameter_vector(C, H, _first_levels(H, signals, parameters))
     x0, m0 = _initial(C, H, p, initial, mode)
     run = _Run(C, engine_cls(C, tol), tol, p, float(t_end), max_events)
+    run.signals = [[C.param_index[s.name], s, 0] for s in signals]
     if H.may_edges or H.chosen_resets:
         run.policy, run.may = str(chosen), MayChooser(C, run.eng, chosen)
     run.loop(m0, x0)
     return _trace(H, C, run, engine, p, x0, m0)
+
+
+def _first_levels(H: HybridAutomaton, signals: Sequence[InputSignal],
+                  parameters: Mapping[str, Any] | None) -> Mapping[str, Any] | None:
+    """``parameters`` with each signal's input at its first level (refusing a signal on
+    a parameter that is not an input, or on an input also given a value)."""
+    if not signals:
+        return parameters
+    out = dict(parameters or {})
+    for s in signals:
+        if not H.parameter(s.name).is_input:
+            raise OptionError(f"{s.name!r} is a parameter, not an input: a signal drives an "
+                              "input")
+        if s.name in out:
+            raise OptionError(f"input {s.name}: given both a value and a signal")
+        out[s.name] = s.level(0)
+    return out
 
 
 class _Run:
@@ -177,6 +200,8 @@ class _Run:
         self.status, self.message = "", ""
         self.t, self.x, self.mode = 0.0, (), None
         self.policy, self.may, self.choices = "", None, 0
+        self.signals: list[list] = []   # [parameter index, InputSignal, level index]
+        self.switches: list[tuple[float, str, float]] = []
 
     def stop(self, status: str, message: str) -> None:
         self.status, self.message = status, message
@@ -204,12 +229,28 @@ class _Run:
             return mode
         return None
 
+    def next_switch(self) -> float:
+        """When an input signal changes level next (infinity without signals)."""
+        return min((s.switch_time(k + 1) for _, s, k in self.signals), default=math.inf)
+
+    def switch(self) -> None:
+        """Give each signal due at ``self.t`` its next level."""
+        p = list(self.p)
+        for entry in self.signals:
+            i, s, k = entry
+            if s.switch_time(k + 1) <= self.t:
+                entry[2] = k + 1
+                p[i] = s.level(k + 1)
+                self.switches.append((self.t, s.name, p[i]))
+        self.p = tuple(p)
+
     def step(self, mode) -> None:
+        stop = min(self.t_end, self.next_switch())
         try:
             if self.may is not None and self.may.applies(mode):
-                out = self.may.segment(mode, self.t, self.x, self.p, self.t_end)
+                out = self.may.segment(mode, self.t, self.x, self.p, stop)
             else:
-                out = self.eng.segment(mode, self.t, self.x, self.p, self.t_end)
+                out = self.eng.segment(mode, self.t, self.x, self.p, stop)
         except HybridError:
             raise
         except DomainError as exc:
@@ -231,7 +272,9 @@ class _Run:
         if out.method == "numeric":
             self.numeric[mode.id] = None
         self.t, self.x = out.t, out.x
-        if out.kind == "horizon":
+        if out.kind == "horizon" and self.t < self.t_end:   # an input signal switches
+            self.switch()
+        elif out.kind == "horizon":
             self.stop("t_end", f"reached t_end = {self.t_end:g}")
         elif out.kind == "blocked":
             self.stop("blocked", f"{out.message} at t={out.t:.12g} "
@@ -345,7 +388,7 @@ def _trace(H, C: CompiledAutomaton, run: _Run, engine: str, p, x0, m0) -> Trace:
         labels={m: C.labels[m] for m in run.modes}, initial=dict(zip(names, x0)),
         initial_mode=C.mode_ids[m0], final=dict(zip(names, run.x)),
         final_mode=C.mode_ids[run.mode], numeric_modes=tuple(run.numeric),
-        policy=run.policy, choices=run.choices)
+        policy=run.policy, choices=run.choices, inputs=tuple(run.switches))
     metrics, errors = _metrics(H, trace)
     object.__setattr__(trace, "metrics", metrics)
     object.__setattr__(trace, "metric_errors", errors)

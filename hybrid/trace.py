@@ -188,6 +188,8 @@ class Trace:
         (:mod:`hybrid.policies`); empty otherwise.
     choices : int
         Events at which only may-transitions were enabled (the run could have waited).
+    inputs : tuple of (t, name, level)
+        Where an input signal changed level (:mod:`hybrid.signals`); empty otherwise.
     """
 
     model: str
@@ -211,6 +213,7 @@ class Trace:
     metric_errors: dict[str, str] = field(default_factory=dict)
     policy: str = ""
     choices: int = 0
+    inputs: tuple[tuple[float, str, float], ...] = ()
 
     # -- dense output ---------------------------------------------------------------------
     def sample(self, points_per_segment: int = 50) -> tuple[np.ndarray, np.ndarray]:
@@ -256,6 +259,8 @@ class Trace:
             "final_mode": self.final_mode, "final": json_value(self.final),
             **({"metric_errors": dict(self.metric_errors)} if self.metric_errors else {}),
             **({"policy": self.policy, "choices": self.choices} if self.policy else {}),
+            **({"inputs": [{"t": json_value(t), "input": name, "level": json_value(v)}
+                           for t, name, v in self.inputs]} if self.inputs else {}),
         }
 
     def dumps(self, **options: Any) -> str:

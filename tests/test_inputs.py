@@ -12,6 +12,7 @@ import sympy as sp
 from hybrid.automaton import Parameter
 from hybrid.errors import StructureError
 from hybrid.model_json import dumps, loads as json_loads
+from hybrid.signals import InputSignal
 from hybrid.simulation import simulate
 from hybrid.spaceex import SpaceExError, load, loads, to_spaceex_files
 from reports.cli import main
@@ -53,6 +54,40 @@ def test_simulate_input_option_takes_a_value_or_a_seeded_draw_and_refuses_the_re
         assert message in err and err.count("\n") == 1
     assert main(["simulate", "bouncing_ball", "--input", "g=1"]) == 2
     assert "'g' is a parameter, not an input (inputs: none)" in capsys.readouterr().err
+
+
+def test_a_piecewise_constant_signal_drives_the_flow_level_by_level():
+    H = load(MODEL)
+    signal = InputSignal("u", 0.5, 1.5, period=1.0, seed=11)
+    tr = simulate(H, t_end=3.5, signals=[signal])
+    levels = [signal.level(k) for k in range(4)]
+    assert [(t, name) for t, name, _ in tr.inputs] == [(1.0, "u"), (2.0, "u"), (3.0, "u")]
+    assert [v for _, _, v in tr.inputs] == levels[1:] and tr.parameters["u"] == levels[0]
+    assert tr.status == "t_end" and not tr.events    # x stays below 6
+    # x' = u_k - x / 10 over each piece, from x = 1: the closed form piece by piece
+    x = 1.0
+    for u, dt in zip(levels, (1.0, 1.0, 1.0, 0.5)):
+        x = 10 * u + (x - 10 * u) * math.exp(-dt / 10)
+    assert tr.final["x"] == pytest.approx(x, rel=1e-7)
+    assert simulate(H, t_end=3.5, signals=[signal]).dumps() == tr.dumps()
+    other = simulate(H, t_end=3.5, signals=[InputSignal("u", 0.5, 1.5, 1.0, seed=12)])
+    assert other.final["x"] != tr.final["x"]
+
+
+def test_simulate_input_option_takes_a_signal_and_refuses_a_bad_one(capsys):
+    argv = ["simulate", MODEL, "--input", "u=random:11:1", "--t-end", "3.5", "--json"]
+    assert main(argv) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert [s["t"] for s in out["inputs"]] == [1.0, 2.0, 3.0]
+    assert out["parameters"]["u"] == InputSignal("u", 0.5, 1.5, 1.0, 11).level(0)
+    for text, message in (("u=random:11:0", "the period must be a positive number"),
+                          ("u=random:x:1", "the seed must be a whole number"),
+                          ("u=random:1:s", "the period must be a number of seconds")):
+        assert main(["simulate", MODEL, "--input", text]) == 2
+        err = capsys.readouterr().err
+        assert message in err and err.count("\n") == 1
+    assert main(["simulate", "bouncing_ball", "--input", "g=random:1:1"]) == 2
+    assert "'g' is a parameter, not an input" in capsys.readouterr().err
 
 
 def test_inputs_survive_json_and_spaceex_round_trips():

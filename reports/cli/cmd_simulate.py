@@ -21,10 +21,12 @@ def add_arguments(parser) -> None:
     parser.add_argument("--set", action="append", default=[], metavar="NAME=VALUE",
                         help="parameter value, an expression of the parameters (repeatable)")
     parser.add_argument("--input", action="append", default=[],
-                        metavar="NAME=VALUE|random:SEED",
+                        metavar="NAME=VALUE|random:SEED[:PERIOD]",
                         help="the value an input (an uncontrolled variable) holds in the "
                              "run: a number in its range, or one drawn uniformly from the "
-                             "range with the seed (repeatable; default: the model's)")
+                             "range with the seed; with PERIOD a new level is drawn every "
+                             "PERIOD seconds (a piecewise-constant signal) (repeatable; "
+                             "default: the model's value)")
     parser.add_argument("--engine", choices=sorted(ENGINES), default="exact")
     parser.add_argument("--policy", default="urgent", metavar="urgent|latest|random:SEED",
                         help="when the run takes a may-transition (an edge that is not "
@@ -68,10 +70,13 @@ def initial_values(H, texts, values) -> dict[str, float]:
 
 
 def input_values(H, texts) -> dict[str, float]:
-    """``--input NAME=VALUE|random:SEED``: the constant value of each input named."""
+    """``--input NAME=VALUE|random:SEED``: the constant value of each input named (a
+    ``random:SEED:PERIOD`` signal is :func:`input_signals`'s)."""
     import math
     out = {}
     for text in texts:
+        if text.count(":") == 2:
+            continue
         name, sep, rhs = (part.strip() for part in text.partition("="))
         if not sep or not rhs:
             raise UsageError(f"--input {text!r}: expected NAME=VALUE or NAME=random:SEED")
@@ -102,12 +107,34 @@ def input_values(H, texts) -> dict[str, float]:
     return out
 
 
+def input_signals(H, texts) -> list:
+    """``--input NAME=random:SEED:PERIOD``: the piecewise-constant signals named."""
+    from hybrid.signals import parse_signal
+    out = []
+    for text in texts:
+        if text.count(":") != 2:
+            continue
+        name, _, rhs = (part.strip() for part in text.partition("="))
+        p = H.parameter(name)
+        if not p.is_input:
+            raise UsageError(f"--input {name}: {name!r} is a parameter, not an input")
+        out.append(parse_signal(name, rhs, p.input_range))
+    names = [s.name for s in out]
+    if len(set(names)) < len(names):
+        raise UsageError("--input: one signal per input")
+    return out
+
+
 def format_trace(trace: Trace) -> str:
     """The event table, mode sequence and metrics as text."""
     lines = [f"{trace.model}: {trace.status} at t = {trace.t_end:.9g} ({trace.engine} engine)",
              f"  {trace.message}"]
     if trace.numeric_modes and trace.engine != "numeric":
         lines.append(f"  integrated numerically: {', '.join(trace.numeric_modes)}")
+    if trace.inputs:
+        names = sorted({name for _, name, _ in trace.inputs})
+        lines.append(f"  input signals: {', '.join(names)} changed level "
+                     f"{len(trace.inputs)} times")
     if trace.policy:
         lines.append(f"  the model leaves choices open (may-transitions or nondeterministic "
                      f"resets): {trace.choices} made in {len(trace.events)} events, by the "
@@ -148,9 +175,12 @@ def run(args) -> int:
     values = apply_assignments(H, args.set)
     values.update(input_values(H, args.input))
     initial = initial_values(H, args.initial, values)
+    signals = input_signals(H, args.input)
+    for s in signals:
+        values.pop(s.name, None)
     trace = simulate(H, parameters=values, t_end=args.t_end, engine=args.engine,
                      max_events=args.max_events, initial=initial or None, mode=args.mode,
-                     policy=policy)
+                     policy=policy, signals=signals)
     if fmt is not None:
         from reports.figures import figure_bytes, plot_trace
         write_atomic(args.plot, figure_bytes(plot_trace(trace, variables=variables), fmt))

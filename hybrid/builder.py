@@ -76,11 +76,15 @@ class ModelBuilder:
         return sym
 
     def parameter(self, name: str, value: int | float, unit: str = "",
-                  description: str = "", *, source: str = "") -> sp.Symbol:
-        """Declare a parameter with its default value (and where it comes from)."""
+                  description: str = "", *, source: str = "",
+                  input_range: tuple[float, float] | None = None) -> sp.Symbol:
+        """Declare a parameter with its default value (and where it comes from);
+        ``input_range=(low, high)`` makes it an input, an uncontrolled variable in that
+        range (a run holds it at ``value`` unless told otherwise)."""
         sym = sp.Symbol(name, real=True)
-        self._parameters.append(Parameter(name, sym, _plain_number(value), unit, description,
-                                          source))
+        self._parameters.append(Parameter(
+            name, sym, _plain_number(value), unit, description, source,
+            None if input_range is None else tuple(map(_plain_number, input_range))))
         return sym
 
     def auxiliary(self, name: str, expr: sp.Expr, unit: str = "",

@@ -8,6 +8,7 @@ forbidden set.
 from __future__ import annotations
 
 import json
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -16,13 +17,16 @@ import sympy as sp
 from hybrid.builder import ModelBuilder
 from hybrid.engines.base import Tolerances
 from hybrid.registry import load_model
+from hybrid.signals import InputSignal
 from hybrid.simulation import simulate
+from hybrid.spaceex import load as load_spaceex
 from reports.cli import main
 from verify.reachsets import parse_forbidden, starts, verify_safety
 from hybrid.errors import ModelError
 from verify.reachsets.falsify import first_hit, region_tests, time_symbol
 
 RUNS = 1000
+DATA = Path(__file__).parent / "data" / "spaceex"
 TOL = 1e-9   # the simulator's floating-point roots against the proved enclosures
 
 
@@ -181,6 +185,61 @@ def test_cubic_decay_enclosure_brackets_the_closed_form():
     exact = (0.9 / np.sqrt(1 + 2 * 0.81), 1.1 / np.sqrt(1 + 2 * 1.21))
     assert last[0] <= exact[0] and last[1] >= exact[1]
     assert exact[0] - last[0] < 0.01 and last[1] - exact[1] < 0.01
+
+
+def _pushed_oscillator():
+    """x'' = -x + u with an input u in [-0.1, 0.1]."""
+    b = ModelBuilder("pushed")
+    x, y = b.variable("x"), b.variable("y")
+    b.parameter("u", 0.0, input_range=(-0.1, 0.1))
+    b.mode("swing", flow={x: y, y: -x + sp.Symbol("u", real=True)})
+    b.initial("swing", {x: 1, y: 0})
+    return b.build()
+
+
+def test_inputs_that_vary_in_time_random_signals_stay_inside_the_flowpipe():
+    H = _pushed_oscillator()
+    init = {"x": (0.9, 1.0), "y": (0.0, 0.0)}
+    result = verify_safety(H, init=init, horizon=10.0,
+                           forbidden=parse_forbidden("x >= 1.5", H.names, ["swing"]))
+    assert result.verdict == "safe" and result.starts[0].varying == ("u",)
+    traces = [simulate(H, initial=x, t_end=10.0, max_events=400,
+                       signals=[InputSignal("u", -0.1, 0.1, period=0.5, seed=k)])
+              for k, x in enumerate(random_points(result.starts[0], RUNS))]
+    assert all(len(tr.inputs) == 19 for tr in traces)
+    assert_inside(result.pipe, traces)
+
+
+def test_a_proof_for_constant_inputs_does_not_carry_to_inputs_that_vary():
+    """Pushing the swing with u = -0.1, +0.1, -0.1 over the half periods [0, pi), [pi, 2
+    pi), [2 pi, 3 pi) (u y >= 0: resonance) takes x from 1 to -1.6 at 3 pi < 10: with x''
+    = -x + u each half period turns x into 2 u - x. No constant u gets below -1.2."""
+    H = _pushed_oscillator()
+    x = 1.0
+    for u in (-0.1, 0.1, -0.1):
+        x = 2 * u - x
+    assert x == pytest.approx(-1.6)
+    init = {"x": (0.9, 1.0), "y": (0.0, 0.0)}
+    forbidden = parse_forbidden("x <= -1.55", H.names, ["swing"])
+    held = verify_safety(H, init=init, horizon=10.0, forbidden=forbidden,
+                         constant_inputs=True)
+    assert held.verdict == "safe" and held.bounds()["x"][0] > -1.25
+    varying = verify_safety(H, init=init, horizon=10.0, forbidden=forbidden, max_sets=4,
+                            falsify=4)
+    assert varying.verdict == "unknown" and varying.bounds()["x"][0] <= -1.6
+
+
+def test_tank_inflow_that_varies_in_time_stays_inside_the_flowpipe():
+    H = load_spaceex(DATA / "inputs.xml")
+    result = verify_safety(H, init={"x": (1.0, 1.5)}, horizon=20.0,
+                           forbidden=parse_forbidden("x >= 7", H.names, ["fill", "drain"]))
+    assert result.verdict == "safe" and result.methods == ("affine",)
+    assert 6.0 <= result.bounds()["x"][1] < 6.2    # it drains from 6
+    traces = [simulate(H, initial=x, t_end=20.0,
+                       signals=[InputSignal("u", 0.5, 1.5, period=2.0, seed=k)])
+              for k, x in enumerate(random_points(result.starts[0], RUNS))]
+    assert min(len(tr.events) for tr in traces) >= 2
+    assert_inside(result.pipe, traces)
 
 
 def test_water_tank_box_runs_stay_inside():

@@ -59,7 +59,9 @@ def add_arguments(parser) -> None:
                         help="processes that simulate the falsification's initial points "
                              "(default 1; the answer does not depend on it)")
     parser.add_argument("--constant-inputs", action="store_true",
-                        help="accept a model's inputs, each held constant along a run")
+                        help="hold each of the model's inputs constant along a run "
+                             "(default: an input may change at any instant within its "
+                             "range, SpaceEx's reading)")
     parser.add_argument("--json", action="store_true", help="print JSON (key verdict)")
     parser.add_argument("--plot", metavar="FILE", default=None,
                         help="draw the flowpipe's 2-D projection (.png or .svg)")
@@ -111,6 +113,10 @@ def format_result(result, H=None) -> str:
         limits = "; every run ends in a terminal mode"
     lines.append(f"horizon {result.horizon:g}, at most {result.max_jumps} jumps, "
                  f"{result.semantics} transitions{limits}")
+    inputs = sorted({n for s in result.starts for n in s.varying})
+    if inputs:
+        lines.append(f"inputs that may change at any instant within their range: "
+                     f"{', '.join(inputs)}")
     lines.append("forbidden: " + " | ".join(
         f"{'loc() == ' + r.mode + ' & ' if r.mode else ''}{r.condition}"
         for r in result.regions))

@@ -138,16 +138,29 @@ def affine_flow(H: HybridAutomaton, mode_id: str, columns, values: Mapping
 class _Mode:
     """One mode's step matrices, invariant, guards and resets over the columns."""
 
-    def __init__(self, H, mode_id, columns, values, step, clock, may=False):
+    def __init__(self, H, mode_id, columns, values, step, clock, may=False, inputs=None):
         self.may, self.id, self.step, self.clock = may, mode_id, step, clock
         self.terminal = H.mode(mode_id).terminal
         self.lin = None
+        self.inputs = inputs   # column -> interval of the inputs that vary in time
+        self.push = np.zeros(len(columns))   # per variable, the largest rate time-varying
+        # inputs add to it
         try:
             A, b = affine_flow(H, mode_id, columns, values)
         except ModelError:   # a polynomial flow: linearised step by step
             self.lin = Linearisation(polynomial_flow(H, mode_id, columns, values), columns)
             A, b = self.lin.at(np.zeros(len(columns)))
+            flows = [H.expand(f).free_symbols for f in H.mode(mode_id).flow.values()]
+            if inputs and any(columns[j] in f for f in flows for j in inputs):
+                raise ModelError(f"mode '{mode_id}': a flow that is not affine, with an "
+                                 "input that varies in time, is not covered "
+                                 "(--constant-inputs holds inputs constant)") from None
+        if inputs and self.lin is None:
+            A, b, self.push = _inputs_apart(A, b, inputs)
         self._set(A, b)
+        # what the inputs add over one step, per variable: |e_i| <= step (push_i + (exp(|A|
+        # step) - 1) max push) for e = the integral of exp(A (step - s)) B w(s) ds
+        self.input_step = self.step * (self.push + (self.growth - 1.0) * self.push.max())
         values = dict(values)
         self.invariant = _bounds(H, H.mode(mode_id).invariant, columns, values)
         self.invariant[clock] = (0.0, math.inf)   # the global time is never negative
@@ -209,6 +222,28 @@ class _Mode:
         X = self.growth * (size + self.step * self.norm_b)
         K = TAYLOR_ORDER
         return self.fact * (self.norm_A ** (K + 1) * X + self.norm_A ** K * self.norm_b)
+
+
+def _inputs_apart(A: np.ndarray, b: np.ndarray, inputs: Mapping[int, tuple[float, float]]
+                  ) -> tuple[np.ndarray, np.ndarray, float]:
+    """The flow ``A x + b`` with the columns of time-varying inputs taken out: their
+    middle values go into ``b``, and the largest rate their deviations can add to each
+    variable, ``sum_j |A_ij| r_j`` (``r`` the half-widths, rounding included), is returned
+    per variable.
+
+    >>> A, b, push = _inputs_apart(np.array([[-1.0, 2.0], [0.0, 0.0]]), np.zeros(2),
+    ...                            {1: (0.5, 1.5)})
+    >>> A.tolist(), b.tolist(), push.round(12).tolist()
+    ([[-1.0, 0.0], [0.0, 0.0]], [2.0, 0.0], [1.0, 0.0])
+    """
+    cols = list(inputs)
+    mid = np.array([0.5 * (lo + hi) for lo, hi in inputs.values()])
+    rad = np.array([0.5 * (hi - lo) for lo, hi in inputs.values()])
+    B = A[:, cols].copy()
+    A, b = A.copy(), b + B @ mid
+    A[:, cols] = 0.0
+    slack = 8 * ULP * (np.abs(B) @ (np.abs(mid) + rad) + np.abs(b))
+    return A, b, np.abs(B) @ rad + np.where(np.abs(B).sum(axis=1) > 0, slack, 0.0)
 
 
 def _exp(x: float) -> float:
@@ -293,6 +328,8 @@ def linear_flowpipe(H: HybridAutomaton, start: Start, *, horizon: float,
     may = semantics == "may"
     values = {p.symbol: sp.Float(p.value) for p in H.parameters if p.name not in free}
     step = horizon / steps
+    inputs = {columns.index(H.parameter(n).symbol): tuple(start.parameters[n])
+              for n in start.varying}
     modes: dict[str, _Mode] = {}
     box = np.array([start.state[n] for n in names] + [(0.0, 0.0)]
                    + [start.parameters[n] for n in free], dtype=float)
@@ -313,7 +350,7 @@ def linear_flowpipe(H: HybridAutomaton, start: Start, *, horizon: float,
                                 max_visits else f"more than {MAX_STEPS} time steps")
             break
         if mode_id not in modes:
-            modes[mode_id] = _Mode(H, mode_id, columns, values, step, clock, may)
+            modes[mode_id] = _Mode(H, mode_id, columns, values, step, clock, may, inputs)
         m = modes[mode_id]
         runs.linearised = runs.linearised or m.lin is not None
         with np.errstate(invalid="ignore", over="ignore"):   # overflow is tested for
@@ -392,7 +429,8 @@ def _visit(m: _Mode, box, edges, horizon, order, clock, n):
             if rho is None:
                 end = "overflow"
                 break
-            piece = _step_box(m, Z, rho)
+            # the states over the step: Taylor's remainder and what inputs add to it
+            piece = _step_box(m, Z, rho + float(m.input_step.max()))
             if not (np.isfinite(piece).all() and math.isfinite(rho)):
                 end = "overflow"
                 break
@@ -409,7 +447,9 @@ def _visit(m: _Mode, box, edges, horizon, order, clock, n):
                 break
             times.append((piece[clock, 0], min(piece[clock, 1], horizon)))
             boxes.append(piece)
-            Z = Z.map(m.phi, m.v, m.error(Z) + rho).reduce(order)
+            Z = Z.map(m.phi, m.v, m.error(Z) + rho)
+            Z = Z.plus_box(m.input_step).reduce(order, boxed=True) if m.inputs else \
+                Z.reduce(order)
     if not boxes:
         return None, list(jumps.values()), end
     b = np.array(boxes)
@@ -459,5 +499,6 @@ def _reset(modes, H, edge, box, m: _Mode, columns, values, step, clock):
         out[i] = (lo, hi)
     out[clock] = box[clock]
     if edge.target not in modes:
-        modes[edge.target] = _Mode(H, edge.target, columns, values, step, clock, m.may)
+        modes[edge.target] = _Mode(H, edge.target, columns, values, step, clock, m.may,
+                                   m.inputs)
     return out if np.isfinite(out).all() else None

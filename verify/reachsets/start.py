@@ -57,6 +57,10 @@ class Start:
     derived: Mapping[str, sp.Expr] = field(default_factory=dict, compare=False, repr=False)
     """State variables whose initial value is the model's expression of free parameters
     (``state`` holds its enclosure over their box): name -> the expression."""
+    varying: tuple[str, ...] = ()
+    """Inputs (free parameters) that may change value at any instant along a run, within
+    their interval (SpaceEx's uncontrolled variables); the other free parameters are
+    constant along a run."""
 
     def values_at(self, parameters: Mapping[str, float]) -> dict[str, float]:
         """The derived initial values at the free parameters' values (name -> number)."""
@@ -77,7 +81,8 @@ class Start:
 
     def to_json(self) -> dict:
         out = {"mode": self.mode, "state": {k: list(v) for k, v in self.state.items()},
-               "parameters": {k: list(v) for k, v in self.parameters.items()}}
+               "parameters": {k: list(v) for k, v in self.parameters.items()},
+               **({"varying": list(self.varying)} if self.varying else {})}
         if self.region is not None:
             from hybrid.expressions import to_text
             out["region"] = to_text(self.region.condition)
@@ -91,20 +96,27 @@ def starts(H: HybridAutomaton, init: Mapping[str, Interval] | None = None,
     ``init`` names state variables or parameters; without it the model's initial set is
     used (its initial point when it has none): each region becomes the smallest box around
     the polyhedron of its linear conjuncts (:func:`hybrid.sets.bounding_box`). Inputs
-    (parameters with a range) are refused unless ``constant_inputs``: then each is free
-    over its range, held constant along a run (time-varying inputs are not covered).
+    (parameters with a range) are free over their range and may change value at any
+    instant (``Start.varying``, SpaceEx's reading), except SpaceEx constants given a range
+    in the initial condition (constant by declaration); with ``constant_inputs`` each is
+    held constant along a run instead.
 
     Raises
     ------
     ModelError, OptionError
-        Unknown names, empty or unbounded intervals, inputs without ``constant_inputs``.
+        Unknown names, empty or unbounded intervals.
     """
-    values = H.parameter_substitution()
+    from hybrid.spaceex.context import RANGED_CONSTANT   # a constant known to a range
     inputs = {p.name: tuple(map(float, p.input_range)) for p in H.parameters if p.is_input}
-    if inputs and not constant_inputs:
-        raise OptionError(f"model '{H.name}' has inputs ({', '.join(inputs)}): flowpipes "
-                          "cover inputs held constant along a run only; say so with "
-                          "--constant-inputs")
+    varying = () if constant_inputs else tuple(
+        n for n in inputs if H.parameter(n).source != RANGED_CONSTANT)
+    return [replace(s, varying=tuple(n for n in varying if n in s.parameters))
+            for s in _starts(H, init, inputs)]
+
+
+def _starts(H: HybridAutomaton, init: Mapping[str, Interval] | None,
+            inputs: Mapping[str, Interval]) -> list[Start]:
+    values = H.parameter_substitution()
     params = dict(inputs)
     given: set[str] = set()
     for name, (lo, hi) in (init or {}).items():

@@ -236,16 +236,17 @@ def verify_safety(H: HybridAutomaton, *, init: Mapping[str, tuple[float, float]]
 def _run(H, box: _Box, tests, horizon: float, max_jumps: int, pieces: int,
          semantics: str = "urgent") -> None:
     """The flowpipe of one box, and where it meets the forbidden set."""
-    if semantics == "urgent" and not H.chosen_resets:
+    if semantics == "urgent" and not H.chosen_resets and not box.start.varying:
         pipe, runs = flowpipe(H, box.start, horizon=horizon, max_jumps=max_jumps,
                               pieces=pieces)
         box.pipe, box.complete, box.method = pipe, runs.complete, "polynomial"
         box.reasons = tuple(b.reason for b in runs.undecided)
         box.limits = frozenset("horizon" for s in pipe.segments if s.end == "horizon")
-    else:   # validated runs follow urgent runs with deterministic resets only
+    else:   # validated runs follow urgent runs, one successor per jump, constant inputs
         box.pipe, box.complete, box.reasons = Flowpipe(tuple(v.name for v in H.variables),
                                                        ()), False, (
-            "unsupported: may" if semantics == "may" else "unsupported: chosen resets",)
+            "unsupported: may" if semantics == "may" else "unsupported: chosen resets"
+            if H.chosen_resets else "unsupported: inputs that vary in time",)
     if any(r.startswith("unsupported:") for r in box.reasons):
         try:   # a flow with no polynomial closed form: affine flows have Taylor steps
             pipe, linear = linear_flowpipe(H, box.start, horizon=horizon,
@@ -259,7 +260,8 @@ def _run(H, box: _Box, tests, horizon: float, max_jumps: int, pieces: int,
             box.limits = frozenset(linear.limits)
             box.meets = _meets(pipe, tests)
             jumped = any(seg.edges for seg in pipe.segments)
-            if box.meets and box.complete and jumped and semantics == "urgent":
+            if box.meets and box.complete and jumped and semantics == "urgent" and \
+                    not box.start.varying:   # zonotope jumps keep inputs constant
                 _relational(H, box, tests, horizon, max_jumps, semantics)
             return
     box.meets = _meets(box.pipe, tests)
@@ -333,8 +335,9 @@ def _widths(all_starts: Sequence[Start]) -> dict[str, float]:
 
 def _halves(s: Start, widths: Mapping[str, float]) -> list[Start] | None:
     """``s`` halved along its widest free side relative to the initial set (None for a
-    point)."""
-    free = s.free
+    point). An input that varies in time is never split: a run may cross from one half of
+    its range to the other."""
+    free = {n: iv for n, iv in s.free.items() if n not in s.varying}
     if not free:
         return None
     name = max(free, key=lambda n: (free[n][1] - free[n][0]) / (widths.get(n) or 1.0))

@@ -75,17 +75,37 @@ class Zonotope:
             rounding = rounding + 2 * ULP * np.abs(v)
         return Zonotope(c, M @ self.G, absM @ self.rad + rounding + error)
 
-    def reduce(self, order: int = DEFAULT_ORDER) -> "Zonotope":
+    def plus_box(self, r: np.ndarray) -> "Zonotope":
+        """``Z + [-r, r]`` with the box as generators of its own (one per positive side),
+        so that later maps rotate it instead of wrapping it.
+
+        >>> Z = Zonotope.from_box(np.array([[0.0, 2.0], [0.0, 0.0]])).plus_box(
+        ...     np.array([0.0, 0.5]))
+        >>> Z.G.shape, (Z.box().round(9) + 0.0).tolist()
+        ((2, 2), [[0.0, 2.0], [-0.5, 0.5]])
+        """
+        wide = np.flatnonzero(r > 0)
+        if not len(wide):
+            return self
+        E = np.zeros((self.n, len(wide)))
+        E[wide, np.arange(len(wide))] = r[wide]
+        return Zonotope(self.c, np.hstack([self.G, E]), self.rad)
+
+    def reduce(self, order: int = DEFAULT_ORDER, *, boxed: bool = False) -> "Zonotope":
         """At most ``order * n`` generators: the smallest (by their 1-norm less their
-        largest entry) are moved into the remainder, which then contains them."""
-        keep = order * self.n
+        largest entry) are moved into the remainder, which then contains them; with
+        ``boxed`` into ``n`` axis-aligned generators of their own instead (Girard's
+        reduction), which later maps rotate instead of wrapping: what a flow with
+        inputs that vary in time needs, where the inputs add generators at every step."""
+        keep = order * self.n - (self.n if boxed else 0)
         m = self.G.shape[1]
-        if m <= keep:
+        if m <= order * self.n:
             return self
         a = np.abs(self.G)
         score = a.sum(axis=0) - a.max(axis=0)
         order_ = np.argsort(score, kind="stable")
         small, large = order_[:m - keep], order_[m - keep:]
-        extra = a[:, small].sum(axis=1)
-        return Zonotope(self.c, self.G[:, np.sort(large)],
-                        self.rad + extra * (1 + 2 * m * ULP))
+        extra = a[:, small].sum(axis=1) * (1 + 2 * m * ULP)
+        if boxed:
+            return Zonotope(self.c, self.G[:, np.sort(large)], self.rad).plus_box(extra)
+        return Zonotope(self.c, self.G[:, np.sort(large)], self.rad + extra)

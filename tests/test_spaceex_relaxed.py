@@ -4,6 +4,7 @@ without a flow that transitions assign (fixtures written for the suite)."""
 from __future__ import annotations
 
 import json
+import math
 import logging
 from pathlib import Path
 
@@ -243,3 +244,29 @@ def test_review_cases_of_choices_clocks_and_ranges():
     with pytest.raises(SpaceExError, match="different ranges in different disjuncts"):
         loads(xml, init="loc(tank)==drain & h == 6 & c >= 1 & c <= 2 | "
                         "loc(tank)==drain & h == 3 & c >= 5 & c <= 6", source="r.xml")
+
+
+# -- flow true: any derivative ------------------------------------------------------------------
+def test_flow_true_gives_every_variable_an_unbounded_rate_input(capsys):
+    H = load(DATA / "flow_true.xml")
+    x, t = sp.symbols("x t", real=True)
+    rates = {p.name: p for p in H.parameters}
+    assert dict(H.mode("drift").flow) == {x: rates["x_rate"].symbol, t: rates["t_rate"].symbol}
+    assert all(p.is_input and tuple(p.input_range) == (-math.inf, math.inf) and p.value == 0
+               for p in rates.values())
+    files = to_spaceex_files(H)
+    assert loads(files.xml, cfg=files.cfg, source="again.xml") == H
+    # a run takes one of the rates: 0 unless told; the cart then drifts as the input says
+    tr = simulate(H, t_end=3.0, parameters={"x_rate": 2.0, "t_rate": 1.0})
+    assert tr.final_mode == "drift" and tr.final["x"] == pytest.approx(1.0 + 2.0 * 1.0)
+    # a flowpipe needs bounded rates: refused in one line, proved once they are bounded
+    model = str(DATA / "flow_true.xml")
+    assert main(["verify", model, "--horizon", "3"]) == 2
+    assert "bound it with --init" in capsys.readouterr().err
+    argv = ["verify", model, "--horizon", "3", "--init", "x_rate=-1:1", "--init",
+            "t_rate=0:1", "--json"]
+    assert main(argv) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["verdict"] == "safe" and sorted(out["initial"][0]["varying"]) == [
+        "t_rate", "x_rate"]
+    assert 3.0 <= out["bounds"]["x"][1] < 3.1   # 1 in drive, then at most 1 per second

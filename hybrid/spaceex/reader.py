@@ -95,11 +95,10 @@ def _flow_tokens(text: Text, where: str, ctx: ModelContext) -> list:
 def _flow(text: Text, inst: Instance, where: str, ctx: ModelContext) -> dict[sp.Symbol, sp.Basic]:
     if _urgent(text):
         return {}  # the caller makes the invariant false: no time passes
-    if text.value.strip().lower() == "true":
-        ctx.fail(f"{where}: flow \"true\" (any derivative for every variable) is not "
-                 "supported: the toolkit needs one equation x' == ... per variable",
-                 text.line)
     names = ctx.names(inst)
+    if text.value.strip().lower() == "true":   # any rate for every variable: unbounded inputs
+        free = sorted({s for s in names.values() if ctx.is_variable(s)}, key=lambda s: s.name)
+        return {s: _rate_input(s, (-math.inf, math.inf), where, ctx) for s in free}
     toks = _flow_tokens(text, where, ctx)
     out: dict[sp.Symbol, sp.Basic] = {}
     rates: dict[sp.Symbol, list[float]] = {}
@@ -513,7 +512,9 @@ def _declarations(flat: Flat, meta: Meta, ctx: ModelContext) -> tuple[list, list
         lo, hi = ctx.inputs[name]
         parameters.insert(k, Parameter(  # first, where the export writes inputs
             name, ctx.symbols[name], ctx.constants[name], "",
-            f"the rate of {sym.name} ({where}: {lo:g} <= {sym.name}' <= {hi:g})",
+            f"the rate of {sym.name} ({where}: "
+            + (f"{lo:g} <= {sym.name}' <= {hi:g})" if math.isfinite(lo) or math.isfinite(hi)
+               else "any, flow true)"),
             "a flow inequality of the SpaceEx model", (lo, hi)))
     return variables, parameters
 

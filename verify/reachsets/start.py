@@ -110,8 +110,15 @@ def starts(H: HybridAutomaton, init: Mapping[str, Interval] | None = None,
     inputs = {p.name: tuple(map(float, p.input_range)) for p in H.parameters if p.is_input}
     varying = () if constant_inputs else tuple(
         n for n in inputs if H.parameter(n).source != RANGED_CONSTANT)
-    return [replace(s, varying=tuple(n for n in varying if n in s.parameters))
-            for s in _starts(H, init, inputs)]
+    out = [replace(s, varying=tuple(n for n in varying if n in s.parameters))
+           for s in _starts(H, init, inputs)]
+    for s in out:
+        for name, (lo, hi) in s.parameters.items():
+            if not (math.isfinite(lo) and math.isfinite(hi)):
+                raise OptionError(f"input {name} ranges over [{lo:g}, {hi:g}]: flowpipes "
+                                  f"need bounded inputs; bound it with --init "
+                                  f"{name}=LO:HI")
+    return out
 
 
 def _starts(H: HybridAutomaton, init: Mapping[str, Interval] | None,

@@ -77,17 +77,45 @@ def test_bounds_of_the_state_before_the_jump_in_check_and_simulation():
     assert "no successor" in tr.message
 
 
-def test_a_choice_that_can_fire_the_next_guard_at_once_is_an_instant_chain():
-    b = ModelBuilder("retry")
-    x, n = b.variable("x"), b.variable("n")
-    b.mode("a", flow={x: 1, n: 0}, invariant=x <= 2)
-    # values in [1, 2]: the top one fires the loop again at once, three times at most
-    b.edge("loop", "a", "a", guard=(x >= 2) & (n < 3), choose={x: (1, 2)}, reset={n: n + 1})
-    b.initial("a", {x: 0, n: 0})
-    found = [f for f in check(b.build(), timeout=5.0).findings if f.check == "zeno"]
-    assert [f.kind for f in found] == ["instant-chain"]
+def _instant_loop(low, high, guard):
+    """A self-loop of mode ``a`` (no time passes: ``x`` frozen) choosing x in [low, high]."""
+    b = ModelBuilder("instant_loop")
+    x = b.variable("x")
+    b.mode("a", flow={x: 0}, invariant=(x > 0) & (x <= 1))
+    b.edge("e", "a", "a", guard=guard(x), choose={x: (low(x), high(x))})
+    b.initial("a", {x: 1})
+    return b.build()
+
+
+def test_a_cycle_whose_next_round_may_choose_again_is_never_called_finite():
+    """x := any value in [x/4, x/2] while x > 0: it fires forever at t = 0 (the simulator
+    stops it as zeno); with the choices held fixed the check cannot show "not forever",
+    so it says it could not decide (before: an info finding "instant-chain", not forever)."""
+    H = _instant_loop(lambda x: x / 4, lambda x: x / 2, lambda x: x > 0)
+    found = [f for f in check(H, timeout=5.0).findings if f.check == "zeno"]
+    assert [(f.kind, f.severity) for f in found] == [("unknown", "warning")]
+    assert "choose other values in the next round" in found[0].message
     w = found[0].witness
-    assert w.state["x"] == 2 and w.post["x"] == 2 and w.post["n"] == w.state["n"] + 1
+    assert w.state["x"] / 4 <= w.post["x"] <= w.state["x"] / 2   # the witness's choice
+    tr = simulate(H, t_end=1.0)
+    assert tr.status == "zeno" and tr.events[-1].t == 0.0
+
+
+def test_choice_bounds_of_the_state_hold_at_each_edge_s_own_pre_state():
+    """e1 adds 10 to x, then e2 picks y in [x - 1, x] with the x after e1: the cycle fires
+    at once forever. With the bounds at the cycle's first state (x before e1) the question
+    was contradictory and no finding came out."""
+    b = ModelBuilder("two_edges")
+    x, y = b.variable("x"), b.variable("y")
+    b.mode("a", flow={x: 0, y: 0})
+    b.mode("b", flow={x: 0, y: 0})
+    b.edge("e1", "a", "b", guard=x >= 0, reset={x: x + 10})
+    b.edge("e2", "b", "a", guard=x >= 0, choose={y: (x - 1, x)})
+    b.initial("a", {x: 0, y: 0})
+    H = b.build()
+    found = [f for f in check(H, timeout=5.0).findings if f.check == "zeno"]
+    assert [f.kind for f in found] == ["unknown"]
+    assert simulate(H, t_end=1.0).status == "zeno"
 
 
 def _two_steps(state_bounds=False):

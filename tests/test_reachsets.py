@@ -478,3 +478,23 @@ def test_falsification_on_two_workers_gives_the_answer_of_one(init, text, verdic
     assert a["counterexample"] == b["counterexample"] and a["tried"] == b["tried"]
     if verdict == "unsafe":
         assert a["counterexample"]["initial"]["h"] == 11.0
+
+
+def test_a_guard_on_a_varying_input_does_not_narrow_it_after_the_jump():
+    """u in [0, 1] varies: 'ab' needs u >= 0.9, then 'bc' needs u <= 0.1. The jump set of
+    'ab' holds u in [0.9, 1] at the jump only; taking it into 'b' hid 'bc' (a false safe).
+    The run of a random signal that reaches 'c' shows it can be reached."""
+    b = ModelBuilder("input_guards")
+    x = b.variable("x")
+    u = b.parameter("u", 0.5, input_range=(0.0, 1.0))
+    for mode in ("a", "b", "c"):
+        b.mode(mode, flow={x: 1})
+    b.edge("ab", "a", "b", guard=u >= 0.9)
+    b.edge("bc", "b", "c", guard=u <= 0.1)
+    b.initial("a", {x: 0})
+    H = b.build()
+    trace = simulate(H, t_end=10.0, signals=[InputSignal("u", 0.0, 1.0, 0.5, seed=1)])
+    assert trace.modes == ("a", "b", "c")
+    result = verify_safety(H, horizon=10.0, forbidden=parse_forbidden("x >= 0", H.names,
+                                                                      ["c"]))
+    assert result.verdict != "safe" and "c" in {m["mode"] for m in result.meets}

@@ -34,7 +34,7 @@ from hybrid.errors import ModelError
 
 from ..findings import Finding, Verdict, Witness
 from ..smt import DIGITS, Encoder, UnsupportedExpression, rationalize, solve
-from ._conditions import AllOf, Condition, Negation, encode, symbols, truth
+from ._conditions import AllOf, Condition, Negation, encode, truth
 from ._semantics import just_after
 
 __all__ = ["prepare", "CheckContext", "show"]
@@ -145,8 +145,9 @@ class CheckContext:
 
     def reset(self, edge: Edge) -> dict[sp.Symbol, sp.Expr]:
         """The post-state map of ``edge``: its reset, and a choice symbol for each variable
-        it sets nondeterministically (``Edge.choose``; the symbol's bounds join every
-        question that uses it, so the search ranges over every value the jump may pick)."""
+        it sets nondeterministically (``Edge.choose``). A question that uses it states the
+        symbols' bounds at the edge's pre-state (:meth:`choice_bounds`), so the search
+        ranges over every value the jump may pick."""
         out = dict(edge.reset)
         out.update({x: symbol for symbol, (e, x, _) in self.choices.items() if e == edge.id})
         return out
@@ -231,7 +232,7 @@ class CheckContext:
              ) -> tuple[Verdict, dict | None, bool, str]:
         try:
             term, side = encode(self.encoder, condition)
-            constraints = [term, *dict.fromkeys(side), *self._choice_bounds(condition)]
+            constraints = [term, *dict.fromkeys(side)]
         except UnsupportedExpression as exc:
             return Verdict.UNKNOWN, None, False, f"unsupported expression {exc.expr}"
         self.queries += 1
@@ -245,21 +246,10 @@ class CheckContext:
             return Verdict.UNKNOWN, None, False, f"z3: {reason}"
         return Verdict.FAILS, dict(result.model), result.exact, ""
 
-    def _choice_bounds(self, condition: Condition) -> list:
-        """The bounds of the choice symbols ``condition`` uses, as z3 constraints."""
-        used = symbols(condition) & set(self.choices)
-        out = []
-        for symbol in sorted(used, key=lambda s: s.name):
-            for bound in self.choices[symbol][2]:
-                out += self.encoder.constraint(bound)
-        return out
-
     def confirm(self, condition: Condition | Sequence,
                 state: Mapping[sp.Symbol, sp.Rational]) -> bool:
         """True when substituting ``state`` makes ``condition`` exactly true."""
-        bounds = [b for s in symbols(_conjunction(condition)) & set(self.choices)
-                  for b in self.choices[s][2]]
-        return truth(_conjunction(condition), state) and all(truth(b, state) for b in bounds)
+        return truth(_conjunction(condition), state)
 
     def judge(self, condition: Condition | Sequence, *, check: str, kind: str, severity: str,
               mode: str | None, edges: Sequence[str], message: str, question: str,

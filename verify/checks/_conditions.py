@@ -30,7 +30,7 @@ import z3
 
 from ..smt import Encoder
 
-__all__ = ["At", "AllOf", "Negation", "Condition", "at", "encode", "symbols", "truth"]
+__all__ = ["At", "AllOf", "Negation", "Condition", "at", "encode", "truth"]
 
 
 @dataclass(frozen=True)
@@ -96,22 +96,6 @@ def encode(enc: Encoder, cond: Condition) -> tuple[z3.BoolRef, list[z3.BoolRef]]
         return z3.substitute(t, *pairs), [z3.substitute(c, *pairs) for c in s] + side
     term, side = enc.encode(cond)
     return term, list(side)
-
-
-def symbols(cond: Condition) -> set[sp.Symbol]:
-    """Every symbol ``cond`` mentions, those of its substitutions included.
-
-    >>> x, y = sp.symbols("x y", real=True)
-    >>> sorted(s.name for s in symbols(AllOf((x >= 1, at(x >= 3, {x: y})))))
-    ['x', 'y']
-    """
-    if isinstance(cond, AllOf):
-        return set().union(*map(symbols, cond.parts))
-    if isinstance(cond, Negation):
-        return symbols(cond.part)
-    if isinstance(cond, At):
-        return symbols(cond.condition).union(*(e.free_symbols for _, e in cond.mapping))
-    return set(cond.free_symbols)
 
 
 def truth(cond: Condition, state: Mapping[sp.Symbol, sp.Expr]) -> bool:

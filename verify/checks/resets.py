@@ -41,7 +41,7 @@ def run(ctx: CheckContext) -> list[Finding]:
     out: list[Finding] = []
     for e in ctx.model.edges:
         target = ctx.mode(e.target)
-        taken = [ctx.domain(e.source), ctx.taken(e.id)]
+        taken = [ctx.domain(e.source), ctx.taken(e.id), *ctx.choice_bounds(e)]
         reset = ctx.reset(e)
         lands_inside = at(target.invariant, reset)
         if target.invariant is not sp.true:

@@ -55,7 +55,8 @@ MAX_CYCLES = 200
 
 def _pair(ctx: CheckContext, e: Edge, f: Edge) -> list:
     after = AllOf((ctx.domain(e.target), ctx.taken(f.id)))
-    return [ctx.domain(e.source), ctx.taken(e.id), at(after, ctx.reset(e))]
+    return [ctx.domain(e.source), ctx.taken(e.id), *ctx.choice_bounds(e),
+            at(after, ctx.reset(e))]
 
 
 def _on_short_cycles(ctx: CheckContext) -> set[tuple[str, str]]:
@@ -194,6 +195,11 @@ def _examine(ctx: CheckContext, cycle: tuple[Edge, ...]) -> list[Finding]:  # no
         _, state, exact, _ = ctx.search(S)   # the witness, now that one is reported
         return [_finding("unknown", ids, mode, undecided + "whether it fires forever",
                          witness(S, state, exact))]
+    if any(e.choose for e in cycle):   # the next round may choose other values: the
+        # tests above held the choices fixed, so "not forever" is not shown
+        return [_finding("unknown", ids, mode, undecided + "whether it fires forever: its "
+                         "nondeterministic resets may choose other values in the next "
+                         "round", witness(moving, st_moving, ex_moving))]
     return [_finding("instant-chain", ids, mode, (
         f"the cycle {names} can fire several times in a row without time passing (an angle "
         "shifted by one pitch until it is in range, say), but not forever: from some of "

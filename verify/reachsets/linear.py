@@ -217,6 +217,17 @@ class _Mode:
         times the set's size, that of ``v`` times the step and ``|b|``."""
         return self.matrix_error * (float(Z.magnitude().max()) + self.step * self.norm_b)
 
+    def free_inputs(self, Z: Zonotope) -> Zonotope:
+        """``Z`` with each input that varies in time back at its whole range: a cut by a
+        guard, an invariant or the stay region holds at one instant only."""
+        if not self.inputs:
+            return Z
+        c, G, rad = Z.c.copy(), Z.G.copy(), Z.rad.copy()
+        for j, (lo, hi) in self.inputs.items():
+            c[j], G[j, :], rad[j] = 0.5 * (lo + hi), 0.0, 0.5 * (hi - lo) + ULP * (
+                abs(lo) + abs(hi))
+        return Zonotope(c, G, rad)
+
     def remainder(self, size: float) -> float:
         """The Taylor remainder's bound over a step from a set of infinity norm ``size``."""
         X = self.growth * (size + self.step * self.norm_b)
@@ -405,7 +416,7 @@ def _visit(m: _Mode, box, edges, horizon, order, clock, n):
         inside = _cut(box, m.invariant)
         if inside is None:
             end = "invariant"
-        Z = Zonotope.from_box(inside if inside is not None else box)
+        Z = m.free_inputs(Zonotope.from_box(inside if inside is not None else box))
         for _ in range(int(math.ceil(horizon / m.step)) + 2 if inside is not None else 0):
             start_box = Z.box()
             if not np.isfinite(start_box).all():
@@ -424,7 +435,7 @@ def _visit(m: _Mode, box, edges, horizon, order, clock, n):
                 end = "guard"
                 break
             if (cut != start_box).any():   # runs that left are not followed further
-                Z = Zonotope.from_box(cut)
+                Z = m.free_inputs(Zonotope.from_box(cut))
             rho = m.linearised_remainder(Z, _step_box)
             if rho is None:
                 end = "overflow"
@@ -448,8 +459,8 @@ def _visit(m: _Mode, box, edges, horizon, order, clock, n):
             times.append((piece[clock, 0], min(piece[clock, 1], horizon)))
             boxes.append(piece)
             Z = Z.map(m.phi, m.v, m.error(Z) + rho)
-            Z = Z.plus_box(m.input_step).reduce(order, boxed=True) if m.inputs else \
-                Z.reduce(order)
+            Z = m.free_inputs(Z.plus_box(m.input_step).reduce(order, boxed=True)) \
+                if m.inputs else Z.reduce(order)
     if not boxes:
         return None, list(jumps.values()), end
     b = np.array(boxes)
@@ -497,6 +508,8 @@ def _reset(modes, H, edge, box, m: _Mode, columns, values, step, clock):
                     for v in reset(*args)])
     for i, lo, hi in chosen(m.choices[edge.id], args):
         out[i] = (lo, hi)
+    for j, (lo, hi) in (m.inputs or {}).items():   # a guard's cut held only at the jump
+        out[j] = (lo, hi)
     out[clock] = box[clock]
     if edge.target not in modes:
         modes[edge.target] = _Mode(H, edge.target, columns, values, step, clock, m.may,

@@ -300,7 +300,9 @@ def _reach(data: "ReportData", doc: Mapping[str, Any]) -> str:
     if not any(m.terminal for m in data.model.modes):
         out.append(f'<p class="lead">Model <code>{esc(data.model.name)}</code> has no terminal '
                    "mode: no sequence ends, so there are no sequences to enumerate (a run ends "
-                   "at its horizon, its event budget or as Zeno).</p>")
+                   "at its horizon, its event budget or as Zeno)"
+                   + ("; its forbidden set is decided under <i>Reachable set</i>"
+                      if data.model.specification else "") + ".</p>")
     out.append(f'<p class="lead">{counts["graph_paths"]} graph paths from '
                f'<code>{esc(data.model.initial_mode)}</code> to a terminal mode: '
                f'<b>{counts["feasible"]} feasible</b>, {counts["infeasible"]} infeasible, '

@@ -103,6 +103,12 @@ def _reach(data: "ReportData", doc) -> list[str]:
     if data.reach is None:
         return out + [f"*{escape(data.unavailable.get('reach'))}*", ""]
     r = doc["summary"]["reach"]
+    if not any(m.terminal for m in data.model.modes):
+        out += [f"Model `{escape(data.model.name)}` has no terminal mode: no sequence ends, "
+                "so there are no sequences to enumerate (a run ends at its horizon, its event "
+                "budget or as Zeno)"
+                + ("; its forbidden set is decided under *Reachable set*."
+                   if data.model.specification else "."), ""]
     out += [f'{r["graph_paths"]} graph paths: {r["feasible"]} feasible, {r["infeasible"]} '
             f'infeasible, {r["unknown"]} unknown.', ""]
     sim = doc["simulated_sequences"]

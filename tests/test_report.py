@@ -503,3 +503,15 @@ def test_a_failing_crosscheck_is_the_reports_finding_not_a_crash(tmp_path, monke
     assert any("crosscheck failed" in r for r in result.summary["reasons"])
     page = (tmp_path / "t" / "index.html").read_text()
     assert "ArithmeticError: a polynomial that is not one" in page
+
+
+def test_a_model_without_terminal_modes_says_why_it_has_no_sequences(tmp_path):
+    """A SpaceEx model with a forbidden set and no terminal mode: the sequences section
+    says there is nothing to enumerate and where the forbidden set is decided; the
+    reachable-set section gives verify's one-line reason (its rates are unbounded)."""
+    out = tmp_path / "rep"
+    assert main(["report", "tests/data/spaceex/flow_true.xml", "-o", str(out)]) == 0
+    md = (out / "report.md").read_text()
+    assert "has no terminal mode: no sequence ends" in md
+    assert "its forbidden set is decided under *Reachable set*" in md
+    assert "flowpipes need bounded inputs; bound it with --init" in md

@@ -133,7 +133,6 @@ def test_urgent_transitions_keep_their_meaning_and_may_transitions_are_flagged(c
 REFUSALS = [
     ("nondeterministic_flow.xml", 7, "non-deterministic flow \"x' + y' >= 1\""),
     ("two_flow_equations.xml", 7, "two flow equations for 'x'"),
-    ("missing_flow.xml", 6, "no flow equation for 'y'"),
     ("havoc_assignment.xml", 11, "\"x' + y' <= 1\" constrains several variables after"),
     ("range_assignment.xml", 11, "a variable assigned a range"),
     ("assigned_twice.xml", 11, "'x' is assigned twice"),

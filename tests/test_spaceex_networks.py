@@ -2,6 +2,7 @@
 names scoped per instance, layout from the model editor (fixtures written for the suite)."""
 from __future__ import annotations
 
+import math
 from pathlib import Path
 
 import pytest
@@ -184,9 +185,18 @@ def test_an_urgent_location_is_left_at_the_instant_it_is_entered():
     assert loads(files.xml, cfg=files.cfg, source="again.xml") == H
 
 
-def test_flow_true_is_refused_naming_the_feature():
+def test_flow_true_and_a_missing_flow_leave_the_rate_free(caplog):
     xml = (DATA / "urgent_location.xml").read_text().replace("<flow>false</flow>",
                                                               "<flow>true</flow>")
-    with pytest.raises(SpaceExError) as err:
-        loads(xml, init="loc(ticker) == wait & x == 0 & n == 0", source="u.xml")
-    assert 'flow "true" (any derivative for every variable) is not supported' in str(err.value)
+    H = loads(xml, init="loc(ticker) == wait & x == 0 & n == 0", source="u.xml")
+    rates = [p for p in H.parameters if p.name.endswith("_rate")]
+    assert rates and all(p.is_input and p.input_range == (-math.inf, math.inf)
+                         for p in rates)
+    # a location that gives y no flow equation where another does: any rate there
+    with caplog.at_level("WARNING"):
+        F = load(DATA / "free_rate.xml", init="loc(m) == a & x == 0 & y == 0")
+    y, y_rate = sp.Symbol("y", real=True), F.parameter("y_rate")
+    assert dict(F.mode("a").flow)[y] == y_rate.symbol and dict(F.mode("b").flow)[y] == 0
+    assert "free_rate.xml:7: location 'a' gives y no flow equation" in caplog.text
+
+

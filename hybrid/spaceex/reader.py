@@ -222,6 +222,16 @@ def _rate_input(sym: sp.Symbol, span: tuple[float, float], where: str,
     return ctx.symbols[name]
 
 
+def _free_rate(sym: sp.Symbol, where: str, line: int | None, ctx: ModelContext) -> sp.Symbol:
+    """The rate of a variable that a location leaves free (no flow equation, which other
+    locations give): any rate, as ``flow true`` reads, with a warning saying so."""
+    logger.warning("%s%s: %s gives %s no flow equation (SpaceEx leaves its rate free "
+                   "there): read as %s' == %s_rate, an input over (-inf, inf) that a run "
+                   "holds at 0", ctx.source, f":{line}" if line else "", where, sym.name,
+                   sym.name, sym.name)
+    return _rate_input(sym, (-math.inf, math.inf), where, ctx)
+
+
 def _dynamics(parts, ctx: ModelContext) -> tuple[dict, list]:
     """The flows (one component per variable) and the invariants of ``(instance,
     location)`` pairs that run together."""
@@ -255,11 +265,10 @@ def _mode_dynamics(loc: Location, ctx: ModelContext) -> tuple[dict, sp.Basic]:
     flow = {**{s: sp.Integer(0) for s in ctx.discrete}, **flow}
     if sp.false in invariants:
         return _zero_flows(flow, ctx), sp.false
-    for sym in ctx.symbols.values():
+    where = f"location {loc.name or loc.id!r}"
+    for sym in list(ctx.symbols.values()):
         if ctx.is_variable(sym) and sym not in flow:
-            ctx.fail(f"location {loc.name or loc.id!r}: no flow equation for {sym.name!r}, "
-                     "which other locations give one (SpaceEx leaves it free here; the "
-                     f"toolkit needs a flow: {sym.name}' == 0 keeps it constant)", loc.line)
+            flow[sym] = _free_rate(sym, where, loc.line, ctx)
     invariant = sp.true if not invariants else invariants[0] if len(invariants) == 1 \
         else sp.And(*invariants)
     return flow, invariant
@@ -565,18 +574,18 @@ def _product(flat: Flat, ctx: ModelContext, initially: Initially, may: str):
                                                       in zip(flat.automata, parsed)], ctx)
     P = compose([part for part, _ in parsed], modes, source=ctx.source, common=_common(ctx),
                 more=[combo for combo, _ in regions])
+    free = {}
     for mode in P.modes:
         if mode.invariant is sp.false:
             continue
-        for sym in ctx.symbols.values():
+        for sym in list(ctx.symbols.values()):
             if ctx.is_variable(sym) and sym not in mode.flow and sym not in ctx.discrete:
-                ctx.fail(f"location {mode.id!r}: no automaton gives a flow equation for "
-                         f"{sym.name!r}, which other locations give one (SpaceEx leaves it "
-                         f"free here; the toolkit needs a flow: {sym.name}' == 0 keeps it "
-                         "constant)", None)
+                free.setdefault(mode.id, {})[sym] = _free_rate(sym, f"location {mode.id!r}",
+                                                               None, ctx)
     order = {s: i for i, s in enumerate(ctx.symbols.values())}
     flows = [_zero_flows(dict(m.flow), ctx) if m.invariant is sp.false else
-             {**{s: sp.Integer(0) for s in ctx.discrete}, **m.flow} for m in P.modes]
+             {**{s: sp.Integer(0) for s in ctx.discrete}, **m.flow, **free.get(m.id, {})}
+             for m in P.modes]
     modes = [Mode(m.id, dict(sorted(f.items(), key=lambda kv: order[kv[0]])),
                   m.invariant, m.label) for m, f in zip(P.modes, flows)]
     logger.info("%s: %s", ctx.source, P.size_text())

@@ -498,3 +498,34 @@ def test_a_guard_on_a_varying_input_does_not_narrow_it_after_the_jump():
     result = verify_safety(H, horizon=10.0, forbidden=parse_forbidden("x >= 0", H.names,
                                                                       ["c"]))
     assert result.verdict != "safe" and "c" in {m["mode"] for m in result.meets}
+
+
+def _input_guarded(kind):
+    """x counts in 'a'; u in [0, 1] varies. 'invariant': a's invariant says u <= 0.5 and
+    'ab' needs u >= 0.9 (the simulator fires a guard before it tests the invariant);
+    'stay': 'esc' (u >= 0.9) made the stay region cut u below 0.9 for 'go' (u >= 0.95,
+    better priority) too. Both hid the jump after the entry instant (a false safe)."""
+    b = ModelBuilder(f"input_{kind}")
+    x = b.variable("x")
+    b.parameter("u", 0.2, input_range=(0.0, 1.0))
+    u = sp.Symbol("u", real=True)
+    b.mode("a", flow={x: 1}, invariant=u <= 0.5 if kind == "invariant" else sp.true)
+    b.mode("b", flow={x: 0})
+    b.mode("c", flow={x: 0})
+    b.edge("go", "a", "b", guard=u >= (0.9 if kind == "invariant" else 0.95), priority=1)
+    if kind == "stay":
+        b.edge("esc", "a", "c", guard=u >= 0.9, priority=2)
+    b.initial("a", {x: 0})
+    return b.build()
+
+
+@pytest.mark.parametrize("kind, seed", [("invariant", 8), ("stay", 3)])
+def test_edges_are_tested_with_a_varying_input_s_whole_range(kind, seed):
+    H = _input_guarded(kind)
+    trace = simulate(H, t_end=5.0, signals=[InputSignal("u", 0.0, 1.0, 0.5, seed=seed)])
+    assert trace.final_mode == "b" and trace.final["x"] >= 1   # a run that gets there
+    result = verify_safety(H, init={"x": (0, 0)}, horizon=5.0, falsify=0,
+                           forbidden=parse_forbidden("x >= 1", H.names, ["b"]))
+    assert result.verdict == "unknown"
+    assert max(s.boxes[:, 0, 1].max() for s in result.pipe.segments if s.mode == "b") >= \
+        trace.final["x"]

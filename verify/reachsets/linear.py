@@ -180,6 +180,11 @@ class _Mode:
                                              if x in e.reset else x for x in columns])
             self.edges.append((e, test, _bounds(H, guard, columns, values), reset))
             self.choices[e.id] = _choice_bounds(H, e, columns, values)
+        # where edges are tested: an input that varies in time may take any value of its
+        # range at the instant of a jump, whatever the invariant and the other guards say
+        # of it at other instants (the simulator tests guards before the invariant)
+        self.invariant_jump = _without(self.invariant, inputs)
+        self.stay_jump = _without(self.stay, inputs)
 
     def _set(self, A: np.ndarray, b: np.ndarray) -> None:
         """The step matrices of the flow ``A x + b`` (the clock's rate put in)."""
@@ -286,6 +291,15 @@ def _one_bound(guard, columns) -> bool:
 def _bounds(H, condition, columns, values) -> np.ndarray:
     box = region_box(Region(None, H.expand(condition)), columns, values)
     return np.array([box[x] for x in columns], dtype=float)
+
+
+def _without(bounds: np.ndarray | None, inputs: Mapping | None) -> np.ndarray | None:
+    """``bounds`` with the rows of ``inputs`` (column -> range) unbounded."""
+    if bounds is None or not inputs:
+        return bounds
+    out = bounds.copy()
+    out[list(inputs)] = (-math.inf, math.inf)
+    return out
 
 
 def _cut(box: np.ndarray, bounds: np.ndarray) -> np.ndarray | None:
@@ -445,13 +459,14 @@ def _visit(m: _Mode, box, edges, horizon, order, clock, n):
             if not (np.isfinite(piece).all() and math.isfinite(rho)):
                 end = "overflow"
                 break
+            jumping = _cut(piece, m.invariant_jump)   # = the next cut without inputs
             piece = _cut(piece, m.invariant)
             if piece is None:
                 end = "invariant"
                 break
             for e, test, bounds, _ in m.edges:
-                if test.on_box("", piece) is not False:
-                    add(e, bounds, _cut(piece, m.stay))
+                if jumping is not None and test.on_box("", jumping) is not False:
+                    add(e, bounds, _cut(jumping, m.stay_jump))
             piece = _cut(piece, m.stay)
             if piece is None:
                 end = "guard"

@@ -69,14 +69,13 @@ def initial_values(H, texts, values) -> dict[str, float]:
     return out
 
 
-def input_values(H, texts) -> dict[str, float]:
-    """``--input NAME=VALUE|random:SEED``: the constant value of each input named (a
-    ``random:SEED:PERIOD`` signal is :func:`input_signals`'s)."""
+def input_options(H, texts) -> tuple[dict[str, float], list]:
+    """``--input NAME=VALUE|random:SEED|random:SEED:PERIOD``: the constant value of each
+    input named, and the piecewise-constant signals (:mod:`hybrid.signals`)."""
     import math
-    out = {}
+    from hybrid.signals import parse_signal
+    values, signals = {}, []
     for text in texts:
-        if text.count(":") == 2:
-            continue
         name, sep, rhs = (part.strip() for part in text.partition("="))
         if not sep or not rhs:
             raise UsageError(f"--input {text!r}: expected NAME=VALUE or NAME=random:SEED")
@@ -86,7 +85,9 @@ def input_values(H, texts) -> dict[str, float]:
             raise UsageError(f"--input {name}: {name!r} is a parameter, not an input (inputs: "
                              f"{inputs}); set parameters with --set")
         lo, hi = p.input_range
-        if rhs.startswith("random:"):
+        if rhs.count(":") == 2:
+            signals.append(parse_signal(name, rhs, p.input_range))
+        elif rhs.startswith("random:"):
             seed = rhs.removeprefix("random:")
             if not seed.isdigit():
                 raise UsageError(f"--input {text!r}: the seed must be a whole number")
@@ -94,35 +95,21 @@ def input_values(H, texts) -> dict[str, float]:
                 raise UsageError(f"--input {name}: its range [{lo:g}, {hi:g}] is unbounded; "
                                  "give a value")
             import numpy as np
-            out[name] = float(np.random.default_rng([int(seed)]).uniform(lo, hi))
-            continue
-        try:
-            value = float(rhs)
-        except ValueError:
-            raise UsageError(f"--input {text!r}: expected a number or random:SEED") from None
-        if not lo <= value <= hi:
-            raise UsageError(f"--input {name}={rhs}: outside the input's range "
-                             f"[{lo:g}, {hi:g}]")
-        out[name] = value
-    return out
-
-
-def input_signals(H, texts) -> list:
-    """``--input NAME=random:SEED:PERIOD``: the piecewise-constant signals named."""
-    from hybrid.signals import parse_signal
-    out = []
-    for text in texts:
-        if text.count(":") != 2:
-            continue
-        name, _, rhs = (part.strip() for part in text.partition("="))
-        p = H.parameter(name)
-        if not p.is_input:
-            raise UsageError(f"--input {name}: {name!r} is a parameter, not an input")
-        out.append(parse_signal(name, rhs, p.input_range))
-    names = [s.name for s in out]
+            values[name] = float(np.random.default_rng([int(seed)]).uniform(lo, hi))
+        else:
+            try:
+                value = float(rhs)
+            except ValueError:
+                raise UsageError(f"--input {text!r}: expected a number or "
+                                 "random:SEED") from None
+            if not lo <= value <= hi:
+                raise UsageError(f"--input {name}={rhs}: outside the input's range "
+                                 f"[{lo:g}, {hi:g}]")
+            values[name] = value
+    names = [s.name for s in signals]
     if len(set(names)) < len(names):
         raise UsageError("--input: one signal per input")
-    return out
+    return values, signals
 
 
 def format_trace(trace: Trace) -> str:
@@ -173,9 +160,9 @@ def run(args) -> int:
         for name in variables:
             H.variable(name)  # unknown name: ModelError naming the known ones (exit 2)
     values = apply_assignments(H, args.set)
-    values.update(input_values(H, args.input))
+    constants, signals = input_options(H, args.input)
+    values.update(constants)
     initial = initial_values(H, args.initial, values)
-    signals = input_signals(H, args.input)
     for s in signals:
         values.pop(s.name, None)
     trace = simulate(H, parameters=values, t_end=args.t_end, engine=args.engine,

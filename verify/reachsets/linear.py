@@ -241,7 +241,7 @@ class _Mode:
 
 
 def _inputs_apart(A: np.ndarray, b: np.ndarray, inputs: Mapping[int, tuple[float, float]]
-                  ) -> tuple[np.ndarray, np.ndarray, float]:
+                  ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """The flow ``A x + b`` with the columns of time-varying inputs taken out: their
     middle values go into ``b``, and the largest rate their deviations can add to each
     variable, ``sum_j |A_ij| r_j`` (``r`` the half-widths, rounding included), is returned

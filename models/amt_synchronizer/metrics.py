@@ -40,6 +40,8 @@ from __future__ import annotations
 
 import math
 
+from hybrid.roots import derivative, polyval, real_roots
+
 __all__ = ["declare", "t_sum", "I_max", "I_max_source", "clutch_impacts", "ring_case",
            "clutch_case", "retreat_behind_x1", "reverse_miss"]
 
@@ -144,19 +146,48 @@ def reverse_miss(trace):
     for seg in trace.segments:
         if seg.mode not in CLUTCH_PHASE_MODES or seg.t1 < start or seg.t0 > end:
             continue
-        _, states = seg.sample(200, variables=(ix, its, itg))
-        depth = states[:, 0] - p["x6"]
-        psi = states[:, 1] - states[:, 2]
-        inside = depth >= 0
-        if not inside.any():
-            continue
-        wall = half - k * depth[inside]
-        gap = wall - psi[inside] if reverse == "U" else psi[inside] + wall
-        closest = min(closest, float(gap.min()))
+        closest = min(closest, _closest_gap(seg, (ix, its, itg), p["x6"], half, k, reverse))
     touched = any(ev.edge in (CLUTCH_U if reverse == "U" else CLUTCH_L) for ev in contacts)
     if touched:
         return min(0.0, closest)
     return None if closest == math.inf else closest
+
+
+def _closest_gap(seg, columns, x6, half, k, reverse) -> float:
+    """The least gap (rad) to the reverse chamfer's wall, ``half - k·depth ∓ psi``, on
+    ``seg`` while the sleeve is in the clutch gear (depth = x - x6 >= 0; infinity if it
+    never is). Exact for a closed-form piece (the gap polynomial at the ends of the part
+    inside, at the depth's roots and at the gap's critical points), else 200 samples.
+
+    >>> from hybrid.engines.exact import PolynomialPiece
+    >>> from hybrid.trace import Segment
+    >>> piece = PolynomialPiece([1.0, 0.0, 0.0, 1.0], [(0, 1), (1, 1), (2, 2)], 0.0)
+    >>> seg = Segment("S13", 0.0, 2.0, "exact", piece)   # x = 1, theta_slv = 0, theta_gr = t
+    >>> _closest_gap(seg, (0, 1, 2), 0.5, 1.0, 0.0, "U")    # 1 - (0 - t), least at t = 0
+    1.0
+    """
+    ix, its, itg = columns
+    sign = -1.0 if reverse == "U" else 1.0
+    variable = getattr(seg.evaluate, "variable", None)
+    if variable is None:
+        _, states = seg.sample(200, variables=columns)
+        depth = states[:, 0] - x6
+        inside = depth >= 0
+        if not inside.any():
+            return math.inf
+        gap = half - k * depth[inside] + sign * (states[inside, 1] - states[inside, 2])
+        return float(gap.min())
+    cx, cs, cg = (list(variable(i)) for i in columns)
+    n = max(len(cx), len(cs), len(cg), 1)
+    cx, cs, cg = (c + [0.0] * (n - len(c)) for c in (cx, cs, cg))
+    depth = [cx[0] - x6, *cx[1:]]
+    gap = [sign * (s - g) - k * d for s, g, d in zip(cs, cg, depth)]
+    gap[0] += half
+    lo, hi = seg.t0 - seg.evaluate.t0, seg.t1 - seg.evaluate.t0
+    ends = [tau for tau in (lo, hi, *real_roots(derivative(gap), lo, hi))
+            if polyval(depth, tau) >= 0.0]
+    ends += real_roots(depth, lo, hi)   # where the sleeve enters or leaves the gear
+    return min((polyval(gap, tau) for tau in ends), default=math.inf)
 
 
 def ring_case(trace):

@@ -23,10 +23,15 @@ def load(reference: str, *, init: str | None = None, cfg: str | None = None
     """Load a model reference; errors propagate as one-line ``HybridError``.
 
     ``init`` and ``cfg`` are the ``--init`` and ``--cfg`` options: an initial condition
-    and a configuration file for SpaceEx model files.
+    and a configuration file for SpaceEx model files. Without them the model comes from
+    the process's cache (:func:`hybrid.jobs.worker_model`), so that a sweep or a
+    cross-check that loads the same reference again builds it once.
     """
-    from hybrid.registry import load_model
     options = {k: v for k, v in (("init", init), ("cfg", cfg)) if v is not None}
+    if not options:
+        from hybrid.jobs import worker_model
+        return worker_model(reference)
+    from hybrid.registry import load_model
     return load_model(reference, **options)
 
 

@@ -2,9 +2,10 @@
 
 ``--sample NAME=uniform:LO:HI|normal:MU:SIGMA ... --runs N [--seed S]`` draws the points
 instead (a Monte-Carlo study, :mod:`hybrid.sampling`); ``--fields metrics`` writes only the
-point, status and metrics of each run and keeps nothing in memory (``hybrid summary FILE``
-gives the distributions). With ``--out FILE`` each run is appended to FILE as it
-completes and a summary is printed; without it the JSON lines are printed in run order.
+point, status and metrics of each run (``hybrid summary FILE`` gives the distributions).
+With ``--out FILE`` each run is appended to FILE as it completes and a summary is
+printed, and nothing is kept in memory unless ``--plot`` draws from the runs; without it
+the JSON lines are printed in run order.
 ``--resume`` skips the runs already in FILE. Work runs on a local process pool
 (``--workers N``) or a Dask cluster (``--dask ADDRESS``, or ``--dask local`` for a
 LocalCluster on this machine).
@@ -38,8 +39,7 @@ def add_arguments(parser) -> None:
                              "default 0)")
     parser.add_argument("--fields", choices=("all", "metrics"), default="all",
                         help="what each line holds: the whole trace (default) or only the "
-                             "point, status and metrics (a million runs stay a few hundred MB;"
-                             " the run is then not kept in memory)")
+                             "point, status and metrics (a million runs stay a few hundred MB)")
     parser.add_argument("--set", action="append", default=[], metavar="NAME=VALUE",
                         help="parameter value common to all runs (repeatable)")
     parser.add_argument("--out", metavar="FILE.jsonl", help="stream one JSON line per run here")
@@ -127,13 +127,16 @@ def run(args) -> int:
                        executor=executor, workers=args.workers, engine=args.engine,
                        t_end=args.t_end, max_events=args.max_events, progress=args.progress,
                        batch_size=args.batch_size, force=args.force,
-                       fields=args.fields, keep=not (args.fields == "metrics" and args.out))
+                       fields=args.fields, keep=not args.out or fmt is not None)
     elapsed = time.perf_counter() - start
     if fmt is not None:
         from reports.figures import figure_bytes, plot_sweep
         write_atomic(args.plot, figure_bytes(plot_sweep(result, x=x, metric=metric), fmt))
     statuses = ", ".join(f"{n} {s}" for s, n in result.statuses().items())
-    counted = "" if result.runs else " (statuses of the runs computed now)"
+    counted = "" if result.runs or not result.resumed else \
+        " (statuses of the runs computed now)"
+    if not statuses:
+        statuses, counted = "nothing left to compute", ""
     summary = (f"{len(result)} runs ({result.computed} computed, {result.resumed} resumed) "
                f"in {elapsed:.2f} s: {statuses}{counted}")
     if args.out:

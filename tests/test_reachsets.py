@@ -253,6 +253,28 @@ def test_water_tank_box_runs_stay_inside():
     assert_inside(result.pipe, traces)
 
 
+def test_synchronizer_clutch_phase_runs_stay_inside_the_flowpipe():
+    """A box of shift forces and tooth positions through the whole engagement: ring
+    phase, then Σ13 with four restitution impacts on the clutch gear's chamfer, the
+    plastic last one, sliding down the chamfer and engagement."""
+    from hybrid.batch import simulate_batch
+    from verify.reachsets.polynomial import flowpipe
+    H = load_model("amt_synchronizer")
+    box = {"Fs": (110.0, 110.02), "dtheta0": (-0.02, -0.0198)}
+    (start,) = starts(H, box)
+    pipe, runs = flowpipe(H, start, horizon=0.5)
+    assert runs.complete and {s.end for s in pipe.segments} >= {"terminal"}
+    rng = np.random.default_rng(0)
+    points = [{n: float(rng.uniform(lo, hi)) for n, (lo, hi) in box.items()}
+              for _ in range(RUNS)]
+    traces = simulate_batch(H, points, t_end=0.5)
+    assert all(tr.final_mode == "S15" for tr in traces)
+    edges = [[e.edge for e in tr.events] for tr in traces]
+    assert min(e.count("g43") for e in edges) >= 1 and all("g43s" in e for e in edges)
+    assert {"S13", "slide_upper", "S14"} <= set(pipe.modes())
+    assert_inside(pipe, traces)
+
+
 # -- tightness: the gearbox's enclosures against what runs reach ----------------------------
 @pytest.mark.parametrize("variant", ["GRBX01", "GRBX02"])
 def test_gearbox_enclosures_stick_out_at_most_ten_percent(variant):

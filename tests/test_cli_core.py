@@ -235,3 +235,21 @@ def test_help_and_list_import_nothing_heavy(args, absent):
                          env=env, timeout=120, cwd=ROOT).stdout.split()
     for name in absent:
         assert name not in out, name
+
+
+def test_a_model_file_edited_between_two_commands_in_one_process_is_read_again(
+        capsys, tmp_path):
+    """Built-in models are built once per process; a model file is read afresh."""
+    data = json.loads(dumps(load_model("bouncing_ball")))
+    path = tmp_path / "ball.json"
+    t_first = []
+    for h0 in (10.0, 2.5):
+        for p in data["parameters"]:
+            if p["name"] == "h0":
+                p["value"] = h0
+        path.write_text(json.dumps(data), encoding="utf-8")
+        status, out, _ = run(capsys, "simulate", str(path), "--json", "--t-end", "3")
+        assert status == 0
+        t_first.append(json.loads(out)["events"][0]["t"])
+    g = 9.81
+    assert t_first == pytest.approx([(2 * 10.0 / g) ** 0.5, (2 * 2.5 / g) ** 0.5], rel=1e-9)

@@ -23,16 +23,24 @@ def load(reference: str, *, init: str | None = None, cfg: str | None = None
     """Load a model reference; errors propagate as one-line ``HybridError``.
 
     ``init`` and ``cfg`` are the ``--init`` and ``--cfg`` options: an initial condition
-    and a configuration file for SpaceEx model files. Without them the model comes from
-    the process's cache (:func:`hybrid.jobs.worker_model`), so that a sweep or a
-    cross-check that loads the same reference again builds it once.
+    and a configuration file for SpaceEx model files. A registered model (no file of that
+    name exists) comes from the process's cache (:func:`hybrid.jobs.worker_model`), so
+    that a sweep or a cross-check that loads the same reference again builds it once; a
+    model file is read afresh (it may have been edited since).
     """
     options = {k: v for k, v in (("init", init), ("cfg", cfg)) if v is not None}
-    if not options:
+    if not options and not _names_a_file(reference):
         from hybrid.jobs import worker_model
         return worker_model(reference)
     from hybrid.registry import load_model
     return load_model(reference, **options)
+
+
+def _names_a_file(reference: str) -> bool:
+    """Whether ``reference`` (``PATH`` or ``PATH:VARIANT``) names an existing file."""
+    from pathlib import Path
+    head = reference.rpartition(":")[0] if ":" in reference else reference
+    return any(Path(p).exists() for p in (reference, head) if p)
 
 
 def add_model_argument(parser) -> None:

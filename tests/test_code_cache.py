@@ -169,3 +169,34 @@ def test_a_forged_reset_is_not_executed_either(cache, tmp_path):
     _rewrite(path, entry)
     H, _ = _fresh("bouncing_ball")
     assert _run(H) == expected and not marker.exists()
+
+
+def _condition_values(H):
+    """Every guard's atoms and zero bands at the model's initial state, from a new
+    evaluator, and that evaluator's disk cache."""
+    from verify.coverage import FloatConditions
+    conditions = FloatConditions(H)
+    state = list(compile_automaton(H).initial_state([p.value for p in H.parameters]))
+    params = [float(p.value) for p in H.parameters]
+    values = [list(conditions.compiled(e.guard, e.source)[2](state, params))
+              for e in H.edges]
+    return values, conditions._disk
+
+
+def test_the_coverage_conditions_come_back_from_the_cache_equal(cache, tmp_path):
+    H = load_model("amt_synchronizer")
+    compiled, disk = _condition_values(H)
+    assert disk.hits == 0 and disk.misses == len(H.edges)
+    cached, disk = _condition_values(H)
+    assert disk.hits == len(H.edges) and disk.misses == 0
+    assert cached == compiled
+    # a forged entry is not executed: the condition is generated again
+    (path, *_) = sorted(cache.rglob("conditions-*.json"))
+    entry = json.loads(path.read_text())
+    marker = tmp_path / "pwned"
+    entry["payload"]["sources"]["fn"] = (
+        f"def f(x, p):\n    return __import__('pathlib').Path({str(marker)!r}).touch()\n")
+    _rewrite(path, entry)
+    again, _ = _condition_values(H)
+    assert again == compiled and not marker.exists()
+    assert "__import__" not in path.read_text()   # generated again and stored

@@ -56,3 +56,43 @@ def test_bouncing_ball_edge_count_is_the_number_of_events():
     cov = coverage(H, runs)
     assert cov.edges["bounce"] == sum(len(r["events"]) for r in runs)
     assert cov.runs == 2 and cov.to_dict()["percent"]["edges"] == 100.0
+
+
+def _one_by_one(H, runs, conditions):
+    """Condition and decision counts from the scalar path (FloatConditions.atoms and
+    .holds at every jump of each edge's source mode): what coverage() must equal."""
+    counts, decided = {}, {}
+    for run in runs:
+        for ev in run["events"]:
+            if any(v is None for v in ev["pre"].values()):
+                continue
+            for e in H.edges:
+                if e.source != ev["source"]:
+                    continue
+                truth = conditions.atoms(e.guard, e.source, ev["pre"], run["parameters"])
+                for k, value in enumerate(truth):
+                    counts.setdefault((e.id, k), [0, 0])[0 if value else 1] += 1
+                held = conditions.holds(e.guard, e.source, ev["pre"], run["parameters"])
+                decided.setdefault(e.id, [0, 0])[0 if held else 1] += 1
+    return counts, decided
+
+
+def test_conditions_counted_at_once_equal_the_one_by_one_truths():
+    """coverage() evaluates each guard at all the jumps of its source mode in one array
+    call: it must count what the scalar evaluation counts, atom by atom."""
+    from hybrid import load_model
+    from hybrid.grid import parse_grid
+    from hybrid.sweeps import sweep
+    H = load_model("amt_synchronizer")
+    runs = sweep(H, parse_grid(H, ["dtheta0=-pi/N:pi/N:9", "Fs=100:300:5"]), workers=1).runs
+    conditions = FloatConditions(H)
+    cov = coverage(H, runs, conditions=conditions)
+    counts, decided = _one_by_one(H, runs, conditions)
+    atoms = {}
+    for c in cov.conditions:
+        atoms.setdefault(c.edge, []).append((c.true, c.false))
+    assert sum(t + f for t, f in cov.decisions.values()) > 1000
+    for e in H.edges:
+        assert cov.decisions[e.id] == tuple(decided.get(e.id, (0, 0)))
+        assert atoms[e.id] == [tuple(counts.get((e.id, k), (0, 0)))
+                               for k in range(len(atoms[e.id]))]

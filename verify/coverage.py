@@ -28,22 +28,31 @@ ConditionCoverage(edge='bounce', atom='h <= 0', true=1, false=0)
 """
 from __future__ import annotations
 
+import hashlib
+import logging
 import math
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
+from functools import lru_cache
+from pathlib import Path
 from types import MappingProxyType
 from typing import Any
 
+import numpy as np
 import sympy as sp
 
-from hybrid.compiled import lambdify_real
+from hybrid import code_cache
+from hybrid.compiled import compile_key, lambdify_real
 from hybrid.automaton import HybridAutomaton
 from hybrid.expressions import to_text
 from hybrid.guards import AtomTable, evaluate
+from hybrid.vectorized import array_function, columns
 
 from .relaxed import RTOL, TIME_TOL, band_expr
 
 __all__ = ["Coverage", "ConditionCoverage", "FloatConditions", "coverage"]
+
+log = logging.getLogger(__name__)
 
 
 class FloatConditions:
@@ -60,21 +69,58 @@ class FloatConditions:
         self.state = H.state_symbols
         self.params = tuple(p.symbol for p in H.parameters)
         self._cache: dict[tuple, tuple] = {}
+        self._disk: code_cache.CodeCache | None = None
 
     def compiled(self, condition: sp.Basic, mode_id: str) -> tuple:
-        """``(table, tree, functions)``: the decomposition and one float function."""
+        """``(table, tree, functions)``: the decomposition and one float function.
+
+        The function (the atoms' values, then their zero bands) is generated with
+        common subexpressions factored out (``cse``: the synchronizer's largest guard
+        has 1,340 powers written out otherwise; the values agree with the plain
+        expressions' to rounding) and kept in the disk cache of :mod:`hybrid.code_cache`
+        with the compiled modes: generating the synchronizer's 68 guards costs about 9 s
+        of CPU, reading them back 0.4 s (docs/performance.md).
+        """
         key = (condition, mode_id)
         if key not in self._cache:
             H = self.H
-            flow = {x: H.expand(f) for x, f in H.mode(mode_id).flow.items()}
             table = AtomTable(self.state)
             tree = table.add(H.expand(condition))
-            exprs = list(table.functions) + [band_expr(f, flow, rtol=self.rtol,
-                                                       time_tol=self.time_tol)
-                                             for f in table.functions]
-            fn = lambdify_real((self.state, self.params), exprs)
+            fn = self._generated(condition, mode_id, table)
             self._cache[key] = (table, tree, fn)
         return self._cache[key]
+
+    def _generated(self, condition: sp.Basic, mode_id: str, table: AtomTable):
+        disk = self._disk_cache()
+        part = f"conditions-{code_cache.fingerprint((condition, mode_id))[:32]}"
+        if disk is not None:
+            hit = disk.load(part)
+            if hit is not None:
+                try:
+                    return code_cache.function_from_source(hit["sources"]["fn"])
+                except (KeyError, ValueError) as exc:   # a miss: compiled again below
+                    log.debug("code cache: %s entry unusable: %s", part, exc)
+        H = self.H
+        flow = {x: H.expand(f) for x, f in H.mode(mode_id).flow.items()}
+        exprs = list(table.functions) + [band_expr(f, flow, rtol=self.rtol,
+                                                   time_tol=self.time_tol)
+                                         for f in table.functions]
+        fn = lambdify_real((self.state, self.params), exprs, cse=True)
+        source = code_cache.function_source(fn)
+        if disk is not None and source is not None:
+            disk.store(part, {"sources": {"fn": source}})
+        return fn
+
+    def _disk_cache(self) -> code_cache.CodeCache | None:
+        """The disk cache of this model's conditions (None when the cache is off); its
+        key holds the tolerances and the source of the modules that make the bands."""
+        if not code_cache.enabled():
+            return None
+        if self._disk is None:
+            self._disk = code_cache.CodeCache(("float conditions", compile_key(self.H),
+                                               repr(self.rtol), repr(self.time_tol),
+                                               _band_source_digest()))
+        return self._disk
 
     def atoms(self, condition: sp.Basic, mode_id: str, state: Mapping[str, float],
               parameters: Mapping[str, float]) -> list[bool]:
@@ -91,11 +137,66 @@ class FloatConditions:
         return evaluate(tree, self.atoms(condition, mode_id, state, parameters))
 
 
+@lru_cache(maxsize=1)
+def _band_source_digest() -> str:
+    """A SHA-256 of the modules whose code decides the generated condition functions."""
+    here = Path(__file__).parent
+    return hashlib.sha256(b"".join((here / name).read_bytes()
+                                   for name in ("coverage.py", "relaxed.py"))).hexdigest()
+
+
 def _atom_truths(table: AtomTable, values: Sequence[float]) -> list[bool]:
     """The truth of each atom of ``table`` from the values of its functions followed by
     their bands (what :meth:`FloatConditions.compiled`'s function returns)."""
     n = len(table.functions)
     return [_truth(a.op, values[a.function], values[n + a.function]) for a in table.atoms]
+
+
+def _values(fn, xs: list[list[float]], ps: list[list[float]]) -> np.ndarray:
+    """``fn`` at every row of ``xs`` and ``ps``, an ``(rows, outputs)`` array: in one
+    call of its array version (bit for bit the scalar results, :mod:`hybrid.vectorized`)
+    where its code allows, row by row otherwise."""
+    g = array_function(fn)
+    if g is not None:
+        X, P = np.array(xs, dtype=float), np.array(ps, dtype=float).reshape(len(ps), -1)
+        try:
+            with np.errstate(divide="raise", over="raise", invalid="raise"):
+                return columns(g, tuple(X.T), tuple(P.T), len(xs))
+        except (FloatingPointError, ValueError, ZeroDivisionError, OverflowError):
+            pass    # the scalar code decides what such a state gives
+    return np.array([[float(v) for v in fn(x, p)] for x, p in zip(xs, ps)], dtype=float)
+
+
+def _truth_columns(table: AtomTable, values: np.ndarray) -> np.ndarray:
+    """:func:`_truth` of every atom at every row: a ``(rows, atoms)`` boolean array."""
+    n = len(table.functions)
+    out = np.zeros((values.shape[0], len(table.atoms)), dtype=bool)
+    with np.errstate(invalid="ignore"):
+        for k, a in enumerate(table.atoms):
+            f, band = values[:, a.function], values[:, n + a.function]
+            inside = np.abs(f) <= band
+            beyond = {"<": f < 0, "<=": f < 0, ">": f > 0, ">=": f > 0,
+                      "==": np.zeros_like(inside), "!=": np.ones_like(inside)}[a.op]
+            at_zero = a.op in ("==", "<=", ">=")
+            out[:, k] = np.isfinite(f) & np.isfinite(band) & np.where(inside, at_zero, beyond)
+    return out
+
+
+def _evaluate_columns(tree, truth: np.ndarray) -> np.ndarray:
+    """:func:`hybrid.guards.evaluate` of ``tree`` at every row of an atom-truth array."""
+    kind = tree[0]
+    if kind == "atom":
+        return truth[:, tree[1]]
+    if kind in ("and", "or"):
+        parts = [_evaluate_columns(t, truth) for t in tree[1]]
+        start = np.full(truth.shape[0], kind == "and")
+        combine = np.logical_and if kind == "and" else np.logical_or
+        for part in parts:
+            start = combine(start, part)
+        return start
+    if kind == "not":
+        return ~_evaluate_columns(tree[1], truth)
+    return np.full(truth.shape[0], bool(tree[1]))
 
 
 def _truth(op: str, f: float, band: float) -> bool:
@@ -189,6 +290,7 @@ def coverage(H: HybridAutomaton, runs: Iterable[Mapping[str, Any]], *,
     by_source: dict[str, list] = {}
     for e in H.edges:
         by_source.setdefault(e.source, []).append(e)
+    jumps: dict[str, tuple[list, list]] = {}   # source mode -> pre-states, parameters
     count = 0
     for run in runs:
         count += 1
@@ -201,15 +303,22 @@ def coverage(H: HybridAutomaton, runs: Iterable[Mapping[str, Any]], *,
             if ev["edge"] in edges:
                 edges[ev["edge"]] += 1
             pre = ev["pre"]
-            if any(v is None for v in pre.values()):
+            if ev["source"] not in by_source or any(v is None for v in pre.values()):
                 continue
-            x = [float(pre[v.name]) for v in H.variables]
-            for e in by_source.get(ev["source"], ()):
-                table, tree, fn = tables[e.id]
-                truth = _atom_truths(table, fn(x, p))
-                for k, value in enumerate(truth):
-                    atom_counts[e.id][k][0 if value else 1] += 1
-                decisions[e.id][0 if evaluate(tree, truth) else 1] += 1
+            xs, ps = jumps.setdefault(ev["source"], ([], []))
+            xs.append([float(pre[v.name]) for v in H.variables])
+            ps.append(p)
+    for source, (xs, ps) in jumps.items():
+        for e in by_source[source]:
+            table, tree, fn = tables[e.id]
+            truth = _truth_columns(table, _values(fn, xs, ps))
+            for k in range(truth.shape[1]):
+                hits = int(np.count_nonzero(truth[:, k]))
+                atom_counts[e.id][k][0] += hits
+                atom_counts[e.id][k][1] += len(xs) - hits
+            hits = int(np.count_nonzero(_evaluate_columns(tree, truth)))
+            decisions[e.id][0] += hits
+            decisions[e.id][1] += len(xs) - hits
     out = []
     for e in H.edges:
         table = tables[e.id][0]

@@ -121,8 +121,9 @@ _SHARED = {"synchronizer_report", "sync_report", "check_of"}
 """Session fixtures that are expensive to build: the tests using them run in one test
 process (``--dist loadgroup``), so that each is built once."""
 _ALONE = {"synchronizer_report", "sync_report"}
-"""Tests of the synchronizer's report run alone: the report's solver queries have
-wall-clock time-outs, and a second test process beside it changes their verdicts."""
+"""Tests of the synchronizer's report run alone: they are the heaviest, and when the solver
+budgets were wall-clock time-outs a second test process beside them changed their verdicts
+(budgets are z3 resource units now: docs/checks.md)."""
 
 
 def pytest_collection_modifyitems(config, items):

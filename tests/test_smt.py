@@ -10,7 +10,7 @@ from hypothesis import given
 from hypothesis import strategies as st
 
 from hybrid.errors import ModelError
-from verify.smt import DIGITS, Encoder, UnsupportedExpression, rationalize, solve
+from verify.smt import DIGITS, Encoder, UnsupportedExpression, out_of_budget, rationalize, solve
 
 x, y = sp.symbols("x y", real=True)
 
@@ -134,15 +134,45 @@ def test_same_query_gives_same_model():
 
 
 def test_time_out_is_unknown_never_a_pass():
+    enc, constraints = _hard_query()
+    r = solve(enc, constraints, timeout=0.001)
+    assert r.status == "unknown" and r.model is None
+    assert out_of_budget(r.reason)
+
+
+def _hard_query():
     a, b, c, d, e, f = xs = sp.symbols("a b c d e f", real=True)
     hard = sp.And(sp.Eq(a**2 * b**2 + c**2 * d**2 + e**2 * f**2, 1),
                   a * b * c * d * e * f > sp.Rational(1, 30),
                   sp.Eq(a * c + b * d + e * f, sp.Rational(3, 2)),
                   a**3 + b**3 + c**3 + d**3 + e**3 + f**3 < 1)
     enc = Encoder(xs)
-    r = solve(enc, enc.constraint(hard), timeout=0.001)
-    assert r.status == "unknown" and r.model is None
-    assert "timeout" in r.reason or "canceled" in r.reason
+    return enc, enc.constraint(hard)
+
+
+def test_a_budget_is_counted_in_resource_units_not_in_seconds(monkeypatch):
+    """The same query with the same budget ends the same way and at the same count of z3
+    resource units, however long it takes: a loaded machine does not turn an answer into
+    'unknown'. The wall-clock limit is only a safety net, far behind the budget."""
+    import verify.smt as smt
+    seen = []
+    real = smt._check
+
+    def spy(*args):
+        out = real(*args)
+        seen.append((out[0], out[3]))
+        return out
+
+    monkeypatch.setattr(smt, "_check", spy)
+    for _ in range(2):
+        enc, constraints = _hard_query()
+        r = solve(enc, constraints, timeout=0.05)
+        assert r.status == "unknown" and "resource limit" in r.reason
+    budget = round(0.05 * smt.RLIMIT_PER_SECOND)
+    assert seen[0] == seen[1] and seen[0][0] == "unknown"
+    assert budget <= seen[0][1] <= 1.05 * budget
+    solver = z3.Solver()
+    assert smt.budget(solver, 0.05) == budget
 
 
 def test_timeout_must_be_positive():

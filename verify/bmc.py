@@ -84,7 +84,8 @@ from .checks import prepare
 from .initial_set import FreeParameter, free_model
 from .paths import self_loops as loops_of
 from .relaxed import RTOL, TIGHT, TIME_TOL, band_expr, float_truth, holds, relax
-from .smt import DIGITS, SEED, Encoder, UnsupportedExpression, rationalize
+from .smt import (DIGITS, SEED, Encoder, UnsupportedExpression, budget, budget_message,
+                  out_of_budget, rationalize)
 
 __all__ = ["Jump", "Witness", "NodeVerdict", "BoundedModelChecker",
            "Encoding", "DEFAULT_PROOF_DEPTH",
@@ -504,9 +505,8 @@ class _Solver:
     def check(self, *extra) -> tuple[str, str]:
         self.queries += 1
         ctx = self.ctx
-        ms = max(1, int(round(self.timeout * 1000)))
-        solver = z3.TryFor(z3.Then(*[z3.Tactic(t, ctx=ctx) for t in _TACTICS]), ms).solver()
-        solver.set("timeout", ms)
+        solver = z3.Then(*[z3.Tactic(t, ctx=ctx) for t in _TACTICS]).solver()
+        budget(solver, self.timeout)
         solver.set("seed", SEED)
         for level in self._stack:
             solver.add(level)
@@ -518,8 +518,8 @@ class _Solver:
         if status == z3.unsat:
             return "unsat", ""
         reason = solver.reason_unknown() or "unknown"
-        if reason in ("timeout", "canceled") or "timeout" in reason or "cancel" in reason:
-            reason = f"solver time-out after {self.timeout:g} s"
+        if out_of_budget(reason):
+            reason = budget_message(self.timeout)
         return "unknown", f"z3: {reason}"
 
 

@@ -28,7 +28,6 @@ Example
 from __future__ import annotations
 
 import logging
-import time
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass
 from fractions import Fraction
@@ -42,7 +41,8 @@ from sympy.logic.boolalg import BooleanFalse, BooleanTrue
 from hybrid.errors import ModelError
 
 __all__ = ["DIGITS", "UnsupportedExpression", "rationalize", "Encoder", "SatResult",
-           "solve"]
+           "solve", "budget", "out_of_budget", "budget_message", "RLIMIT_PER_SECOND",
+           "WALL_FACTOR"]
 
 log = logging.getLogger(__name__)
 
@@ -325,17 +325,66 @@ class SatResult:
     reason: str = ""
 
 
+RLIMIT_PER_SECOND = 100_000
+"""z3 resource units that one second of a ``timeout`` buys. A query's budget is counted in
+z3's resource units, not in seconds, so that its answer is the same on any machine and
+under any load (a wall-clock time-out turns a proof into ``unknown`` when the machine is
+busy). Chosen on this project's 2-core machine (docs/reachability.md): z3 spends 35,000 to
+240,000 units a second on the synchronizer's queries; the largest its reachability
+decides takes 65,000 units, the largest of its checks 17,000, and the 2 s default gives
+200,000."""
+WALL_FACTOR = 10
+"""The wall-clock time-out of a query, a safety net only: ``WALL_FACTOR`` times its
+``timeout``."""
+
+
+def budget(solver, timeout: float) -> int:
+    """Give ``solver`` the deterministic budget of ``timeout`` seconds (z3's ``rlimit``,
+    :data:`RLIMIT_PER_SECOND` units a second, counted per check) and a wall-clock safety net
+    of :data:`WALL_FACTOR` times as long; the number of units.
+
+    >>> x = z3.Real("x")
+    >>> s = z3.Solver()
+    >>> budget(s, 2.0)
+    200000
+    >>> s.add(x * x == 2, x > 0); s.check()
+    sat
+    """
+    units = max(1, int(round(timeout * RLIMIT_PER_SECOND)))
+    solver.set("rlimit", units)
+    solver.set("timeout", max(1, int(round(timeout * WALL_FACTOR * 1000))))
+    return units
+
+
+def out_of_budget(reason: str) -> bool:
+    """Whether z3's ``reason_unknown`` says the budget ran out (resource limit, time-out,
+    cancellation) rather than that the problem is beyond its methods."""
+    return any(word in reason for word in ("resource limit", "timeout", "canceled", "cancel"))
+
+
+def budget_message(timeout: float) -> str:
+    """What a finding or verdict says when a query's budget ran out."""
+    return (f"solver time-out: the budget of {timeout:g} s "
+            f"({max(1, int(round(timeout * RLIMIT_PER_SECOND))):,} z3 resource units) ran out")
+
+
+def _spent(solver) -> int:
+    stats = solver.statistics()
+    return int(stats.get_key_value("rlimit count")) if "rlimit count" in stats.keys() else 0
+
+
 def _check(enc: Encoder, constraints: Iterable[z3.BoolRef], timeout: float):
+    """``(status, model, reason, units spent)`` of one query."""
     solver = z3.Solver(ctx=enc.ctx)
-    solver.set("timeout", max(1, int(round(timeout * 1000))))
+    budget(solver, timeout)
     solver.set("random_seed", SEED)
     solver.add(*constraints)
     status = solver.check()
     if status == z3.sat:
-        return "sat", solver.model(), ""
+        return "sat", solver.model(), "", _spent(solver)
     if status == z3.unsat:
-        return "unsat", None, ""
-    return "unknown", None, solver.reason_unknown() or "unknown"
+        return "unsat", None, "", _spent(solver)
+    return "unknown", None, solver.reason_unknown() or "unknown", _spent(solver)
 
 
 def _value(model, var) -> tuple[sp.Rational, bool]:
@@ -352,7 +401,9 @@ MAX_DECADE = 12
 MAX_DIGITS = 15
 """Most significant decimal digits a canonical witness value is searched with."""
 SHRINK_BUDGET = 10
-"""Time-outs of one query that the shrinking of one witness may spend in all."""
+"""Queries of the shrinking of one witness that may run out of their budget before it
+gives up (each spends a whole budget; counted, not timed, so that the witness is the same
+under any load)."""
 
 
 class _Shrink:
@@ -364,23 +415,24 @@ class _Shrink:
         self.pinned = list(constraints)   # the constraints with the pins substituted
         self.pins: list[tuple] = []
         self.timeout = timeout
-        self.deadline = time.monotonic() + SHRINK_BUDGET * timeout
+        self.unknowns = 0
         self.exact = True
         self.canonical = True
         self.queries = 0
 
     def feasible(self, extra: list) -> bool:
         """Whether the pins so far and ``extra`` can hold together; keeps the model."""
-        if time.monotonic() > self.deadline:
+        if self.unknowns >= SHRINK_BUDGET:
             self.canonical = False
             return False
         self.queries += 1
-        status, model, _ = _check(self.enc, self.pinned + extra, self.timeout)
+        status, model, _, _ = _check(self.enc, self.pinned + extra, self.timeout)
         if status == "sat":
             self.model = model
             return True
         if status == "unknown":
             self.canonical = False
+            self.unknowns += 1
         return False
 
     def holds(self, extra: list) -> bool:
@@ -488,7 +540,8 @@ class _Shrink:
 def solve(enc: Encoder, constraints: Sequence[z3.BoolRef], *,
           timeout: float, canonical: bool = True,
           hint: Sequence[z3.BoolRef] = ()) -> SatResult:
-    """Check the conjunction of ``constraints`` with a time-out of ``timeout`` seconds.
+    """Check the conjunction of ``constraints`` with a budget of ``timeout`` seconds
+    (counted in z3's resource units: :func:`budget`).
 
     A satisfiable query's model is made *canonical*: it depends on the constraints alone,
     not on which model z3 (of whichever version, with whichever seed) found first. The
@@ -520,9 +573,9 @@ def solve(enc: Encoder, constraints: Sequence[z3.BoolRef], *,
     constraints = list(constraints)
     status = "unknown"
     if hint:
-        status, model, reason = _check(enc, constraints + list(hint), timeout)
+        status, model, reason, _ = _check(enc, constraints + list(hint), timeout)
     if status != "sat":
-        status, model, reason = _check(enc, constraints, timeout)
+        status, model, reason, _ = _check(enc, constraints, timeout)
     if status != "sat":
         log.debug("query %s (%s)", status, reason)
         return SatResult(status, reason=reason)

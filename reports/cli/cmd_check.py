@@ -23,7 +23,8 @@ def add_arguments(parser) -> None:
     add_init_argument(parser)
     parser.add_argument("--json", action="store_true", help="print JSON (keys ok, findings)")
     parser.add_argument("--timeout", type=float, default=DEFAULT_TIMEOUT, metavar="S",
-                        help=f"seconds per solver query (default {DEFAULT_TIMEOUT:g})")
+                        help="budget per solver query, in seconds counted as z3 resource "
+                             f"units (docs/checks.md; default {DEFAULT_TIMEOUT:g})")
     parser.add_argument("--verbose", action="store_true",
                         help="list every finding with its witness (no summaries)")
     parser.add_argument("--check", action="append", dest="checks", metavar="NAME",

@@ -33,7 +33,8 @@ def add_reach_arguments(parser) -> None:
                         help="most self-loop firings per mode visit in a witness "
                              f"(default {DEFAULT_SELF_LOOPS})")
     parser.add_argument("--timeout", type=float, default=DEFAULT_TIMEOUT, metavar="S",
-                        help=f"seconds per solver query (default {DEFAULT_TIMEOUT:g})")
+                        help="budget per solver query, in seconds counted as z3 resource "
+                             f"units (docs/checks.md; default {DEFAULT_TIMEOUT:g})")
     parser.add_argument("--samples", type=int, default=DEFAULT_SAMPLES, metavar="N",
                         help="interior urgency samples per dwell (default "
                              f"{DEFAULT_SAMPLES})")

@@ -34,8 +34,8 @@ def add_arguments(parser) -> None:
                         help="print the summary and the files written as JSON")
     parser.add_argument("--engine", choices=sorted(ENGINES), default="exact")
     parser.add_argument("--timeout", type=float, default=DEFAULT_TIMEOUT, metavar="S",
-                        help="seconds per solver query of the checks "
-                             f"(default {DEFAULT_TIMEOUT:g})")
+                        help="budget per solver query of the checks, in seconds counted "
+                             f"as z3 resource units (default {DEFAULT_TIMEOUT:g})")
     parser.add_argument("--depth", type=int, metavar="K", help="reach: at most K transitions")
     parser.add_argument("--loops", type=int, metavar="L", help="reach: cycle repeats per mode")
     parser.add_argument("--t-end", type=float, default=100.0, metavar="T",

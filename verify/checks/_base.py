@@ -33,7 +33,8 @@ from hybrid.automaton import Edge, HybridAutomaton, Mode
 from hybrid.errors import ModelError
 
 from ..findings import Finding, Verdict, Witness
-from ..smt import DIGITS, Encoder, UnsupportedExpression, rationalize, solve
+from ..smt import (DIGITS, Encoder, UnsupportedExpression, budget_message, out_of_budget,
+                   rationalize, solve)
 from ._conditions import AllOf, Condition, Negation, encode, truth
 from ._semantics import just_after
 
@@ -241,8 +242,8 @@ class CheckContext:
             return Verdict.HOLDS, None, True, ""
         if result.status == "unknown":
             reason = result.reason
-            if reason in ("timeout", "canceled"):
-                reason = f"solver time-out after {self.timeout:g} s"
+            if out_of_budget(reason):
+                reason = budget_message(self.timeout)
             return Verdict.UNKNOWN, None, False, f"z3: {reason}"
         return Verdict.FAILS, dict(result.model), result.exact, ""
 

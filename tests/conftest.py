@@ -122,8 +122,9 @@ _SHARED = {"synchronizer_report", "sync_report", "check_of"}
 process (``--dist loadgroup``), so that each is built once."""
 _ALONE = {"synchronizer_report", "sync_report"}
 """Tests of the synchronizer's report run alone: they are the heaviest, and when the solver
-budgets were wall-clock time-outs a second test process beside them changed their verdicts
-(budgets are z3 resource units now: docs/checks.md)."""
+budgets were 2 s wall-clock time-outs a second test process beside them changed their
+verdicts (budgets are z3 resource units with a wall-clock limit of 3 s now:
+docs/checks.md)."""
 
 
 def pytest_collection_modifyitems(config, items):

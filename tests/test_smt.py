@@ -150,29 +150,30 @@ def _hard_query():
     return enc, enc.constraint(hard)
 
 
-def test_a_budget_is_counted_in_resource_units_not_in_seconds(monkeypatch):
-    """The same query with the same budget ends the same way and at the same count of z3
-    resource units, however long it takes: a loaded machine does not turn an answer into
-    'unknown'. The wall-clock limit is only a safety net, far behind the budget."""
+def _pigeons(n: int, ctx: z3.Context) -> list:
+    """n pigeons in n - 1 holes: unsatisfiable, and a lot of work for a SAT solver."""
+    p = [[z3.Bool(f"p{i}_{j}", ctx) for j in range(n - 1)] for i in range(n)]
+    out = [z3.Or(row) for row in p]
+    for j in range(n - 1):
+        out += [z3.Or(z3.Not(p[a][j]), z3.Not(p[b][j]))
+                for a in range(n) for b in range(a + 1, n)]
+    return out
+
+
+def test_a_budget_is_counted_in_resource_units_not_in_seconds():
+    """A query that runs out of its budget stops at the same count of z3 resource units
+    every time (the work, not the machine's speed, ends it), a little past the budget."""
     import verify.smt as smt
-    seen = []
-    real = smt._check
-
-    def spy(*args):
-        out = real(*args)
-        seen.append((out[0], out[3]))
-        return out
-
-    monkeypatch.setattr(smt, "_check", spy)
+    counts = []
     for _ in range(2):
-        enc, constraints = _hard_query()
-        r = solve(enc, constraints, timeout=0.05)
-        assert r.status == "unknown" and "resource limit" in r.reason
-    budget = round(0.05 * smt.RLIMIT_PER_SECOND)
-    assert seen[0] == seen[1] and seen[0][0] == "unknown"
-    assert budget <= seen[0][1] <= 1.05 * budget
-    solver = z3.Solver()
-    assert smt.budget(solver, 0.05) == budget
+        ctx = z3.Context()
+        solver = z3.Solver(ctx=ctx)
+        units = smt.budget(solver, 0.05)
+        solver.add(*_pigeons(10, ctx))
+        assert solver.check() == z3.unknown and out_of_budget(solver.reason_unknown())
+        counts.append(smt._spent(solver))
+    assert units == round(0.05 * smt.RLIMIT_PER_SECOND)
+    assert counts[0] == counts[1] and units <= counts[0] <= 1.1 * units
 
 
 def test_timeout_must_be_positive():

@@ -325,28 +325,31 @@ class SatResult:
     reason: str = ""
 
 
-RLIMIT_PER_SECOND = 100_000
+RLIMIT_PER_SECOND = 500_000
 """z3 resource units that one second of a ``timeout`` buys. A query's budget is counted in
-z3's resource units, not in seconds, so that its answer is the same on any machine and
-under any load (a wall-clock time-out turns a proof into ``unknown`` when the machine is
-busy). Chosen on this project's 2-core machine (docs/reachability.md): z3 spends 35,000 to
-240,000 units a second on the synchronizer's queries; the largest its reachability
-decides takes 65,000 units, the largest of its checks 17,000, and the 2 s default gives
-200,000."""
-WALL_FACTOR = 10
-"""The wall-clock time-out of a query, a safety net only: ``WALL_FACTOR`` times its
-``timeout``."""
+z3's resource units (``rlimit``) as well as on the wall clock, and ends with whichever runs
+out first. The units cap the work, so that a faster machine does not prove more than a
+slower one; the clock (:data:`WALL_FACTOR`) bounds the time of a query z3 makes no
+progress on. Chosen on this project's 2-core machine (docs/checks.md): the hardest query
+the synchronizer's reachability decides takes 557,000 units (0.88 s), inside the 1,000,000
+of the 2 s default; on the queries it cannot decide z3 spends 30,000 to 270,000 units a
+second, so those end by the clock."""
+WALL_FACTOR = 1.5
+"""The wall-clock limit of a query: ``WALL_FACTOR`` times its ``timeout``. A query decided
+within its units ends the same way unless the machine runs it more than
+``WALL_FACTOR * timeout / (its seconds here)`` times slower than this one (3.4 times for
+the 0.88 s query above; 2.3 times with a wall-clock limit of ``timeout`` alone)."""
 
 
 def budget(solver, timeout: float) -> int:
-    """Give ``solver`` the deterministic budget of ``timeout`` seconds (z3's ``rlimit``,
-    :data:`RLIMIT_PER_SECOND` units a second, counted per check) and a wall-clock safety net
-    of :data:`WALL_FACTOR` times as long; the number of units.
+    """Give ``solver`` the budget of ``timeout`` seconds: :data:`RLIMIT_PER_SECOND` z3
+    resource units a second (``rlimit``, counted per check) and :data:`WALL_FACTOR` times
+    ``timeout`` on the wall clock; the number of units.
 
     >>> x = z3.Real("x")
     >>> s = z3.Solver()
     >>> budget(s, 2.0)
-    200000
+    1000000
     >>> s.add(x * x == 2, x > 0); s.check()
     sat
     """

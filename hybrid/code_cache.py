@@ -55,7 +55,8 @@ from functools import lru_cache
 from pathlib import Path
 from typing import Any
 
-__all__ = ["cache_dir", "enabled", "CodeCache", "check_generated", "function_from_source",
+__all__ = ["cache_dir", "enabled", "CodeCache", "generated", "check_generated",
+           "function_from_source",
            "function_source", "fingerprint", "payload_digest", "CACHE_ENV", "NO_CACHE_ENV",
            "FORMAT"]
 
@@ -296,6 +297,30 @@ class CodeCache:
                 raise
         except (OSError, ValueError, TypeError) as exc:
             log.debug("code cache: not storing %s: %s", part, exc)
+
+
+def generated(cache: CodeCache | None, part: str, make: Callable[[], Callable]) -> Callable:
+    """One generated function: read back from ``cache`` when it holds a usable ``part``,
+    else made by ``make()`` and stored there (``cache`` None: the cache is off, only made).
+
+    >>> calls = []
+    >>> fn = generated(None, "f", lambda: calls.append(1) or (lambda x: x))
+    >>> fn(2.0), calls
+    (2.0, [1])
+    """
+    if cache is not None:
+        hit = cache.load(part)
+        if hit is not None:
+            try:
+                return function_from_source(hit["sources"]["fn"])
+            except (KeyError, ValueError) as exc:   # a miss: made again below
+                log.debug("code cache: %s entry unusable: %s", part, exc)
+    fn = make()
+    if cache is not None:
+        source = function_source(fn)
+        if source is not None:
+            cache.store(part, {"sources": {"fn": source}})
+    return fn
 
 
 def _sources(payload: Any) -> list[str]:

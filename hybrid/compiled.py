@@ -232,19 +232,7 @@ class CompiledAutomaton:
     def _generated(self, part: str, make: Callable[[], Callable]) -> Callable:
         """One generated function: from the disk cache when it holds ``part``, else made
         by ``make()`` and stored."""
-        if self.disk is not None:
-            hit = self.disk.load(part)
-            if hit is not None:
-                try:
-                    return code_cache.function_from_source(hit["sources"]["fn"])
-                except (KeyError, ValueError) as exc:
-                    log.debug("code cache: %s entry unusable: %s", part, exc)
-        fn = make()
-        if self.disk is not None:
-            source = code_cache.function_source(fn)
-            if source is not None:
-                self.disk.store(part, {"sources": {"fn": source}})
-        return fn
+        return code_cache.generated(self.disk, part, make)
 
     def initial_state(self, p: Sequence[float]) -> tuple[float, ...]:
         """The model's initial state for parameter vector ``p``."""

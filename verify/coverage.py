@@ -29,7 +29,6 @@ ConditionCoverage(edge='bounce', atom='h <= 0', true=1, false=0)
 from __future__ import annotations
 
 import hashlib
-import logging
 import math
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
@@ -51,8 +50,6 @@ from hybrid.vectorized import array_function, columns
 from .relaxed import RTOL, TIME_TOL, band_expr
 
 __all__ = ["Coverage", "ConditionCoverage", "FloatConditions", "coverage"]
-
-log = logging.getLogger(__name__)
 
 
 class FloatConditions:
@@ -91,25 +88,15 @@ class FloatConditions:
         return self._cache[key]
 
     def _generated(self, condition: sp.Basic, mode_id: str, table: AtomTable):
-        disk = self._disk_cache()
+        def make():
+            H = self.H
+            flow = {x: H.expand(f) for x, f in H.mode(mode_id).flow.items()}
+            exprs = list(table.functions) + [band_expr(f, flow, rtol=self.rtol,
+                                                       time_tol=self.time_tol)
+                                             for f in table.functions]
+            return lambdify_real((self.state, self.params), exprs, cse=True)
         part = f"conditions-{code_cache.fingerprint((condition, mode_id))[:32]}"
-        if disk is not None:
-            hit = disk.load(part)
-            if hit is not None:
-                try:
-                    return code_cache.function_from_source(hit["sources"]["fn"])
-                except (KeyError, ValueError) as exc:   # a miss: compiled again below
-                    log.debug("code cache: %s entry unusable: %s", part, exc)
-        H = self.H
-        flow = {x: H.expand(f) for x, f in H.mode(mode_id).flow.items()}
-        exprs = list(table.functions) + [band_expr(f, flow, rtol=self.rtol,
-                                                   time_tol=self.time_tol)
-                                         for f in table.functions]
-        fn = lambdify_real((self.state, self.params), exprs, cse=True)
-        source = code_cache.function_source(fn)
-        if disk is not None and source is not None:
-            disk.store(part, {"sources": {"fn": source}})
-        return fn
+        return code_cache.generated(self._disk_cache(), part, make)
 
     def _disk_cache(self) -> code_cache.CodeCache | None:
         """The disk cache of this model's conditions (None when the cache is off); its

@@ -1,6 +1,7 @@
 """The ARCH gearbox benchmark (GRBX01, GRBX02) with ``hybrid verify``, beside the anchors.
 
-For each instance: the wall time and the CPU time of the whole ``hybrid verify
+For each instance, under the simulator's urgent reading and under SpaceEx's may reading
+(``--semantics may``): the wall time and the CPU time of the whole ``hybrid verify
 gearbox:INSTANCE --json`` process (start-up and imports included; the least of three runs,
 warm compiled-code cache), the time ``verify_safety`` itself reports, the verdict, the
 number of boxes (sets) of the flowpipe, the enclosures of the impulse ``I`` and of the
@@ -11,7 +12,7 @@ machines, not this one**, and the ratio of ours to theirs.
 
 Run from the repository root::
 
-    python benchmarks/bench_reachsets.py            # about 15 s
+    python benchmarks/bench_reachsets.py            # about 40 s
 """
 from __future__ import annotations
 
@@ -62,33 +63,39 @@ def simulated_ranges(instance: str, start: dict) -> dict[str, tuple[float, float
 
 def main() -> None:
     timed(["verify", "gearbox", "--json"])   # fill the compiled-code cache
-    print(f"{'instance':<8} {'verdict':<7} {'wall s':>7} {'CPU s':>6} {'verify s':>8} "
-          f"{'sets':>5}  {'CORA s*':>7} {'ratio':>6}  {'JuliaReach s*':>13} {'ratio':>6}")
-    details = []
-    for instance, anchor in ANCHORS.items():
-        runs = [timed(["verify", f"gearbox:{instance}", "--json"]) for _ in range(REPEAT)]
-        cpu = min(r[0] for r in runs)
-        wall = min(r[1] for r in runs)
-        out = json.loads(runs[0][2])
-        print(f"{instance:<8} {out['verdict']:<7} {wall:>7.2f} {cpu:>6.2f} "
-              f"{out['seconds']:>8.3f} {out['sets']:>5}  {anchor['CORA']:>7.2f} "
-              f"{wall / anchor['CORA']:>6.2f}  {anchor['JuliaReach']:>13.2f} "
-              f"{wall / anchor['JuliaReach']:>6.2f}")
-        start = {n: tuple(v) for n, v in out["initial"][0]["state"].items() if v[1] > v[0]}
-        details.append((instance, out["modes"]["meshed"]["bounds"],
-                        simulated_ranges(instance, start)))
+    print(f"{'instance':<8} {'reading':<7} {'verdict':<7} {'wall s':>7} {'CPU s':>6} "
+          f"{'verify s':>8} {'sets':>5}  {'CORA s*':>7} {'ratio':>6}  {'JuliaReach s*':>13} "
+          f"{'ratio':>6}")
+    details, reached = [], {}
+    for semantics in ("urgent", "may"):
+        for instance, anchor in ANCHORS.items():
+            args = ["verify", f"gearbox:{instance}", "--json", "--semantics", semantics]
+            runs = [timed(args) for _ in range(REPEAT)]
+            cpu = min(r[0] for r in runs)
+            wall = min(r[1] for r in runs)
+            out = json.loads(runs[0][2])
+            print(f"{instance:<8} {semantics:<7} {out['verdict']:<7} {wall:>7.2f} {cpu:>6.2f} "
+                  f"{out['seconds']:>8.3f} {out['sets']:>5}  {anchor['CORA']:>7.2f} "
+                  f"{wall / anchor['CORA']:>6.2f}  {anchor['JuliaReach']:>13.2f} "
+                  f"{wall / anchor['JuliaReach']:>6.2f}")
+            start = {n: tuple(v) for n, v in out["initial"][0]["state"].items() if v[1] > v[0]}
+            if instance not in reached:
+                reached[instance] = simulated_ranges(instance, start)
+            details.append((instance, semantics, out["modes"]["meshed"]["bounds"]))
     print("* on the ARCH-COMP participants' machines, not this one; ratio: our wall time "
-          "over theirs")
+          "over theirs. urgent: the simulator's reading (every edge fires as soon as its "
+          "guard holds); may: SpaceEx's (may-transitions)")
     print()
-    print(f"{'instance':<8} {'':<3} {'enclosure':>29} {f'{RUNS} simulations':>29} "
-          f"{'out low':>8} {'out high':>8}")
-    for instance, bounds, reached in details:
+    print(f"{'instance':<8} {'reading':<7} {'':<6} {'enclosure':>25} "
+          f"{f'{RUNS} simulations':>25} {'out low':>8} {'out high':>8}")
+    for instance, semantics, bounds in details:
         for name, label in (("I", "I"), ("t", "t_mesh")):
             lo, hi = bounds[name]
-            a, b = reached[name]
+            a, b = reached[instance][name]
             span = b - a
-            print(f"{instance:<8} {label:<6} [{lo:.9f}, {hi:.9f}] [{a:.9f}, {b:.9f}] "
-                  f"{100 * (a - lo) / span:>7.1f}% {100 * (hi - b) / span:>7.1f}%")
+            print(f"{instance:<8} {semantics:<7} {label:<6} [{lo:.9f}, {hi:.9f}] "
+                  f"[{a:.9f}, {b:.9f}] {100 * (a - lo) / span:>7.1f}% "
+                  f"{100 * (hi - b) / span:>7.1f}%")
 
 
 if __name__ == "__main__":

@@ -186,29 +186,37 @@ def case_map_section() -> str:
 
 
 def gearbox_verdicts() -> str:
-    """``hybrid verify gearbox:GRBX01`` and ``GRBX02``: verdicts, enclosures, and the range
-    1,000 simulations from the box reach (the same runs as benchmarks/bench_reachsets.py)."""
+    """``hybrid verify gearbox:GRBX01`` and ``GRBX02`` under the urgent and the may reading:
+    verdicts, enclosures, and the range 1,000 simulations from the box reach (the same
+    runs as benchmarks/bench_reachsets.py)."""
     import numpy as np
     from hybrid.simulation import simulate
     from verify.reachsets import verify_safety
     rows = []
     for instance in ("GRBX01", "GRBX02"):
         H = _model(f"gearbox:{instance}")
-        r = verify_safety(H)
-        meshed = r.pipe.bounds("meshed")
-        rng = np.random.default_rng(1)
-        start = {n: iv for n, iv in r.starts[0].state.items() if iv[1] > iv[0]}
-        finals = [simulate(H, initial={n: float(rng.uniform(*iv)) for n, iv in start.items()},
-                           t_end=0.3) for _ in range(1000)]
-        reached = {"I": [tr.final["I"] for tr in finals], "t": [tr.t_end for tr in finals]}
-        for name, label in (("I", "I [N·s]"), ("t", "meshing time [s]")):
-            lo, hi = meshed[name]
-            a, b = min(reached[name]), max(reached[name])
-            rows.append((instance, r.verdict, str(r.pipe.pieces), label,
-                         f"[{lo:.6f}, {hi:.6f}]", f"[{a:.6f}, {b:.6f}]",
-                         f"{100 * (a - lo) / (b - a):.1f} %", f"{100 * (hi - b) / (b - a):.1f} %"))
-    return table(["instance", "verdict", "sets", "quantity", "enclosure (flowpipe)",
-                  "1,000 simulations", "out below", "out above"], rows)
+        reached = None
+        for semantics in ("urgent", "may"):
+            r = verify_safety(H, semantics=semantics)
+            meshed = r.pipe.bounds("meshed")
+            if reached is None:
+                rng = np.random.default_rng(1)
+                start = {n: iv for n, iv in r.starts[0].state.items() if iv[1] > iv[0]}
+                finals = [simulate(H, initial={n: float(rng.uniform(*iv))
+                                               for n, iv in start.items()}, t_end=0.3)
+                          for _ in range(1000)]
+                reached = {"I": [tr.final["I"] for tr in finals],
+                           "t": [tr.t_end for tr in finals]}
+            for name, label in (("I", "I [N·s]"), ("t", "meshing time [s]")):
+                lo, hi = meshed[name]
+                a, b = min(reached[name]), max(reached[name])
+                rows.append((instance, semantics, r.verdict, str(r.pipe.pieces), label,
+                             f"[{lo:.6f}, {hi:.6f}]", f"[{a:.6f}, {b:.6f}]",
+                             f"{100 * (a - lo) / (b - a):.1f} %",
+                             f"{100 * (hi - b) / (b - a):.1f} %"))
+    return table(["instance", "reading", "verdict", "sets", "quantity",
+                  "enclosure (flowpipe)", "1,000 simulations", "out below", "out above"],
+                 rows)
 
 
 GENERATORS = {

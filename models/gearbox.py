@@ -114,6 +114,7 @@ def build(variant=None):
                   & sp.Eq(vx, 0) & sp.Eq(vy, 0) & sp.Eq(I, 0) & sp.Eq(t, 0))
     b.forbidden("free", t >= HORIZON)
     b.forbidden(None, I >= impulse_bound)
+    b.horizon(HORIZON)   # the competition's time horizon: a run still in free then is forbidden
     b.metric("impacts", lambda trace: sum(1 for ev in trace.events
                                           if ev.edge.startswith("impact")))
     b.metric("I", lambda trace: trace.final["I"])

@@ -80,6 +80,32 @@ def test_gearbox_runs_stay_inside_the_flowpipe(variant):
     assert_inside(result.pipe, traces)
 
 
+def _may_gearbox(variant: str):
+    """The benchmark as SpaceEx files without ``asap``: every transition a may-transition,
+    the competition's reading (read back through the importer, as a user's file is)."""
+    from hybrid.spaceex import loads
+    from hybrid.spaceex import to_spaceex_files
+    files = to_spaceex_files(load_model(f"gearbox:{variant}"))
+    assert files.xml.count(' asap="true"') == 3
+    return loads(files.xml.replace(' asap="true"', ""), cfg=files.cfg, source="gearbox.xml")
+
+
+def test_gearbox_under_may_transitions_is_safe_and_may_runs_stay_inside():
+    H = _may_gearbox("GRBX01")
+    assert len(H.may_edges) == 3 and H.specification.horizon == 0.2
+    result = verify_safety(H)
+    assert (result.semantics, result.verdict) == ("may", "safe")
+    assert result.methods == ("affine (zonotope jumps)",) and result.up_to == ()
+    assert result.bounds()["I"][1] < 20 and result.pipe.mode_bounds()["meshed"]["t"][1] < 0.2
+    # the simulator's may policies: the latest instant, and random instants of each window
+    points = list(random_points(result.starts[0], RUNS))
+    traces = [simulate(H, initial=x, mode="free", t_end=0.3, max_events=400,
+                       policy="latest" if k % 2 else f"random:{k}")
+              for k, x in enumerate(points)]
+    assert {tr.final_mode for tr in traces} == {"meshed"}
+    assert_inside(result.pipe, traces)
+
+
 def test_bouncing_ball_box_runs_stay_inside_over_eight_bounces():
     H = load_model("bouncing_ball")
     init = {"h": (9.9, 10.1), "v": (-0.1, 0.1)}
@@ -138,7 +164,7 @@ def test_may_semantics_covers_every_switch_the_invariants_allow():
     forbidden = parse_forbidden("x <= 17.9 | x >= 22.1", H.names, ["off", "on"])
     result = verify_safety(H, init={"x": (19.5, 20.5)}, forbidden=forbidden, horizon=10.0,
                            semantics="may")
-    assert result.verdict == "safe" and result.methods == ("affine",)
+    assert result.verdict == "safe" and result.methods == ("affine (zonotope jumps)",)
     lo, hi = result.bounds()["x"]
     assert 17.9 < lo <= 18.0 + 1e-3 and 22.0 - 1e-3 <= hi < 22.1
     assert_inside(result.pipe, simulate_from(H, result.starts[0], 200, 10.0))
@@ -294,10 +320,12 @@ def test_gearbox_enclosures_stick_out_at_most_ten_percent(variant):
 
 
 # -- counterexamples ------------------------------------------------------------------------
-def test_unsafe_variant_gives_a_replayed_counterexample():
-    H = load_model("gearbox:GRBX01-I16")
+@pytest.mark.parametrize("reading", ["urgent", "may"])
+def test_unsafe_variant_gives_a_replayed_counterexample(reading):
+    H = load_model("gearbox:GRBX01-I16") if reading == "urgent" else \
+        _may_gearbox("GRBX01-I16")
     result = verify_safety(H)
-    assert result.verdict == "unsafe"
+    assert (result.semantics, result.verdict) == (reading, "unsafe")
     ce = result.counterexample
     (start,) = result.starts
     for name, value in ce["initial"].items():

@@ -123,6 +123,9 @@ class _Box:
     meets: list = field(default_factory=list)
     limits: frozenset = frozenset()
     method: str = ""
+    deferred: bool = False
+    """A complete flowpipe that meets the forbidden set, with the box-hull affine method
+    still to try once the box's corners gave no counterexample."""
 
 
 def verify_safety(H: HybridAutomaton, *, init: Mapping[str, tuple[float, float]] | None = None,
@@ -213,6 +216,12 @@ def verify_safety(H: HybridAutomaton, *, init: Mapping[str, tuple[float, float]]
         if found:
             return _finish(result, "unsafe", kept + [box] + waiting, began,
                            counterexample=found, simulated=simulated)
+        if box.deferred:   # a costlier method may still prove it
+            box.deferred = False
+            _affine(H, box, tests, horizon, max_jumps, semantics)
+            if box.complete and not box.meets:
+                kept.append(box)
+                continue
         # a linearised flow's remainder grows with the square of the box: halves help
         split = _halves(box.start, widths) if box.reasons == () or box.complete or \
             box.method == "affine (linearised)" else None
@@ -247,38 +256,56 @@ def _run(H, box: _Box, tests, horizon: float, max_jumps: int, pieces: int,
                                                        ()), False, (
             "unsupported: may" if semantics == "may" else "unsupported: chosen resets"
             if H.chosen_resets else "unsupported: inputs that vary in time",)
-    if any(r.startswith("unsupported:") for r in box.reasons):
-        try:   # a flow with no polynomial closed form: affine flows have Taylor steps
-            pipe, linear = linear_flowpipe(H, box.start, horizon=horizon,
-                                           max_jumps=max_jumps, semantics=semantics)
-        except ModelError as exc:
-            box.reasons += (f"affine method: {exc}",)
-        else:
-            box.pipe, box.complete = pipe, linear.complete
-            box.method = "affine (linearised)" if linear.linearised else "affine"
-            box.reasons = tuple(linear.reasons)
-            box.limits = frozenset(linear.limits)
-            box.meets = _meets(pipe, tests)
-            jumped = any(seg.edges for seg in pipe.segments)
-            if box.meets and box.complete and jumped and semantics == "urgent" and \
-                    not box.start.varying:   # zonotope jumps keep inputs constant
-                _relational(H, box, tests, horizon, max_jumps, semantics)
+    if semantics == "may" and not box.start.varying:
+        # SpaceEx's reading: guards and invariants cut whole regions, which relational
+        # boundaries (the gearbox's flanks) keep only in zonotopes
+        _relational(H, box, tests, horizon, max_jumps, semantics)
+        if box.complete:   # if it meets the forbidden set, falsification comes first
+            box.deferred = bool(box.meets)
             return
+    if any(r.startswith("unsupported:") for r in box.reasons):
+        _affine(H, box, tests, horizon, max_jumps, semantics)
+        return
     box.meets = _meets(box.pipe, tests)
 
 
+def _affine(H, box: _Box, tests, horizon: float, max_jumps: int, semantics: str) -> None:
+    """The affine method with box-hull jump sets (:mod:`.linear`) on a box; a complete
+    flowpipe the box already has (zonotope jump sets, ``may``) is kept unless this one is
+    complete and meets the forbidden set in fewer places."""
+    before = replace(box) if box.complete else None
+    try:   # a flow with no polynomial closed form: affine flows have Taylor steps
+        pipe, linear = linear_flowpipe(H, box.start, horizon=horizon, max_jumps=max_jumps,
+                                       semantics=semantics)
+    except ModelError as exc:
+        if before is None:
+            box.reasons += (f"affine method: {exc}",)
+        return
+    box.pipe, box.complete = pipe, linear.complete
+    box.method = "affine (linearised)" if linear.linearised else "affine"
+    box.reasons = tuple(linear.reasons)
+    box.limits = frozenset(linear.limits)
+    box.meets = _meets(pipe, tests)
+    jumped = any(seg.edges for seg in pipe.segments)
+    if box.meets and box.complete and jumped and semantics == "urgent" and \
+            not box.start.varying:   # zonotope jumps keep inputs constant
+        _relational(H, box, tests, horizon, max_jumps, semantics)
+    if before is not None and (not box.complete or len(before.meets) <= len(box.meets)):
+        vars(box).update(vars(before))
+
+
 def _relational(H, box: _Box, tests, horizon: float, max_jumps: int, semantics: str) -> None:
-    """Try the affine method with zonotope jump sets (:mod:`.relational`) on a box whose
-    complete box-hull flowpipe has jumps and meets the forbidden set (urgent semantics:
-    under ``may`` the jump sets are whole guard regions, where boxes lose little); keep it
-    when it is complete and meets the forbidden set in fewer places."""
+    """Try the affine method with zonotope jump sets (:mod:`.relational`) on a box: under
+    ``may`` first, under ``urgent`` when the complete box-hull flowpipe has jumps and
+    meets the forbidden set. Keep it when it is complete and the box's flowpipe is not, or
+    when it meets the forbidden set in fewer places."""
     try:
         pipe, runs, _ = relational_flowpipe(H, box.start, horizon=horizon,
                                             max_jumps=max_jumps, semantics=semantics)
     except ModelError:   # a linearised flow
         return
     meets = _meets(pipe, tests)
-    if runs.complete and len(meets) < len(box.meets):
+    if runs.complete and (not box.complete or len(meets) < len(box.meets)):
         box.pipe, box.complete, box.method = pipe, True, "affine (zonotope jumps)"
         box.reasons, box.limits, box.meets = (), frozenset(runs.limits), meets
 

@@ -3,7 +3,9 @@
 For each instance, under the simulator's urgent reading and under SpaceEx's may reading
 (``--semantics may``): the wall time and the CPU time of the whole ``hybrid verify
 gearbox:INSTANCE --json`` process (start-up and imports included; the least of three runs,
-warm compiled-code cache), the time ``verify_safety`` itself reports, the verdict, the
+warm compiled-code cache, Python's bytecode cache on as it is by default: the children run
+without ``PYTHONDONTWRITEBYTECODE``, which some shells set and which makes every run compile
+the toolkit's modules again, about 0.15 s), the time ``verify_safety`` itself reports, the verdict, the
 number of boxes (sets) of the flowpipe, the enclosures of the impulse ``I`` and of the
 meshing time, and the range 1,000 simulations from the box reach, with how far each
 enclosure sticks out of it. Beside them, the times the ARCH-COMP 2026 report gives for
@@ -17,6 +19,7 @@ Run from the repository root::
 from __future__ import annotations
 
 import json
+import os
 import resource
 import subprocess
 import sys
@@ -29,6 +32,8 @@ from hybrid.simulation import simulate
 
 HYBRID = [sys.executable, "-m", "reports.cli"]
 REPEAT = 3
+ENV = {k: v for k, v in os.environ.items() if k != "PYTHONDONTWRITEBYTECODE"}
+"""The children's environment: Python's default bytecode cache, as a user's shell has it."""
 RUNS = 1000
 ANCHORS = {"GRBX01": {"CORA": 2.28, "JuliaReach": 2.89},
            "GRBX02": {"CORA": 2.44, "JuliaReach": 3.15}}
@@ -39,7 +44,8 @@ def timed(args: list[str]) -> tuple[float, float, str]:
     """(CPU seconds of the process tree, wall seconds, stdout) of one command."""
     before = resource.getrusage(resource.RUSAGE_CHILDREN)
     t0 = time.perf_counter()
-    done = subprocess.run(HYBRID + args, capture_output=True, text=True, check=False)
+    done = subprocess.run(HYBRID + args, capture_output=True, text=True, check=False,
+                          env=ENV)
     wall = time.perf_counter() - t0
     after = resource.getrusage(resource.RUSAGE_CHILDREN)
     if done.returncode not in (0, 1, 3):
@@ -62,7 +68,7 @@ def simulated_ranges(instance: str, start: dict) -> dict[str, tuple[float, float
 
 
 def main() -> None:
-    timed(["verify", "gearbox", "--json"])   # fill the compiled-code cache
+    timed(["verify", "gearbox", "--json"])   # fill the compiled-code and bytecode caches
     print(f"{'instance':<8} {'reading':<7} {'verdict':<7} {'wall s':>7} {'CPU s':>6} "
           f"{'verify s':>8} {'sets':>5}  {'CORA s*':>7} {'ratio':>6}  {'JuliaReach s*':>13} "
           f"{'ratio':>6}")

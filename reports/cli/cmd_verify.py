@@ -47,9 +47,9 @@ def add_arguments(parser) -> None:
     parser.add_argument("--semantics", choices=("urgent", "may"), default=None,
                         help="urgent: an edge fires as soon as its guard holds (the "
                              "simulator's reading); may: whenever its guard holds (SpaceEx's "
-                             "reading; Taylor steps, zonotope jump sets first; a proof holds for urgent "
-                             "too). "
-                             "Default: may when the model has may-transitions, else urgent")
+                             "reading; Taylor steps, zonotope jump sets first; a proof holds "
+                             "for urgent too). Default: may when the model has may-transitions, "
+                             "else urgent")
     parser.add_argument("--max-sets", type=int, default=DEFAULT_MAX_SETS, metavar="N",
                         help="boxes of the initial set that may get a flowpipe of their own "
                              f"when refining (default {DEFAULT_MAX_SETS})")
